@@ -1,0 +1,108 @@
+"""Input validation shared by the :mod:`pykolm.fem` modules.
+
+Every check raises ``ValueError`` naming the parameter, the offending value and
+what is accepted, so that a caller sees at once which argument to fix.
+"""
+
+import numbers
+
+import numpy as np
+
+
+def positive_float(name, value):
+    """Return ``value`` as a float, requiring it to be finite and > 0."""
+    x = _real(name, value)
+    if not x > 0.0:
+        raise ValueError(f"{name}={value!r} is not accepted: it must be a finite number > 0")
+    return x
+
+
+def nonnegative_float(name, value):
+    """Return ``value`` as a float, requiring it to be finite and >= 0."""
+    x = _real(name, value)
+    if not x >= 0.0:
+        raise ValueError(f"{name}={value!r} is not accepted: it must be a finite number >= 0")
+    return x
+
+
+def finite_float(name, value):
+    """Return ``value`` as a finite float."""
+    return _real(name, value)
+
+
+def positive_int(name, value, minimum=1):
+    """Return ``value`` as an int, requiring an integer >= ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ValueError(f"{name}={value!r} is not accepted: it must be an integer >= {minimum}")
+    if value < minimum:
+        raise ValueError(f"{name}={value!r} is not accepted: it must be an integer >= {minimum}")
+    return int(value)
+
+
+def finite_array(name, value, size=None):
+    """Return ``value`` as a 1D float array of finite numbers (of length ``size`` if given)."""
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} is not accepted: it must be a 1D array of numbers") from None
+    if a.ndim != 1:
+        raise ValueError(f"{name} has shape {a.shape}: a 1D array is required")
+    if size is not None and a.size != size:
+        raise ValueError(
+            f"{name} has length {a.size}: it must have the same length as y ({size})")
+    bad = ~np.isfinite(a)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ValueError(
+            f"{name}[{i}]={a[i]!r} is not accepted: all values must be finite "
+            f"({int(bad.sum())} non-finite value(s))")
+    return a
+
+
+def points_in_period(name, y, L):
+    """Return ``y`` as a finite 1D array with every point in [0, L)."""
+    a = finite_array(name, y)
+    if a.size == 0:
+        raise ValueError(f"{name} is empty: at least one point in [0, L) is required")
+    out = (a < 0.0) | (a >= L)
+    if out.any():
+        i = int(np.flatnonzero(out)[0])
+        raise ValueError(
+            f"{name}[{i}]={a[i]!r} is not accepted: points must lie in [0, L) = [0, {L!r}) "
+            "(the point L is the periodic image of 0)")
+    return a
+
+
+def covering_grid(name, y, L, minimum=4):
+    """Return ``y`` as a sample grid of the period: increasing, in [0, L), covering it.
+
+    Covering means the periodic wrap-around gap ``L - y[-1] + y[0]`` is at most
+    twice the largest interior spacing, so a profile sampled on only part of
+    the period (or given with the wrong L) is refused.
+    """
+    a = points_in_period(name, y, L)
+    if a.size < minimum:
+        raise ValueError(
+            f"{name} has {a.size} point(s): at least {minimum} samples of the period are required")
+    gaps = np.diff(a)
+    if not (gaps > 0.0).all():
+        i = int(np.flatnonzero(gaps <= 0.0)[0])
+        raise ValueError(
+            f"{name} is not accepted: it must be strictly increasing "
+            f"({name}[{i}]={a[i]!r}, {name}[{i + 1}]={a[i + 1]!r})")
+    wrap = L - a[-1] + a[0]
+    if wrap > 2.0 * gaps.max() * (1.0 + 1e-9):
+        raise ValueError(
+            f"{name} does not cover [0, L) = [0, {L!r}): it spans [{a[0]!r}, {a[-1]!r}] and the "
+            f"periodic gap L - {name}[-1] + {name}[0] = {wrap!r} exceeds twice the largest "
+            f"spacing ({gaps.max()!r}); sample the whole period or give the right L")
+    return a
+
+
+def _real(name, value):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name}={value!r} is not accepted: it must be a real number")
+    x = float(value)
+    if not np.isfinite(x):
+        raise ValueError(f"{name}={value!r} is not accepted: it must be finite")
+    return x
