@@ -54,9 +54,10 @@ class LammpsInstall:
         return env
 
     def version(self) -> str:
-        out = subprocess.run([str(self.lmp), "-h"], env=self.env(), capture_output=True,
-                             text=True, check=True).stdout
-        return out.splitlines()[1].strip() if out.startswith("\n") else out.splitlines()[0]
+        """E.g. 'LAMMPS (22 Jul 2025 - Update 4)'."""
+        out = subprocess.run([str(self.lmp), "-in", "/dev/null", "-log", "none"], env=self.env(),
+                             capture_output=True, text=True, check=True).stdout
+        return next(l.strip() for l in out.splitlines() if l.startswith("LAMMPS ("))
 
 
 def find_lammps(venv: str | Path | None = None, setup: bool = True) -> LammpsInstall:

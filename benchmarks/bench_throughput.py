@@ -1,0 +1,183 @@
+"""Throughput of pykolm vs LAMMPS on the issue-5 workload (particle-steps per second).
+
+Workload: 50:50 bidisperse harmonic disks, phi = 0.82, relaxed by pykolm.fire_minimize
+(from pykolm.random_packing), then warmed up under Kolmogorov flow A = 1e-3, n = 2,
+dt = 0.1 for --warm steps in pykolm (toward steady state). THAT configuration is written
+as a LAMMPS data file, and both codes are timed from it, in alternating repeats:
+
+* pykolm: sim.run(--steps) timed with perf_counter, in a fresh interpreter per
+  measurement with OMP_NUM_THREADS = T (after --pre untimed steps: list build, first touch);
+* LAMMPS (PyPI wheel, benchmarks/setup_lammps.sh): its own "Loop time" (setup excluded);
+  T threads = T MPI ranks (the issue's anchors), or with --lammps-omp also the OPENMP
+  package with T threads.
+
+Before timing, the positions after 100 steps are compared (minimum image) between pykolm
+and LAMMPS (1 thread/1 rank and T threads/T ranks); the run fails if they differ > 1e-10.
+
+    python benchmarks/bench_throughput.py                        # the full issue-5 table
+    python benchmarks/bench_throughput.py --n 4096 --steps 500 --warm 200 --repeats 1  # quick
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import benchutil as bu
+import lammps_driver as ld
+
+ISSUE_ANCHORS = {  # particle-steps/s, issue 5 (LAMMPS 22 Jul 2025, "this kind of machine")
+    ("kolmogorov", 1): 1.15e7, ("kolmogorov", 2): 2.0e7,
+    ("no flow", 1): 3.7e7, ("no flow", 2): 5.9e7,
+}
+
+
+def minimg_maxdiff(a, b, L):
+    d = np.asarray(a) - np.asarray(b)
+    d -= L * np.round(d / L)
+    return float(np.abs(d).max())
+
+
+def check_agreement(cfg: Path, inst, threads, a, log) -> list[dict]:
+    """pykolm vs LAMMPS after a.check_steps steps from the warm configuration."""
+    c = bu.load_state(cfg)
+    L = c["L"]
+    out = []
+    for t in threads:
+        dump = bu.WORK / "check" / f"pykolm_{len(c['positions'])}_{t}.npy"
+        dump.parent.mkdir(parents=True, exist_ok=True)
+        bu.run_child({"config": str(cfg), "amplitude": a.amplitude, "mode": a.mode, "dt": a.dt,
+                      "pre": 0, "steps": a.check_steps, "dump": str(dump)}, t)
+        pk = np.load(dump)
+        lr = ld.run_lammps(inst, c["positions"], c["radii"], L, amplitude=a.amplitude,
+                           mode=a.mode, dt=a.dt, steps=a.check_steps, procs=t, dump=True,
+                           skin=a.skin)
+        err = minimg_maxdiff(pk, lr.positions, L)
+        moved = minimg_maxdiff(pk, c["positions"], L)
+        ok = err <= a.tol
+        log(f"  check T={t}: pykolm vs LAMMPS ({lr.procs} rank) after {a.check_steps} steps: "
+            f"max |dx| = {err:.2e} (max displacement {moved:.2e}) {'OK' if ok else 'FAIL'}")
+        out.append({"threads": t, "max_abs_diff": err, "max_displacement": moved, "ok": ok})
+        if not ok:
+            raise SystemExit(f"pykolm and LAMMPS disagree by {err:.3e} > {a.tol:g}: "
+                             "not the same computation, refusing to time")
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--n", type=int, nargs="+", default=[16384, 131072])
+    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--steps", type=int, default=3000,
+                    help="timed steps per run (several neighbour-list rebuilds: ~1 per 1500 steps)")
+    ap.add_argument("--pre", type=int, default=20, help="untimed pykolm steps before timing")
+    ap.add_argument("--warm", type=int, default=3000, help="warm-up steps under the flow")
+    ap.add_argument("--phi", type=float, default=0.82)
+    ap.add_argument("--amplitude", type=float, default=1e-3)
+    ap.add_argument("--mode", type=int, default=2)
+    ap.add_argument("--dt", type=float, default=0.1)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--skin", type=float, default=0.3, help="LAMMPS neighbor skin")
+    ap.add_argument("--check-steps", type=int, default=100)
+    ap.add_argument("--tol", type=float, default=1e-10)
+    ap.add_argument("--lammps-omp", action="store_true",
+                    help="also time LAMMPS with the OPENMP package (1 rank, T threads)")
+    ap.add_argument("--no-flow", action="store_true",
+                    help="also time LAMMPS without the forcing (the issue's 3.7e7/5.9e7 anchors)")
+    ap.add_argument("--no-cache", action="store_true")
+    a = ap.parse_args(argv)
+
+    lines = []
+
+    def log(s=""):
+        print(s, flush=True)
+        lines.append(s)
+
+    inst = ld.find_lammps()
+    mach = bu.machine_info()
+    mach["lammps"] = inst.version()
+    log(bu.machine_markdown(mach) + f"- LAMMPS: {mach['lammps']} (PyPI wheel, MPICH mpirun)")
+    log(f"- workload: phi={a.phi}, A={a.amplitude}, n={a.mode}, dt={a.dt}, warm-up {a.warm} "
+        f"steps, timed {a.steps} steps, {a.repeats} alternating repeats")
+
+    results = {"machine": mach, "args": vars(a), "cases": []}
+    for n in a.n:
+        log(f"\n## N = {n}")
+        cfg = bu.warm_config(n, a.phi, a.seed, a.amplitude, a.mode, a.dt, a.warm,
+                             cache=not a.no_cache, log=log)
+        c = bu.load_state(cfg)
+        checks = check_agreement(cfg, inst, sorted(set([1] + a.threads)), a, log)
+        data = bu.WORK / "lammps" / f"{cfg.stem}.data"
+        data.parent.mkdir(parents=True, exist_ok=True)
+        ld.write_data(data, c["positions"], c["radii"], c["L"])
+
+        variants = [("pykolm", t) for t in a.threads] + [("lammps-mpi", t) for t in a.threads]
+        if a.lammps_omp:
+            variants += [("lammps-omp", t) for t in a.threads if t > 1]
+        if a.no_flow:
+            variants += [("lammps-mpi-noflow", t) for t in a.threads]
+        meas = {v: [] for v in variants}
+        nl_builds = {}
+        for r in range(a.repeats):
+            # alternate: for each thread count pykolm then LAMMPS, reversed on odd repeats
+            order = [v for t in a.threads for v in variants if v[1] == t]
+            if r % 2:
+                order = order[::-1]
+            for code, t in order:
+                if code == "pykolm":
+                    res = bu.run_child({"config": str(cfg), "amplitude": a.amplitude,
+                                        "mode": a.mode, "dt": a.dt, "pre": a.pre,
+                                        "steps": a.steps}, t)
+                    pss = res["particle_steps_per_s"]
+                else:
+                    amp = 0.0 if code.endswith("noflow") else a.amplitude
+                    procs, omp = (t, 1) if code.startswith("lammps-mpi") else (1, t)
+                    lr = ld.run_lammps(inst, c["positions"], c["radii"], c["L"], amplitude=amp,
+                                       mode=a.mode, dt=a.dt, steps=a.steps, procs=procs,
+                                       omp_threads=omp, data_file=data, skin=a.skin)
+                    pss = lr.particle_steps_per_s
+                    for l in lr.log.splitlines():
+                        if l.startswith("Neighbor list builds"):
+                            nl_builds[(code, t)] = int(l.split("=")[1])
+                meas[(code, t)].append(pss)
+                log(f"  repeat {r + 1}: {code:18s} T={t}: {pss:.3e} particle-steps/s")
+
+        log(f"\n| N | threads | pykolm | LAMMPS (T MPI ranks) | ratio pykolm/LAMMPS "
+            f"(of medians) | ratio (median of paired) |")
+        log("|---|---|---|---|---|---|")
+        case = {"n": n, "checks": checks, "variants": {}, "lammps_neighbor_builds": {}}
+        for (code, t), xs in meas.items():
+            case["variants"][f"{code}/{t}"] = bu.summary(xs)
+        for k, v in nl_builds.items():
+            case["lammps_neighbor_builds"][f"{k[0]}/{k[1]}"] = v
+        for t in a.threads:
+            p, l = meas[("pykolm", t)], meas[("lammps-mpi", t)]
+            rm = statistics.median(p) / statistics.median(l)
+            rp = statistics.median([x / y for x, y in zip(p, l)])
+            log(f"| {n} | {t} | {bu.fmt_spread(bu.summary(p), 1e6)} M | "
+                f"{bu.fmt_spread(bu.summary(l), 1e6)} M | {rm:.2f} | {rp:.2f} |")
+            case["variants"][f"ratio/{t}"] = {"of_medians": rm, "median_of_paired": rp}
+        for (code, t), xs in meas.items():
+            if code not in ("pykolm", "lammps-mpi"):
+                log(f"| {n} | {t} | | {code}: {bu.fmt_spread(bu.summary(xs), 1e6)} M | "
+                    f"{statistics.median(meas[('pykolm', t)]) / statistics.median(xs):.2f} | |")
+        if nl_builds:
+            log(f"  LAMMPS neighbour-list builds per {a.steps} steps: {nl_builds}")
+        results["cases"].append(case)
+
+    log("\nspread: (min-median)/median and (max-median)/median over repeats; M = 1e6 particle-steps/s")
+    log("issue-5 anchors (LAMMPS, M particle-steps/s): " +
+        ", ".join(f"{k[0]} T={k[1]}: {v / 1e6:.1f}" for k, v in ISSUE_ANCHORS.items()))
+    p = bu.write_json("throughput", results)
+    (p.with_suffix(".md")).write_text("\n".join(lines) + "\n")
+    print(f"\nwrote {p} and {p.with_suffix('.md')}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,157 @@
+"""Shared helpers of the pykolm benchmarks: machine info, statistics, the pykolm child
+process (one fresh interpreter per measurement, OMP_NUM_THREADS set before import), and
+the cache of relaxed / warmed-up configurations under benchmarks/_work/."""
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import pickle
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+WORK = HERE / "_work"
+CHILD = HERE / "pykolm_child.py"
+
+
+# ----------------------------------------------------------------------------- machine
+def _cmd(args) -> str:
+    try:
+        return subprocess.run(args, capture_output=True, text=True, timeout=30).stdout.strip()
+    except Exception:  # noqa: BLE001 - information only
+        return ""
+
+
+def machine_info() -> dict:
+    lscpu = _cmd(["lscpu"])
+    info = {}
+    for line in lscpu.splitlines():
+        k, _, v = line.partition(":")
+        info[k.strip()] = v.strip()
+    try:
+        mem = next(l for l in open("/proc/meminfo") if l.startswith("MemTotal")).split()[1]
+        mem_gib = int(mem) / 2**20
+    except Exception:  # noqa: BLE001
+        mem_gib = float("nan")
+    try:
+        import pykolm
+        pv = getattr(pykolm, "__version__", "?")
+    except Exception:  # noqa: BLE001
+        pv = "not importable"
+    return {
+        "date": _dt.datetime.now().astimezone().isoformat(timespec="seconds"),
+        "cpu_model": info.get("Model name", platform.processor()),
+        "cpus": os.cpu_count(),
+        "threads_per_core": info.get("Thread(s) per core", "?"),
+        "l2": info.get("L2 cache", "?"), "l3": info.get("L3 cache", "?"),
+        "hypervisor": info.get("Hypervisor vendor", "none"),
+        "mem_gib": round(mem_gib, 1),
+        "kernel": platform.release(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "pykolm": pv,
+        "git": _cmd(["git", "-C", str(HERE), "rev-parse", "--short", "HEAD"]),
+    }
+
+
+def machine_markdown(m: dict) -> str:
+    return (f"- machine: {m['cpu_model']}, {m['cpus']} CPUs ({m['threads_per_core']} thread/core, "
+            f"hypervisor {m['hypervisor']}), L2 {m['l2']}, L3 {m['l3']}, {m['mem_gib']} GiB, "
+            f"Linux {m['kernel']}\n"
+            f"- python {m['python']}, numpy {m['numpy']}, pykolm {m['pykolm']} (git {m['git']})\n"
+            f"- date: {m['date']}\n")
+
+
+# ----------------------------------------------------------------------------- stats
+def summary(xs) -> dict:
+    xs = [float(x) for x in xs]
+    return {"median": statistics.median(xs), "min": min(xs), "max": max(xs), "n": len(xs),
+            "values": xs}
+
+
+def fmt_spread(s: dict, scale: float = 1.0, fmt: str = "{:.3g}") -> str:
+    med = s["median"] / scale
+    lo = (s["median"] - s["min"]) / s["median"] * 100 if s["median"] else 0
+    hi = (s["max"] - s["median"]) / s["median"] * 100 if s["median"] else 0
+    return f"{fmt.format(med)} (-{lo:.0f}%/+{hi:.0f}%)"
+
+
+# ----------------------------------------------------------------------------- pykolm child
+def run_child(task: dict, threads: int, timeout: float | None = None) -> dict:
+    """Run one pykolm measurement in a fresh interpreter with OMP_NUM_THREADS = threads."""
+    env = dict(os.environ)
+    env["OMP_NUM_THREADS"] = str(threads)
+    env["PYKOLM_NUM_THREADS"] = str(threads)
+    task = dict(task, threads=threads)
+    p = subprocess.run([sys.executable, str(CHILD), json.dumps(task)], env=env,
+                       capture_output=True, text=True, timeout=timeout)
+    if p.returncode != 0:
+        raise RuntimeError(f"pykolm child failed ({p.returncode}):\n{p.stdout[-3000:]}\n{p.stderr[-3000:]}")
+    line = [l for l in p.stdout.splitlines() if l.startswith("RESULT ")][-1]
+    return json.loads(line[len("RESULT "):])
+
+
+# ----------------------------------------------------------------------------- configurations
+def state_arrays(state):
+    pos = np.ascontiguousarray(state.positions, dtype=np.float64)
+    rad = np.ascontiguousarray(state.radii, dtype=np.float64)
+    return pos, rad, float(state.L)
+
+
+def save_state(path: Path, state, **meta) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    pos, rad, L = state_arrays(state)
+    tmp = path.with_suffix(".tmp")
+    with open(tmp, "wb") as f:
+        pickle.dump({"state": state, "positions": pos, "radii": rad, "L": L, "meta": meta}, f,
+                    protocol=pickle.HIGHEST_PROTOCOL)
+    os.replace(tmp, path)
+
+
+def load_state(path: Path) -> dict:
+    with open(path, "rb") as f:
+        return pickle.load(f)
+
+
+def warm_config(n: int, phi: float, seed: int, amplitude: float, mode: int, dt: float,
+                warm_steps: int, ftol: float = 1e-12, cache: bool = True, log=print) -> Path:
+    """random_packing + fire_minimize + warm_steps Euler steps under the flow, in pykolm
+    (in this process, all cores), cached under _work/configs. Returns the pickle's path."""
+    import pykolm
+    ver = getattr(pykolm, "__version__", "0")
+    key = f"N{n}_phi{phi}_s{seed}_A{amplitude}_n{mode}_dt{dt}_w{warm_steps}_f{ftol}_v{ver}"
+    path = WORK / "configs" / f"{key}.pkl"
+    if cache and path.exists():
+        log(f"  using cached configuration {path.name}")
+        return path
+    t0 = time.perf_counter()
+    st = pykolm.random_packing(n, phi, seed=seed)
+    t1 = time.perf_counter()
+    fr = pykolm.fire_minimize(st, ftol=ftol)
+    t2 = time.perf_counter()
+    log(f"  N={n}: random_packing {t1 - t0:.2f}s, FIRE {t2 - t1:.2f}s "
+        f"({fr.steps} steps, converged={fr.converged}, max force {fr.max_force:.2e})")
+    sim = pykolm.Simulation(fr.state, pykolm.KolmogorovFlow(amplitude, mode), dt=dt)
+    sim.run(warm_steps)
+    t3 = time.perf_counter()
+    log(f"  warm-up {warm_steps} steps {t3 - t2:.2f}s")
+    save_state(path, sim.state, fire_steps=int(fr.steps), fire_seconds=t2 - t1,
+               fire_max_force=float(fr.max_force), fire_converged=bool(fr.converged),
+               warm_steps=warm_steps)
+    return path
+
+
+def write_json(name: str, obj) -> Path:
+    out = WORK / "results"
+    out.mkdir(parents=True, exist_ok=True)
+    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    p = out / f"{name}-{stamp}.json"
+    p.write_text(json.dumps(obj, indent=1, default=float))
+    return p

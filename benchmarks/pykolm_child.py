@@ -1,0 +1,62 @@
+"""One pykolm measurement in a fresh interpreter (started by benchutil.run_child).
+
+argv[1] is a JSON task:
+  {"config": pickle path, "amplitude", "mode", "dt", "pre": untimed steps,
+   "steps": timed steps, "threads", "dump": optional .npy path for final positions,
+   "memory": bool}
+Prints one line 'RESULT {json}'. OMP_NUM_THREADS is set by the parent before start.
+"""
+from __future__ import annotations
+
+import json
+import pickle
+import resource
+import sys
+import time
+
+
+def rss_bytes() -> int:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) * 1024
+    return 0
+
+
+def main() -> None:
+    task = json.loads(sys.argv[1])
+    import numpy as np
+    import pykolm
+
+    if hasattr(pykolm, "set_num_threads"):
+        pykolm.set_num_threads(int(task["threads"]))
+    threads = pykolm.get_num_threads() if hasattr(pykolm, "get_num_threads") else None
+
+    rss0 = rss_bytes()
+    with open(task["config"], "rb") as f:
+        state = pickle.load(f)["state"]
+    rss1 = rss_bytes()
+    sim = pykolm.Simulation(state, pykolm.KolmogorovFlow(task["amplitude"], task["mode"]),
+                            dt=task["dt"])
+    pre = int(task.get("pre", 0))
+    if pre:
+        sim.run(pre)
+    rss2 = rss_bytes()
+    steps = int(task["steps"])
+    t0 = time.perf_counter()
+    sim.run(steps)
+    sec = time.perf_counter() - t0
+    rss3 = rss_bytes()
+    n = len(state.positions)
+    res = {"seconds": sec, "steps": steps, "n": n, "threads": threads,
+           "particle_steps_per_s": n * steps / sec,
+           "rss_before_state": rss0, "rss_state": rss1, "rss_after_pre": rss2,
+           "rss_after_run": rss3,
+           "maxrss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}
+    if task.get("dump"):
+        np.save(task["dump"], np.ascontiguousarray(sim.state.positions, dtype=np.float64))
+    print("RESULT " + json.dumps(res), flush=True)
+
+
+if __name__ == "__main__":
+    main()
