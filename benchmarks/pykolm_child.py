@@ -4,6 +4,8 @@ argv[1] is a JSON task:
   {"config": pickle path, "amplitude", "mode", "dt", "pre": untimed steps,
    "steps": timed steps, "threads", "dump": optional .npy path for final positions,
    "memory": bool}
+or {"kind": "fire", "n", "phi", "seed", "ftol", "max_steps"}: time random_packing and
+fire_minimize of a fresh packing.
 Prints one line 'RESULT {json}'. OMP_NUM_THREADS is set by the parent before start.
 """
 from __future__ import annotations
@@ -32,6 +34,8 @@ def main() -> None:
         pykolm.set_num_threads(int(task["threads"]))
     threads = pykolm.get_num_threads() if hasattr(pykolm, "get_num_threads") else None
 
+    if task.get("kind") == "fire":
+        return fire(task, threads)
     rss0 = rss_bytes()
     with open(task["config"], "rb") as f:
         state = pickle.load(f)["state"]
@@ -55,6 +59,24 @@ def main() -> None:
            "maxrss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}
     if task.get("dump"):
         np.save(task["dump"], np.ascontiguousarray(sim.state.positions, dtype=np.float64))
+    print("RESULT " + json.dumps(res), flush=True)
+
+
+def fire(task, threads) -> None:
+    import pykolm
+    rss0 = rss_bytes()
+    t0 = time.perf_counter()
+    st = pykolm.random_packing(int(task["n"]), float(task["phi"]), seed=int(task["seed"]))
+    t1 = time.perf_counter()
+    kw = {"ftol": float(task["ftol"])}
+    if task.get("max_steps"):
+        kw["max_steps"] = int(task["max_steps"])
+    fr = pykolm.fire_minimize(st, **kw)
+    t2 = time.perf_counter()
+    res = {"packing_seconds": t1 - t0, "fire_seconds": t2 - t1, "steps": int(fr.steps),
+           "converged": bool(fr.converged), "max_force": float(fr.max_force),
+           "energy": float(fr.energy), "n": len(st.positions), "threads": threads,
+           "rss_before": rss0, "maxrss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}
     print("RESULT " + json.dumps(res), flush=True)
 
 

@@ -1,0 +1,115 @@
+"""pykolm scaling with N (1 thread), memory per disk, and the FIRE timing.
+
+Scaling: for each N, random_packing + fire_minimize + --warm steps under Kolmogorov flow
+(A = 1e-3, n = 2, dt = 0.1, phi = 0.82), then --repeats fresh-interpreter measurements of
+sim.run(--steps) with OMP_NUM_THREADS = --threads. Memory per disk: the resident-set
+growth of the measuring process from before the state is loaded to after the first
+--pre steps (the simulation's neighbour/cell lists and work arrays), divided by N; and the
+same from after the state is loaded (the simulation alone).
+
+FIRE: a fresh random_packing(--fire-n, phi) minimised to max force --fire-ftol, timed in a
+fresh interpreter per repeat and thread count.
+
+    python benchmarks/bench_scaling.py                                  # full table
+    python benchmarks/bench_scaling.py --n 4096 16384 --steps 500 --warm 200 --repeats 1 \\
+        --fire-n 4096 --fire-repeats 1                                  # quick
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+
+import benchutil as bu
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--n", type=int, nargs="+",
+                    default=[4096, 8192, 16384, 32768, 65536, 131072, 262144, 524288])
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--steps", type=int, default=2000)
+    ap.add_argument("--pre", type=int, default=20)
+    ap.add_argument("--warm", type=int, default=3000)
+    ap.add_argument("--phi", type=float, default=0.82)
+    ap.add_argument("--amplitude", type=float, default=1e-3)
+    ap.add_argument("--mode", type=int, default=2)
+    ap.add_argument("--dt", type=float, default=0.1)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--ftol", type=float, default=1e-12, help="FIRE tolerance of the scaling configurations")
+    ap.add_argument("--fire-n", type=int, default=131072)
+    ap.add_argument("--fire-ftol", type=float, default=1e-12)
+    ap.add_argument("--fire-threads", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--fire-repeats", type=int, default=3)
+    ap.add_argument("--fire-seed", type=int, default=7)
+    ap.add_argument("--skip-scaling", action="store_true")
+    ap.add_argument("--skip-fire", action="store_true")
+    ap.add_argument("--no-cache", action="store_true")
+    a = ap.parse_args(argv)
+
+    lines = []
+
+    def log(s=""):
+        print(s, flush=True)
+        lines.append(s)
+
+    mach = bu.machine_info()
+    log(bu.machine_markdown(mach))
+    results = {"machine": mach, "args": vars(a), "scaling": [], "fire": []}
+
+    if not a.skip_scaling:
+        log(f"## Scaling, pykolm, {a.threads} thread(s): phi={a.phi}, A={a.amplitude}, "
+            f"n={a.mode}, dt={a.dt}, warm-up {a.warm}, timed {a.steps} steps, {a.repeats} repeats")
+        rows = []
+        for n in a.n:
+            cfg = bu.warm_config(n, a.phi, a.seed, a.amplitude, a.mode, a.dt, a.warm,
+                                 ftol=a.ftol, cache=not a.no_cache, log=log)
+            rs = [bu.run_child({"config": str(cfg), "amplitude": a.amplitude, "mode": a.mode,
+                                "dt": a.dt, "pre": a.pre, "steps": a.steps}, a.threads)
+                  for _ in range(a.repeats)]
+            pss = bu.summary([r["particle_steps_per_s"] for r in rs])
+            mem_tot = statistics.median([(r["rss_after_pre"] - r["rss_before_state"]) / n for r in rs])
+            mem_sim = statistics.median([(r["rss_after_pre"] - r["rss_state"]) / n for r in rs])
+            ns = 1e9 / pss["median"]
+            log(f"  N={n}: {pss['median']:.3e} particle-steps/s, {ns:.1f} ns/particle-step, "
+                f"{mem_tot:.0f} B/disk (state+sim), {mem_sim:.0f} B/disk (sim)")
+            row = {"n": n, "pss": pss, "ns_per_particle_step": ns, "bytes_per_disk_total": mem_tot,
+                   "bytes_per_disk_sim": mem_sim, "runs": rs}
+            rows.append(row)
+        results["scaling"] = rows
+        log("\n| N | particle-steps/s (median, spread) | ns / particle-step | rel. to smallest N | "
+            "B/disk (state + sim) | B/disk (sim) |")
+        log("|---:|---:|---:|---:|---:|---:|")
+        base = rows[0]["pss"]["median"]
+        for r in rows:
+            log(f"| {r['n']} | {bu.fmt_spread(r['pss'], 1e6)} M | {r['ns_per_particle_step']:.1f} | "
+                f"{r['pss']['median'] / base:.2f} | {r['bytes_per_disk_total']:.0f} | "
+                f"{r['bytes_per_disk_sim']:.0f} |")
+
+    if not a.skip_fire:
+        log(f"\n## FIRE: fresh random_packing(N={a.fire_n}, phi={a.phi}, seed={a.fire_seed}) "
+            f"to max force {a.fire_ftol:g}")
+        log("| threads | packing s | FIRE s (median, spread) | FIRE steps | converged | max force | "
+            "us / (particle * FIRE step) |")
+        log("|---:|---:|---:|---:|---|---:|---:|")
+        for t in a.fire_threads:
+            rs = [bu.run_child({"kind": "fire", "n": a.fire_n, "phi": a.phi, "seed": a.fire_seed,
+                                "ftol": a.fire_ftol}, t) for _ in range(a.fire_repeats)]
+            fs = bu.summary([r["fire_seconds"] for r in rs])
+            ps = statistics.median([r["packing_seconds"] for r in rs])
+            steps = rs[0]["steps"]
+            per = fs["median"] / (steps * a.fire_n) * 1e6 if steps else float("nan")
+            log(f"| {t} | {ps:.2f} | {bu.fmt_spread(fs, 1, '{:.2f}')} | {steps} | "
+                f"{all(r['converged'] for r in rs)} | {max(r['max_force'] for r in rs):.1e} | {per:.3f} |")
+            results["fire"].append({"threads": t, "fire_seconds": fs, "packing_seconds": ps,
+                                    "runs": rs})
+
+    p = bu.write_json("scaling", results)
+    p.with_suffix(".md").write_text("\n".join(lines) + "\n")
+    print(f"\nwrote {p} and {p.with_suffix('.md')}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
