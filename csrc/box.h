@@ -1,0 +1,57 @@
+/* box.h - periodic square box with Lees-Edwards images.
+ *
+ * The box is [0, L) x [0, L). The image of a point (x, y) one box up is
+ * (x + offset, y + L): under simple shear at rate gdot the offset advances by
+ * gdot * L * dt per step and is kept wrapped in [-L/2, L/2). With offset = 0
+ * this is an ordinary periodic box.
+ *
+ * pk_min_image turns r_i - r_j into the separation to the nearest image of j.
+ * It is a pure function of the wrapped coordinates, so a pair's separation does
+ * not depend on when or how the neighbour list was built: this is what makes
+ * runs bit-reproducible across thread counts, rebuild times and restarts.
+ */
+#ifndef PK_BOX_H
+#define PK_BOX_H
+
+#include <math.h>
+
+typedef struct pk_box {
+    double L;       /* box length, > 0 */
+    double offset;  /* Lees-Edwards offset of the image above, in [-L/2, L/2) */
+} pk_box;
+
+/* Round to the nearest integer (ties to even) for |v| < 2^51 without libm:
+ * SSE2 has no rounding instruction and this form vectorises. Relies on the
+ * compiler not reassociating floating point (no -ffast-math). */
+static inline double pk_nearest(double v)
+{
+    const double magic = 6755399441055744.0; /* 1.5 * 2^52 */
+    return (v + magic) - magic;
+}
+
+/* In: raw separation (dx, dy) = r_i - r_j of wrapped positions.
+ * Out: separation to the nearest Lees-Edwards image. */
+static inline void pk_min_image(double *dx, double *dy, double L, double inv_L,
+                                double offset)
+{
+    double iy = pk_nearest(*dy * inv_L);
+    *dy -= iy * L;
+    double sx = *dx - iy * offset;
+    *dx = sx - L * pk_nearest(sx * inv_L);
+}
+
+/* Wrap a position back into the box after a displacement of less than L.
+ * Crossing the top or bottom edge shifts x by the Lees-Edwards offset. */
+static inline void pk_wrap(double *x, double *y, double L, double offset)
+{
+    if (*y < 0.0) { *y += L; *x += offset; }
+    if (*y >= L) { *y -= L; *x -= offset; }
+    /* x may be up to 1.5 L out after the offset shift; the order matters for
+     * -tiny + L == L, which the second test maps to 0. */
+    if (*x < 0.0) *x += L;
+    if (*x < 0.0) *x += L;
+    if (*x >= L) *x -= L;
+    if (*x >= L) *x -= L;
+}
+
+#endif

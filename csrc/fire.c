@@ -1,0 +1,130 @@
+/* fire.c - see fire.h. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "contacts.h"
+#include "fire.h"
+#include "parallel.h"
+#include "status.h"
+
+pk_fire_params pk_fire_default_params(void)
+{
+    pk_fire_params prm = {
+        .ftol = 1e-12, .max_steps = 1000000, .dt_init = 0.1, .dt_max = 1.0,
+        .dt_min = 2e-3, .n_min = 5, .f_inc = 1.1, .f_dec = 0.5, .alpha0 = 0.1,
+        .f_alpha = 0.99, .n_negative_max = 2000, .initial_delay = 1,
+    };
+    return prm;
+}
+
+static int valid(const pk_fire_params *q)
+{
+    return q->ftol > 0.0 && q->max_steps >= 0 && q->dt_init > 0.0
+        && q->dt_max >= q->dt_init && q->dt_min > 0.0 && q->dt_min <= q->dt_init
+        && q->n_min >= 0 && q->f_inc > 1.0 && q->f_dec > 0.0 && q->f_dec < 1.0
+        && q->alpha0 > 0.0 && q->alpha0 < 1.0 && q->f_alpha > 0.0
+        && q->f_alpha <= 1.0 && q->n_negative_max > 0;
+}
+
+/* P = F.v, |F|^2, |v|^2 and max_i |F_i|^2 in fixed-chunk order. */
+static void powers(size_t n, const double *vx, const double *vy, const double *fx,
+                   const double *fy, double out[4], double *partial)
+{
+    size_t nchunk = pk_n_chunks(n);
+    double fmax2 = 0.0;
+    #pragma omp parallel for schedule(static) reduction(max:fmax2)
+    for (size_t c = 0; c < nchunk; c++) {
+        double a = 0.0, b = 0.0, d = 0.0;
+        size_t end = (c + 1) * PK_CHUNK < n ? (c + 1) * PK_CHUNK : n;
+        for (size_t i = c * PK_CHUNK; i < end; i++) {
+            double f2 = fx[i] * fx[i] + fy[i] * fy[i];
+            a += fx[i] * vx[i] + fy[i] * vy[i];
+            b += f2;
+            d += vx[i] * vx[i] + vy[i] * vy[i];
+            if (!(f2 <= fmax2)) fmax2 = f2;
+        }
+        partial[3 * c] = a; partial[3 * c + 1] = b; partial[3 * c + 2] = d;
+    }
+    out[0] = out[1] = out[2] = 0.0;
+    for (size_t c = 0; c < nchunk; c++)
+        for (int k = 0; k < 3; k++) out[k] += partial[3 * c + k];
+    out[3] = fmax2;
+}
+
+int pk_fire_minimize(pk_particles *p, const pk_box *box, pk_nlist *nl,
+                     const pk_fire_params *prm, double *work, pk_fire_report *rep)
+{
+    if (!p || !box || !nl || !prm || !rep || (p->n > 0 && !work)) return PK_ERR_ARG;
+    if (!valid(prm)) return PK_ERR_ARG;
+    memset(rep, 0, sizeof *rep);
+    size_t n = p->n;
+    if (n == 0) { rep->converged = 1; return PK_OK; }
+    double *vx = work, *vy = work + n, *fx = work + 2 * n, *fy = work + 3 * n;
+    double *extra[4] = { vx, vy, fx, fy };
+    double *partial = malloc(3 * pk_n_chunks(n) * sizeof *partial);
+    if (!partial) return PK_ERR_ALLOC;
+    memset(vx, 0, 2 * n * sizeof *vx);
+    const double L = box->L;
+    double dt = prm->dt_init, alpha = prm->alpha0;
+    long n_pos = 0, n_neg = 0;
+    int rebuilt, st;
+    pk_observables obs;
+    if ((st = pk_nlist_update(nl, p, box, extra, 4, &rebuilt))) goto done;
+    rep->rebuilds += rebuilt;
+    if ((st = pk_contact_forces(p, box, nl, fx, fy, &obs))) goto done;
+
+    for (long step = 0;; step++) {
+        double pw[4];
+        powers(n, vx, vy, fx, fy, pw, partial);
+        rep->max_force = sqrt(pw[3]);
+        if (rep->max_force < prm->ftol) { rep->converged = 1; break; }
+        if (step >= prm->max_steps) break;
+        if (pw[0] > 0.0) {
+            n_pos++;
+            n_neg = 0;
+            if (n_pos > prm->n_min) {
+                dt = dt * prm->f_inc < prm->dt_max ? dt * prm->f_inc : prm->dt_max;
+                alpha *= prm->f_alpha;
+            }
+        } else {
+            n_pos = 0;
+            if (++n_neg > prm->n_negative_max) break;
+            if (!(prm->initial_delay && step < prm->n_min)) {
+                if (dt * prm->f_dec >= prm->dt_min) dt *= prm->f_dec;
+                alpha = prm->alpha0;
+            }
+            /* step back half a step and stop */
+            for (size_t i = 0; i < n; i++) {
+                p->x[i] -= 0.5 * dt * vx[i];
+                p->y[i] -= 0.5 * dt * vy[i];
+                vx[i] = vy[i] = 0.0;
+                pk_wrap(&p->x[i], &p->y[i], L, box->offset);
+            }
+        }
+        /* semi-implicit Euler with FIRE mixing; |v| after the kick */
+        #pragma omp parallel for schedule(static)
+        for (size_t i = 0; i < n; i++) {
+            vx[i] += dt * fx[i];
+            vy[i] += dt * fy[i];
+        }
+        double kicked[4];
+        powers(n, vx, vy, fx, fy, kicked, partial);
+        double mix = pw[1] > 0.0 ? alpha * sqrt(kicked[2] / pw[1]) : 0.0;
+        #pragma omp parallel for schedule(static)
+        for (size_t i = 0; i < n; i++) {
+            vx[i] = (1.0 - alpha) * vx[i] + mix * fx[i];
+            vy[i] = (1.0 - alpha) * vy[i] + mix * fy[i];
+            p->x[i] += dt * vx[i];
+            p->y[i] += dt * vy[i];
+            pk_wrap(&p->x[i], &p->y[i], L, box->offset);
+        }
+        if ((st = pk_nlist_update(nl, p, box, extra, 4, &rebuilt))) goto done;
+        rep->rebuilds += rebuilt;
+        if ((st = pk_contact_forces(p, box, nl, fx, fy, &obs))) goto done;
+        rep->steps = step + 1;
+    }
+    rep->energy = obs.energy;
+done:
+    free(partial);
+    return st;
+}

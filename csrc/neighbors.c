@@ -1,0 +1,341 @@
+/* neighbors.c - cell list + Verlet list; see neighbors.h for the contract. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "neighbors.h"
+#include "parallel.h"
+#include "status.h"
+
+struct pk_nlist {
+    double skin;
+    size_t n;            /* disks at the last build; 0 and !built: never built */
+    int built;
+    long builds;
+    int32_t *start;      /* n + 1 */
+    int32_t *nbr;
+    size_t nbr_cap;
+    double *xref, *yref; /* positions at the last build */
+    double offset_ref;
+    double L_ref;
+    /* cell list */
+    int ncx, ncy;        /* 0: all-pairs build */
+    double inv_cs_x, inv_cs_y;
+    int32_t *cell_start; /* ncx * ncy + 1 */
+    size_t cell_cap;
+    /* per-disk scratch, n each */
+    size_t scratch_cap;
+    int32_t *cell_of, *order, *inverse;
+    double *scratch;
+};
+
+pk_nlist *pk_nlist_create(double skin)
+{
+    if (!(skin > 0.0) || !isfinite(skin)) return NULL;
+    pk_nlist *nl = calloc(1, sizeof *nl);
+    if (nl) nl->skin = skin;
+    return nl;
+}
+
+void pk_nlist_destroy(pk_nlist *nl)
+{
+    if (!nl) return;
+    free(nl->start); free(nl->nbr); free(nl->xref); free(nl->yref);
+    free(nl->cell_start); free(nl->cell_of); free(nl->order);
+    free(nl->inverse); free(nl->scratch);
+    free(nl);
+}
+
+const int32_t *pk_nlist_start(const pk_nlist *nl) { return nl->start; }
+const int32_t *pk_nlist_neighbors(const pk_nlist *nl) { return nl->nbr; }
+double pk_nlist_skin(const pk_nlist *nl) { return nl->skin; }
+long pk_nlist_builds(const pk_nlist *nl) { return nl->builds; }
+size_t pk_nlist_size(const pk_nlist *nl) { return nl->built ? (size_t)nl->start[nl->n] : 0; }
+
+static int reserve(pk_nlist *nl, size_t n)
+{
+    if (n <= nl->scratch_cap && nl->start) return PK_OK;
+    size_t cap = n > 0 ? n : 1;
+    int32_t *start = realloc(nl->start, (cap + 1) * sizeof *start);
+    if (!start) return PK_ERR_ALLOC;
+    nl->start = start;
+#define GROW(field) do {                                      \
+        void *q = realloc(nl->field, cap * sizeof *nl->field); \
+        if (!q) return PK_ERR_ALLOC;                          \
+        nl->field = q;                                        \
+    } while (0)
+    GROW(xref); GROW(yref); GROW(cell_of); GROW(order); GROW(inverse); GROW(scratch);
+#undef GROW
+    nl->scratch_cap = cap;
+    return PK_OK;
+}
+
+static int check_particles(const pk_particles *p, const pk_box *box, double *max_radius)
+{
+    double rmax = 0.0;
+    int finite = 1;
+    for (size_t i = 0; i < p->n; i++) {
+        if (!isfinite(p->x[i]) || !isfinite(p->y[i])) finite = 0;
+        if (p->radius[i] > rmax) rmax = p->radius[i];
+    }
+    if (!finite) return PK_ERR_NONFINITE;
+    if (p->n > 1 && !(box->L > 4.0 * rmax)) return PK_ERR_BOX_TOO_SMALL;
+    *max_radius = rmax;
+    return PK_OK;
+}
+
+static void setup_cells(pk_nlist *nl, const pk_box *box, double max_radius)
+{
+    double rc = 2.0 * max_radius + nl->skin;
+    int nc = (int)(box->L / rc);
+    if (nc < 3) { nl->ncx = nl->ncy = 0; return; }
+    if (nc > 1 << 15) nc = 1 << 15;
+    nl->ncx = nl->ncy = nc;
+    nl->inv_cs_x = nl->inv_cs_y = nc / box->L;
+}
+
+static inline int cell_index(double v, double inv_cs, int nc)
+{
+    int c = (int)(v * inv_cs);
+    if (c < 0) c = 0;
+    if (c >= nc) c = nc - 1;
+    return c;
+}
+
+static inline int wrap_index(int c, int nc)
+{
+    c %= nc;
+    return c < 0 ? c + nc : c;
+}
+
+/* Counting sort of disks into cells by the positions (xs, ys), in (cell, tag)
+ * order so the result does not depend on the current storage order:
+ * order[cell_start[c] .. cell_start[c+1]) lists the disks of cell c. */
+static int bin_cells(pk_nlist *nl, const pk_particles *p, const double *xs,
+                     const double *ys)
+{
+    size_t n = p->n, ncell = (size_t)nl->ncx * (size_t)nl->ncy;
+    if (ncell + 1 > nl->cell_cap) {
+        int32_t *q = realloc(nl->cell_start, (ncell + 1) * sizeof *q);
+        if (!q) return PK_ERR_ALLOC;
+        nl->cell_start = q;
+        nl->cell_cap = ncell + 1;
+    }
+    int32_t *cs = nl->cell_start;
+    memset(cs, 0, (ncell + 1) * sizeof *cs);
+    for (size_t i = 0; i < n; i++) {
+        int c = cell_index(ys[i], nl->inv_cs_y, nl->ncy) * nl->ncx
+              + cell_index(xs[i], nl->inv_cs_x, nl->ncx);
+        nl->cell_of[i] = c;
+        cs[c + 1]++;
+        nl->inverse[p->tag[i]] = (int32_t)i;
+    }
+    for (size_t c = 0; c < ncell; c++) cs[c + 1] += cs[c];
+    int32_t *cursor = malloc((ncell > 0 ? ncell : 1) * sizeof *cursor);
+    if (!cursor) return PK_ERR_ALLOC;
+    memcpy(cursor, cs, ncell * sizeof *cursor);
+    for (size_t t = 0; t < n; t++) {
+        int32_t i = nl->inverse[t];
+        nl->order[cursor[nl->cell_of[i]]++] = i;
+    }
+    free(cursor);
+    return PK_OK;
+}
+
+/* Store disks in cell order: apply 'order' to every array; order becomes the
+ * identity. */
+static void reorder_along_cells(pk_nlist *nl, pk_particles *p, double **extra,
+                                int n_extra)
+{
+    size_t n = p->n;
+    double *arrays[3 + 8];
+    int na = 0;
+    arrays[na++] = p->x; arrays[na++] = p->y; arrays[na++] = p->radius;
+    for (int e = 0; e < n_extra; e++) arrays[na++] = extra[e];
+    for (int a = 0; a < na; a++) {
+        double *v = arrays[a];
+        for (size_t k = 0; k < n; k++) nl->scratch[k] = v[nl->order[k]];
+        memcpy(v, nl->scratch, n * sizeof *v);
+    }
+    int32_t *tags = nl->inverse; /* the tag -> index map is no longer needed */
+    for (size_t k = 0; k < n; k++) tags[k] = p->tag[nl->order[k]];
+    memcpy(p->tag, tags, n * sizeof *tags);
+    for (size_t k = 0; k < n; k++) nl->order[k] = (int32_t)k;
+}
+
+static inline int within(const pk_particles *p, const pk_box *box, double inv_L,
+                         double skin, size_t i, size_t j, const double *xs,
+                         const double *ys)
+{
+    double dx = xs[i] - xs[j], dy = ys[i] - ys[j];
+    pk_min_image(&dx, &dy, box->L, inv_L, box->offset);
+    double s = p->radius[i] + p->radius[j] + skin;
+    return dx * dx + dy * dy < s * s;
+}
+
+/* Candidates of disk i from positions (xs, ys); write them to out when out is
+ * non-NULL. Returns the count. */
+static size_t scan(const pk_nlist *nl, const pk_particles *p, const pk_box *box,
+                   const double *xs, const double *ys, double max_radius,
+                   size_t i, int32_t *out)
+{
+    double L = box->L, inv_L = 1.0 / L, skin = nl->skin;
+    size_t count = 0;
+    if (nl->ncx == 0) {
+        for (size_t j = 0; j < p->n; j++) {
+            if (j != i && within(p, box, inv_L, skin, i, j, xs, ys)) {
+                if (out) out[count] = (int32_t)j;
+                count++;
+            }
+        }
+        return count;
+    }
+    double rc = 2.0 * max_radius + skin;
+    int r_lo = (int)((ys[i] - rc) * nl->inv_cs_y + nl->ncy) - nl->ncy;
+    int r_hi = (int)((ys[i] + rc) * nl->inv_cs_y + nl->ncy) - nl->ncy;
+    for (int r = r_lo; r <= r_hi; r++) {
+        /* rows across the bottom (top) edge hold images shifted by -offset (+offset) */
+        double shift = r < 0 ? -box->offset : (r >= nl->ncy ? box->offset : 0.0);
+        int row = wrap_index(r, nl->ncy);
+        int c_lo = (int)((xs[i] - rc - shift) * nl->inv_cs_x + 2 * nl->ncx) - 2 * nl->ncx;
+        int c_hi = (int)((xs[i] + rc - shift) * nl->inv_cs_x + 2 * nl->ncx) - 2 * nl->ncx;
+        for (int c = c_lo; c <= c_hi; c++) {
+            int cell = row * nl->ncx + wrap_index(c, nl->ncx);
+            for (int32_t k = nl->cell_start[cell]; k < nl->cell_start[cell + 1]; k++) {
+                int32_t j = nl->order[k];
+                if ((size_t)j != i && within(p, box, inv_L, skin, i, (size_t)j, xs, ys)) {
+                    if (out) out[count] = j;
+                    count++;
+                }
+            }
+        }
+    }
+    return count;
+}
+
+static int fill_list(pk_nlist *nl, const pk_particles *p, const pk_box *box,
+                     const double *xs, const double *ys, double max_radius)
+{
+    size_t n = p->n;
+    nl->start[0] = 0;
+    #pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < n; i++)
+        nl->start[i + 1] = (int32_t)scan(nl, p, box, xs, ys, max_radius, i, NULL);
+    size_t total = 0;
+    for (size_t i = 0; i < n; i++) {
+        total += (size_t)nl->start[i + 1];
+        if (total > (size_t)INT32_MAX) return PK_ERR_TOO_MANY_PAIRS;
+        nl->start[i + 1] = (int32_t)total;
+    }
+    if (total > nl->nbr_cap || !nl->nbr) {
+        size_t cap = total + total / 4 + 16;
+        int32_t *q = realloc(nl->nbr, cap * sizeof *q);
+        if (!q) return PK_ERR_ALLOC;
+        nl->nbr = q;
+        nl->nbr_cap = cap;
+    }
+    const int32_t *tag = p->tag;
+    #pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < n; i++) {
+        int32_t *row = nl->nbr + nl->start[i];
+        size_t m = scan(nl, p, box, xs, ys, max_radius, i, row);
+        /* insertion sort by tag: rows are short */
+        for (size_t a = 1; a < m; a++) {
+            int32_t v = row[a];
+            size_t b = a;
+            while (b > 0 && tag[row[b - 1]] > tag[v]) { row[b] = row[b - 1]; b--; }
+            row[b] = v;
+        }
+    }
+    return PK_OK;
+}
+
+/* Build from the reference positions (xs, ys) with Lees-Edwards offset
+ * offset_ref; NULL xs means the current positions, which are then reordered
+ * along the cells when 'reorder' is set. */
+static int build(pk_nlist *nl, pk_particles *p, const pk_box *box,
+                 double **extra, int n_extra, int reorder,
+                 const double *xs, const double *ys, double offset_ref)
+{
+    double rmax;
+    int st = check_particles(p, box, &rmax);
+    if (st) return st;
+    if ((st = reserve(nl, p->n))) return st;
+    setup_cells(nl, box, rmax);
+    if (!xs) { xs = p->x; ys = p->y; }
+    if (nl->ncx > 0) {
+        if ((st = bin_cells(nl, p, xs, ys))) return st;
+        if (reorder) reorder_along_cells(nl, p, extra, n_extra);
+    }
+    memcpy(nl->xref, xs, p->n * sizeof(double));
+    memcpy(nl->yref, ys, p->n * sizeof(double));
+    pk_box ref_box = { box->L, offset_ref };
+    if ((st = fill_list(nl, p, &ref_box, nl->xref, nl->yref, rmax))) return st;
+    nl->offset_ref = offset_ref;
+    nl->L_ref = box->L;
+    nl->n = p->n;
+    nl->built = 1;
+    nl->builds++;
+    return PK_OK;
+}
+
+int pk_nlist_build(pk_nlist *nl, pk_particles *p, const pk_box *box,
+                   double **extra, int n_extra)
+{
+    if (!nl || !p || !box || n_extra < 0 || n_extra > 8) return PK_ERR_ARG;
+    return build(nl, p, box, extra, n_extra, 1, NULL, NULL, box->offset);
+}
+
+double pk_nlist_max_displacement2(const pk_nlist *nl, const pk_particles *p,
+                                  const pk_box *box)
+{
+    double L = box->L, inv_L = 1.0 / L, m = 0.0;
+    #pragma omp parallel for schedule(static) reduction(max:m)
+    for (size_t i = 0; i < p->n; i++) {
+        double dx = p->x[i] - nl->xref[i], dy = p->y[i] - nl->yref[i];
+        pk_min_image(&dx, &dy, L, inv_L, box->offset);
+        double d2 = dx * dx + dy * dy;
+        if (!(d2 <= m)) m = d2; /* NaN propagates */
+    }
+    return m;
+}
+
+static int needs_rebuild(const pk_nlist *nl, const pk_particles *p, const pk_box *box)
+{
+    if (!nl->built || nl->n != p->n || nl->L_ref != box->L) return 1;
+    double d_off = box->offset - nl->offset_ref;
+    d_off -= box->L * pk_nearest(d_off / box->L);
+    double d2 = pk_nlist_max_displacement2(nl, p, box);
+    if (!(d2 == d2)) return 1;
+    return 2.0 * sqrt(d2) + fabs(d_off) >= nl->skin;
+}
+
+int pk_nlist_update(pk_nlist *nl, pk_particles *p, const pk_box *box,
+                    double **extra, int n_extra, int *rebuilt)
+{
+    if (!nl || !p || !box) return PK_ERR_ARG;
+    int need = needs_rebuild(nl, p, box);
+    if (rebuilt) *rebuilt = need;
+    return need ? pk_nlist_build(nl, p, box, extra, n_extra) : PK_OK;
+}
+
+int pk_nlist_reference(const pk_nlist *nl, double *xref, double *yref,
+                       double *offset_ref)
+{
+    if (!nl || !nl->built) return PK_ERR_ARG;
+    memcpy(xref, nl->xref, nl->n * sizeof *xref);
+    memcpy(yref, nl->yref, nl->n * sizeof *yref);
+    *offset_ref = nl->offset_ref;
+    return PK_OK;
+}
+
+int pk_nlist_restore(pk_nlist *nl, const pk_particles *p, const pk_box *box,
+                     const double *xref, const double *yref, double offset_ref)
+{
+    if (!nl || !p || !box || (p->n > 0 && (!xref || !yref))) return PK_ERR_ARG;
+    /* no reordering: p is only read */
+    return build(nl, (pk_particles *)p, box, NULL, 0, 0, xref, yref, offset_ref);
+}
+
+double *pk_nlist_xref_(pk_nlist *nl) { return nl->xref; }
+double *pk_nlist_yref_(pk_nlist *nl) { return nl->yref; }
+double pk_nlist_offset_ref_(const pk_nlist *nl) { return nl->offset_ref; }

@@ -1,0 +1,67 @@
+/* neighbors.h - cell list + Verlet list with a skin.
+ *
+ * A full list (every pair stored for both disks) in CSR form: the neighbours
+ * of disk i are nbr[start[i] .. start[i+1]). Each disk's neighbours are
+ * sorted by tag, so a disk's force is summed in an order that depends on the
+ * configuration only, never on the thread count or on when the list was
+ * built (pairs beyond the cutoff contribute an exact +0).
+ *
+ * The list holds every pair with |r_ij| < Ri + Rj + skin at build time. It
+ * stays valid while 2 * max_i |displacement_i| + |change of the Lees-Edwards
+ * offset| < skin; pk_nlist_update checks that and rebuilds when needed.
+ * Boxes with fewer than 4 x 3 cells use an all-pairs build (exact; O(n^2)).
+ */
+#ifndef PK_NEIGHBORS_H
+#define PK_NEIGHBORS_H
+
+#include "box.h"
+#include "particles.h"
+
+typedef struct pk_nlist pk_nlist;
+
+/* Create an empty list. skin > 0. Returns NULL on allocation failure or bad
+ * skin. Destroy with pk_nlist_destroy (NULL is allowed). */
+pk_nlist *pk_nlist_create(double skin);
+void pk_nlist_destroy(pk_nlist *nl);
+
+/* Build from scratch: reorders p (and the n_extra arrays in extra, each of
+ * length p->n) along the cell order, then builds the list.
+ * Errors: PK_ERR_BOX_TOO_SMALL when L <= 2 * (2 * max radius),
+ * PK_ERR_NONFINITE for a non-finite position, PK_ERR_ALLOC. */
+int pk_nlist_build(pk_nlist *nl, pk_particles *p, const pk_box *box,
+                   double **extra, int n_extra);
+
+/* Rebuild (as pk_nlist_build) if the skin criterion is violated, or if the
+ * list was never built or was built for another n. *rebuilt is set to 1
+ * when a rebuild happened (it may be NULL). */
+int pk_nlist_update(pk_nlist *nl, pk_particles *p, const pk_box *box,
+                    double **extra, int n_extra, int *rebuilt);
+
+/* Largest squared displacement since the last build, min-image in box. */
+double pk_nlist_max_displacement2(const pk_nlist *nl, const pk_particles *p,
+                                  const pk_box *box);
+
+/* Read access for the force kernels. */
+const int32_t *pk_nlist_start(const pk_nlist *nl);
+const int32_t *pk_nlist_neighbors(const pk_nlist *nl);
+double pk_nlist_skin(const pk_nlist *nl);
+long pk_nlist_builds(const pk_nlist *nl);
+/* Total stored (directed) pairs. */
+size_t pk_nlist_size(const pk_nlist *nl);
+
+/* For the core's fused kernels: the reference positions and offset of the
+ * last build (length n), read-only in spirit. */
+double *pk_nlist_xref_(pk_nlist *nl);
+double *pk_nlist_yref_(pk_nlist *nl);
+double pk_nlist_offset_ref_(const pk_nlist *nl);
+
+/* Checkpoint support: the reference positions and offset of the last build.
+ * pk_nlist_restore rebuilds the list from saved reference positions without
+ * reordering, so a restarted run rebuilds at the same steps as the original.
+ * xref, yref have length p->n. */
+int pk_nlist_reference(const pk_nlist *nl, double *xref, double *yref,
+                       double *offset_ref);
+int pk_nlist_restore(pk_nlist *nl, const pk_particles *p, const pk_box *box,
+                     const double *xref, const double *yref, double offset_ref);
+
+#endif

@@ -1,0 +1,119 @@
+# Declarations of the C core's headers (csrc/*.h). Contract: see each header.
+from libc.stdint cimport int32_t
+
+cdef extern from "status.h" nogil:
+    enum pk_status:
+        PK_OK
+        PK_ERR_ALLOC
+        PK_ERR_ARG
+        PK_ERR_BOX_TOO_SMALL
+        PK_ERR_NONFINITE
+        PK_ERR_STEP_TOO_LARGE
+        PK_ERR_TOO_MANY_PAIRS
+
+cdef extern from "parallel.h" nogil:
+    void pk_set_num_threads(int n)
+    int pk_get_num_threads()
+    int pk_have_openmp()
+
+cdef extern from "box.h" nogil:
+    ctypedef struct pk_box:
+        double L
+        double offset
+
+cdef extern from "particles.h" nogil:
+    ctypedef struct pk_particles:
+        size_t n
+        double *x
+        double *y
+        double *radius
+        int32_t *tag
+
+cdef extern from "neighbors.h" nogil:
+    ctypedef struct pk_nlist:
+        pass
+    pk_nlist *pk_nlist_create(double skin)
+    void pk_nlist_destroy(pk_nlist *nl)
+    int pk_nlist_build(pk_nlist *nl, pk_particles *p, const pk_box *box,
+                       double **extra, int n_extra)
+    int pk_nlist_update(pk_nlist *nl, pk_particles *p, const pk_box *box,
+                        double **extra, int n_extra, int *rebuilt)
+    double pk_nlist_max_displacement2(const pk_nlist *nl, const pk_particles *p,
+                                      const pk_box *box)
+    const int32_t *pk_nlist_start(const pk_nlist *nl)
+    const int32_t *pk_nlist_neighbors(const pk_nlist *nl)
+    long pk_nlist_builds(const pk_nlist *nl)
+    size_t pk_nlist_size(const pk_nlist *nl)
+    int pk_nlist_reference(const pk_nlist *nl, double *xref, double *yref,
+                           double *offset_ref)
+    int pk_nlist_restore(pk_nlist *nl, const pk_particles *p, const pk_box *box,
+                         const double *xref, const double *yref, double offset_ref)
+
+cdef extern from "contacts.h" nogil:
+    ctypedef struct pk_observables:
+        double energy
+        double sigma_xx
+        double sigma_xy
+        double sigma_yy
+        long n_contacts
+        double max_force
+    int pk_contact_forces(const pk_particles *p, const pk_box *box, const pk_nlist *nl,
+                          double *fx, double *fy, pk_observables *obs)
+    int pk_contact_list(const pk_particles *p, const pk_box *box, const pk_nlist *nl,
+                        int32_t *pi, int32_t *pj, double *overlap, size_t cap,
+                        size_t *count)
+
+cdef extern from "dynamics.h" nogil:
+    ctypedef enum pk_flow_kind:
+        PK_FLOW_NONE
+        PK_FLOW_KOLMOGOROV
+        PK_FLOW_SHEAR
+    ctypedef struct pk_flow:
+        pk_flow_kind kind
+        double amplitude
+        double q
+        double rate
+    ctypedef int (*pk_sample_fn)(void *ctx, const pk_particles *p, const pk_box *box,
+                                 const pk_nlist *nl, const double *vx, const double *vy)
+    ctypedef struct pk_run_io:
+        double dt
+        long steps
+        double max_step
+        long step0
+        long every
+        pk_sample_fn sample
+        void *sample_ctx
+        double *xbuf
+        double *ybuf
+        double *vx
+        double *vy
+        long steps_done
+        long rebuilds
+        double worst_step
+    int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
+                          const pk_flow *flow, pk_run_io *io)
+    double pk_flow_ux(const pk_flow *flow, double y)
+
+cdef extern from "fire.h" nogil:
+    ctypedef struct pk_fire_params:
+        double ftol
+        long max_steps
+        double dt_init
+        double dt_max
+        double dt_min
+        long n_min
+        double f_inc
+        double f_dec
+        double alpha0
+        double f_alpha
+        long n_negative_max
+        int initial_delay
+    ctypedef struct pk_fire_report:
+        int converged
+        long steps
+        double max_force
+        double energy
+        long rebuilds
+    pk_fire_params pk_fire_default_params()
+    int pk_fire_minimize(pk_particles *p, const pk_box *box, pk_nlist *nl,
+                         const pk_fire_params *prm, double *work, pk_fire_report *report)

@@ -1,0 +1,282 @@
+# cython: language_level=3
+"""Cython wrapper of the C core (csrc/). Private: use the pykolm API.
+
+numpy owns every particle array; the C core gets pointers for the duration
+of a call only. `Engine` keeps disks in the core's storage order (sorted
+along the cell list at each rebuild); `tag` maps storage to user order.
+"""
+import numpy as np
+cimport numpy as cnp
+from libc.stdint cimport int32_t
+
+from pykolm._ccore cimport *
+
+cnp.import_array()
+
+FLOW_NONE = PK_FLOW_NONE
+FLOW_KOLMOGOROV = PK_FLOW_KOLMOGOROV
+FLOW_SHEAR = PK_FLOW_SHEAR
+
+
+class StepTooLargeError(RuntimeError):
+    """A disk moved further in one step than the integrator allows."""
+
+
+class BoxTooSmallError(ValueError):
+    """The box cannot hold the minimum-image convention for these disks."""
+
+
+def raise_on_status(int status, str context=""):
+    """Map a C status code to a Python exception (the only place that does)."""
+    if status == PK_OK:
+        return
+    where = f" in {context}" if context else ""
+    if status == PK_ERR_ALLOC:
+        raise MemoryError(f"pykolm core{where}: out of memory")
+    if status == PK_ERR_ARG:
+        raise ValueError(f"pykolm core{where}: an argument is out of range")
+    if status == PK_ERR_BOX_TOO_SMALL:
+        raise BoxTooSmallError(
+            f"box too small{where}: L must exceed 2 * (largest Ri + Rj) for the "
+            "minimum-image convention; use more disks or a lower phi")
+    if status == PK_ERR_NONFINITE:
+        raise FloatingPointError(f"non-finite position or force{where}")
+    if status == PK_ERR_STEP_TOO_LARGE:
+        raise StepTooLargeError(f"a disk moved too far in one step{where}")
+    if status == PK_ERR_TOO_MANY_PAIRS:
+        raise MemoryError(f"neighbour list exceeds 2^31 entries{where}")
+    raise RuntimeError(f"pykolm core{where}: unknown status {status}")
+
+
+def set_num_threads(int n):
+    """Set the number of OpenMP threads of the core (n >= 1)."""
+    if n < 1:
+        raise ValueError(f"n_threads={n} is invalid: expected an integer >= 1")
+    pk_set_num_threads(n)
+
+
+def get_num_threads():
+    """Number of OpenMP threads the core uses (1 in a serial build)."""
+    return pk_get_num_threads()
+
+
+def have_openmp():
+    """True when the core was built with OpenMP."""
+    return bool(pk_have_openmp())
+
+
+cdef pk_fire_params fire_params_from(dict params):
+    cdef pk_fire_params prm = pk_fire_default_params()
+    prm.ftol = params["ftol"]
+    prm.max_steps = params["max_steps"]
+    prm.dt_init = params["dt_init"]
+    prm.dt_max = params["dt_max"]
+    prm.dt_min = params["dt_min"]
+    prm.n_min = params["n_min"]
+    prm.f_inc = params["f_inc"]
+    prm.f_dec = params["f_dec"]
+    prm.alpha0 = params["alpha0"]
+    prm.f_alpha = params["f_alpha"]
+    prm.n_negative_max = params["n_negative_max"]
+    prm.initial_delay = params["initial_delay"]
+    return prm
+
+
+def fire_default_params():
+    """The C core's FIRE defaults as a dict."""
+    cdef pk_fire_params p = pk_fire_default_params()
+    return dict(ftol=p.ftol, max_steps=p.max_steps, dt_init=p.dt_init,
+                dt_max=p.dt_max, dt_min=p.dt_min, n_min=p.n_min, f_inc=p.f_inc,
+                f_dec=p.f_dec, alpha0=p.alpha0, f_alpha=p.f_alpha,
+                n_negative_max=p.n_negative_max, initial_delay=bool(p.initial_delay))
+
+
+cdef class Engine:
+    """Disks in storage order + neighbour list + scratch buffers."""
+    cdef pk_nlist *nl
+    cdef pk_particles p
+    cdef pk_box box
+    cdef public object x, y, radius, tag, vx, vy
+    cdef object xbuf, ybuf
+
+    def __cinit__(self, positions, radii, double L, double offset, double skin):
+        self.nl = pk_nlist_create(skin)
+        if self.nl is NULL:
+            raise ValueError(f"skin={skin!r} is invalid: expected a finite number > 0")
+
+    def __init__(self, positions, radii, double L, double offset, double skin):
+        pos = np.asarray(positions, dtype=np.float64)
+        n = pos.shape[0]
+        self.x = np.ascontiguousarray(pos[:, 0]).copy()
+        self.y = np.ascontiguousarray(pos[:, 1]).copy()
+        self.radius = np.ascontiguousarray(radii, dtype=np.float64).copy()
+        self.tag = np.arange(n, dtype=np.int32)
+        self.vx = np.zeros(n)
+        self.vy = np.zeros(n)
+        self.xbuf = np.empty(n)
+        self.ybuf = np.empty(n)
+        self.box.L = L
+        self.box.offset = offset
+
+    def __dealloc__(self):
+        pk_nlist_destroy(self.nl)
+
+    cdef void bind(self):
+        cdef double[::1] x = self.x, y = self.y, r = self.radius
+        cdef int32_t[::1] t = self.tag
+        self.p.n = x.shape[0]
+        self.p.x = &x[0] if x.shape[0] else NULL
+        self.p.y = &y[0] if y.shape[0] else NULL
+        self.p.radius = &r[0] if r.shape[0] else NULL
+        self.p.tag = &t[0] if t.shape[0] else NULL
+
+    @property
+    def n(self):
+        return self.x.shape[0]
+
+    @property
+    def L(self):
+        return self.box.L
+
+    @property
+    def offset(self):
+        return self.box.offset
+
+    @offset.setter
+    def offset(self, double value):
+        self.box.offset = value
+
+    @property
+    def builds(self):
+        return pk_nlist_builds(self.nl)
+
+    @property
+    def list_size(self):
+        return pk_nlist_size(self.nl)
+
+    def update_list(self):
+        """Rebuild the neighbour list if the skin criterion requires it."""
+        cdef double[::1] vx = self.vx, vy = self.vy
+        cdef double *extra[2]
+        cdef int rebuilt = 0, st
+        self.bind()
+        if self.p.n:
+            extra[0] = &vx[0]
+            extra[1] = &vy[0]
+        with nogil:
+            st = pk_nlist_update(self.nl, &self.p, &self.box, extra, 2 if self.p.n else 0, &rebuilt)
+        raise_on_status(st, "the neighbour-list build")
+        return bool(rebuilt)
+
+    def forces(self):
+        """(fx, fy, observables) in storage order for the current positions."""
+        self.update_list()
+        cdef size_t n = self.n
+        fx = np.zeros(max(n, 1))
+        fy = np.zeros(max(n, 1))
+        cdef double[::1] fxv = fx, fyv = fy
+        cdef pk_observables obs
+        cdef int st
+        with nogil:
+            st = pk_contact_forces(&self.p, &self.box, self.nl, &fxv[0], &fyv[0], &obs)
+        fx, fy = fx[:n], fy[:n]
+        raise_on_status(st, "the force evaluation")
+        return fx, fy, dict(energy=obs.energy, sigma_xx=obs.sigma_xx,
+                            sigma_xy=obs.sigma_xy, sigma_yy=obs.sigma_yy,
+                            n_contacts=obs.n_contacts, max_force=obs.max_force)
+
+    def contacts(self):
+        """(i, j, overlap) of every contact, storage indices, i before j by tag."""
+        self.update_list()
+        cdef size_t count = 0, cap = self.list_size // 2 + 1
+        pi = np.empty(cap, dtype=np.int32)
+        pj = np.empty(cap, dtype=np.int32)
+        ov = np.empty(cap)
+        cdef int32_t[::1] piv = pi, pjv = pj
+        cdef double[::1] ovv = ov
+        cdef int st
+        with nogil:
+            st = pk_contact_list(&self.p, &self.box, self.nl, &piv[0], &pjv[0],
+                                 &ovv[0], cap, &count)
+        raise_on_status(st, "the contact list")
+        return pi[:count], pj[:count], ov[:count]
+
+    def run(self, int flow_kind, double amplitude, double q, double rate, double dt,
+            long steps, double max_step, long step0=0, long every=0, sampler=None):
+        """Advance `steps` steps; returns (steps_done, rebuilds, status, worst_step)."""
+        cdef pk_flow flow
+        flow.kind = <pk_flow_kind>flow_kind
+        flow.amplitude = amplitude
+        flow.q = q
+        flow.rate = rate
+        cdef pk_run_io io
+        cdef double[::1] xb = self.xbuf, yb = self.ybuf, vx = self.vx, vy = self.vy
+        cdef int st
+        self.bind()
+        io.dt = dt
+        io.steps = steps
+        io.max_step = max_step
+        io.step0 = step0
+        io.every = every
+        io.sample = NULL
+        io.sample_ctx = NULL
+        if sampler is not None:
+            (<Sampler?>sampler).attach(&io)
+        if self.p.n:
+            io.xbuf = &xb[0]
+            io.ybuf = &yb[0]
+            io.vx = &vx[0]
+            io.vy = &vy[0]
+        with nogil:
+            st = pk_overdamped_run(&self.p, &self.box, self.nl, &flow, &io)
+        return io.steps_done, io.rebuilds, st, io.worst_step
+
+    def fire(self, dict params):
+        """Relax in place with FIRE; returns the report as a dict."""
+        cdef pk_fire_params prm = fire_params_from(params)
+        cdef pk_fire_report rep
+        work = np.zeros(4 * max(self.n, 1))
+        cdef double[::1] w = work
+        cdef int st
+        self.bind()
+        with nogil:
+            st = pk_fire_minimize(&self.p, &self.box, self.nl, &prm, &w[0], &rep)
+        if st == PK_ERR_ARG:
+            raise ValueError(f"FIRE parameters out of range: {params}")
+        raise_on_status(st, "FIRE")
+        return dict(converged=bool(rep.converged), steps=rep.steps,
+                    max_force=rep.max_force, energy=rep.energy, rebuilds=rep.rebuilds)
+
+    def reference(self):
+        """(xref, yref, offset_ref) of the last list build, storage order."""
+        n = self.n
+        xr = np.zeros(max(n, 1))
+        yr = np.zeros(max(n, 1))
+        cdef double[::1] xv = xr, yv = yr
+        cdef double off = 0.0
+        cdef int st = pk_nlist_reference(self.nl, &xv[0], &yv[0], &off)
+        raise_on_status(st, "the checkpoint")
+        return xr[:n], yr[:n], off
+
+    def restore(self, x, y, radius, tag, xref, yref, double offset_ref):
+        """Reinstate a saved storage order and rebuild the list from xref, yref."""
+        self.x = np.ascontiguousarray(x, dtype=np.float64).copy()
+        self.y = np.ascontiguousarray(y, dtype=np.float64).copy()
+        self.radius = np.ascontiguousarray(radius, dtype=np.float64).copy()
+        self.tag = np.ascontiguousarray(tag, dtype=np.int32).copy()
+        cdef double[::1] xr = np.append(np.asarray(xref, dtype=np.float64), 0.0)
+        cdef double[::1] yr = np.append(np.asarray(yref, dtype=np.float64), 0.0)
+        self.bind()
+        cdef int st
+        with nogil:
+            st = pk_nlist_restore(self.nl, &self.p, &self.box, &xr[0], &yr[0], offset_ref)
+        raise_on_status(st, "the restart")
+
+
+cdef class Sampler:
+    """Base of the samplers the run loop calls (see pykolm._sampling)."""
+    cdef void attach(self, pk_run_io *io):
+        pass
+
+PK_STATUS_STEP_TOO_LARGE = PK_ERR_STEP_TOO_LARGE
+PK_STATUS_NONFINITE = PK_ERR_NONFINITE

@@ -1,0 +1,45 @@
+"""Input checks shared by the public API: each error names the parameter,
+the value and what is accepted."""
+import numbers
+
+import numpy as np
+
+
+def positive_int(name, value, minimum=1):
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name}={value!r} is invalid: expected an integer >= {minimum}")
+    if value < minimum:
+        raise ValueError(f"{name}={value!r} is invalid: expected an integer >= {minimum}")
+    return int(value)
+
+
+def real(name, value, *, low=None, high=None, low_open=False, high_open=False):
+    """A finite real number in [low, high] (open ends where asked)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name}={value!r} is invalid: expected a real number")
+    v = float(value)
+    lo = "(" if low_open else "["
+    hi = ")" if high_open else "]"
+    accepted = f"a finite number in {lo}{'-inf' if low is None else low}, {'inf' if high is None else high}{hi}"
+    bad = not np.isfinite(v)
+    if low is not None and (v < low or (low_open and v == low)):
+        bad = True
+    if high is not None and (v > high or (high_open and v == high)):
+        bad = True
+    if bad:
+        raise ValueError(f"{name}={value!r} is invalid: expected {accepted}")
+    return v
+
+
+def array(name, value, shape):
+    """A finite float64 array; shape entries of None match any length."""
+    try:
+        a = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} is invalid: expected a numeric array of shape {shape}") from None
+    if a.ndim != len(shape) or any(s is not None and s != d for s, d in zip(shape, a.shape)):
+        want = "(" + ", ".join("N" if s is None else str(s) for s in shape) + ")"
+        raise ValueError(f"{name} has shape {a.shape}: expected {want}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} contains non-finite values: expected finite numbers")
+    return a

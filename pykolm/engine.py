@@ -1,0 +1,30 @@
+"""Bridge between user-ordered States and the core's storage order."""
+import numpy as np
+
+from . import _core
+from .state import State
+
+DEFAULT_SKIN = 0.3
+
+
+def make_engine(state, skin=DEFAULT_SKIN):
+    """A core Engine holding a copy of `state` (storage order = user order)."""
+    if not isinstance(state, State):
+        raise TypeError(f"state={state!r} is invalid: expected a pykolm.State")
+    return _core.Engine(state.positions, state.radii, state.L, state.shear_offset, skin)
+
+
+def to_user_order(engine, *arrays):
+    """Arrays in storage order -> user (tag) order."""
+    out = []
+    for a in arrays:
+        b = np.empty_like(a)
+        b[engine.tag] = a
+        out.append(b)
+    return out[0] if len(out) == 1 else out
+
+
+def engine_state(engine):
+    """The engine's configuration as a State in user order."""
+    x, y, r = to_user_order(engine, engine.x, engine.y, engine.radius)
+    return State(np.column_stack([x, y]), r, engine.L, engine.offset)

@@ -1,0 +1,62 @@
+"""Imposed flow fields u(r) for the overdamped dynamics (units d0/t0)."""
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _core, _validate
+
+
+@dataclass(frozen=True)
+class NoFlow:
+    """u = 0: relaxation under the drag alone."""
+
+    kind = _core.FLOW_NONE
+
+    def velocity(self, y, L):
+        return np.zeros_like(np.asarray(y, dtype=float))
+
+    def core_args(self, L):
+        return (self.kind, 0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class KolmogorovFlow:
+    """u = (A sin(q_n y), 0) with q_n = 2 pi n / L (paper Eq. 2).
+
+    amplitude: A >= 0 in d0/t0; mode: n, a positive integer.
+    """
+
+    amplitude: float
+    mode: int = 1
+    kind = _core.FLOW_KOLMOGOROV
+
+    def __post_init__(self):
+        object.__setattr__(self, "amplitude", _validate.real("amplitude", self.amplitude, low=0.0))
+        object.__setattr__(self, "mode", _validate.positive_int("mode", self.mode))
+
+    def wavenumber(self, L):
+        return 2.0 * np.pi * self.mode / L
+
+    def velocity(self, y, L):
+        return self.amplitude * np.sin(self.wavenumber(L) * np.asarray(y, dtype=float))
+
+    def core_args(self, L):
+        return (self.kind, self.amplitude, self.wavenumber(L), 0.0)
+
+
+@dataclass(frozen=True)
+class SimpleShear:
+    """u = (rate * y, 0) with Lees-Edwards images: the image above is shifted
+    by offset(t) = rate * L * t (wrapped into [-L/2, L/2)). rate >= 0 in 1/t0."""
+
+    rate: float
+    kind = _core.FLOW_SHEAR
+
+    def __post_init__(self):
+        object.__setattr__(self, "rate", _validate.real("rate", self.rate, low=0.0))
+
+    def velocity(self, y, L):
+        return self.rate * np.asarray(y, dtype=float)
+
+    def core_args(self, L):
+        return (self.kind, 0.0, 0.0, self.rate)

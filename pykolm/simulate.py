@@ -1,0 +1,128 @@
+"""Overdamped dynamics under an imposed flow: the time-stepping driver.
+
+v_i = u(r_i) + F_i / eta (eta = 1), explicit Euler r_i += dt v_i, all steps
+inside the C core.
+"""
+import numpy as np
+
+from . import _core, _validate
+from .contacts import contacts_from_engine
+from .engine import DEFAULT_SKIN, engine_state, make_engine, to_user_order
+from .flows import KolmogorovFlow, NoFlow, SimpleShear
+
+FLOWS = (NoFlow, KolmogorovFlow, SimpleShear)
+
+
+class Simulation:
+    """Overdamped disks driven by `flow` (NoFlow, KolmogorovFlow, SimpleShear).
+
+    dt: time step in t0 (> 0; 0.1 is the usual choice below jamming).
+    skin: Verlet skin in d0. max_step: largest displacement of a disk in one
+    step before the run stops as unstable (default: the smallest radius, a
+    step that could carry a disk through a contact).
+
+    Attributes: state (a State in user order), time (t0), step, strain
+    (gdot t under shear, A t / d0 under Kolmogorov flow, 0 otherwise),
+    velocities ((N, 2), the last step's v = u + F/eta; before the first step
+    those of the current configuration), n_rebuilds.
+    """
+
+    def __init__(self, state, flow=None, *, dt=0.1, skin=DEFAULT_SKIN, max_step=None):
+        flow = NoFlow() if flow is None else flow
+        if not isinstance(flow, FLOWS):
+            raise TypeError(f"flow={flow!r} is invalid: expected NoFlow, KolmogorovFlow or SimpleShear")
+        self.flow = flow
+        self.dt = _validate.real("dt", dt, low=0.0, low_open=True)
+        self.skin = _validate.real("skin", skin, low=0.0, low_open=True)
+        self._engine = make_engine(state, self.skin)
+        default_step = float(np.min(state.radii)) if state.N else 1.0
+        self.max_step = (default_step if max_step is None
+                         else _validate.real("max_step", max_step, low=0.0, low_open=True))
+        self.step = 0
+        self.n_rebuilds = 0
+        self._stepped = False
+
+    @property
+    def time(self):
+        return self.step * self.dt
+
+    @property
+    def strain(self):
+        if isinstance(self.flow, SimpleShear):
+            return self.flow.rate * self.time
+        if isinstance(self.flow, KolmogorovFlow):
+            return self.flow.amplitude * self.time
+        return 0.0
+
+    @property
+    def state(self):
+        return engine_state(self._engine)
+
+    @property
+    def L(self):
+        return self._engine.L
+
+    @property
+    def velocities(self):
+        e = self._engine
+        if not self._stepped:
+            c = contacts_from_engine(e)
+            u = self.flow.velocity(self.state.positions[:, 1], e.L)
+            return np.column_stack([u, np.zeros_like(u)]) + c.forces
+        vx, vy = to_user_order(e, e.vx, e.vy)
+        return np.column_stack([vx, vy])
+
+    def contacts(self):
+        """Contacts (forces, energy, stress ...) of the current configuration."""
+        return contacts_from_engine(self._engine)
+
+    def run(self, steps, *, sampler=None, every=10):
+        """Advance `steps` steps inside C; `sampler` (optional) accumulates every
+        `every` steps (on steps whose global index is a multiple of `every`)."""
+        steps = _validate.positive_int("steps", steps, minimum=0)
+        every = _validate.positive_int("every", every)
+        kind, amplitude, q, rate = self.flow.core_args(self._engine.L)
+        done, rebuilds, status, worst = self._engine.run(
+            kind, amplitude, q, rate, self.dt, steps, self.max_step, self.step,
+            every if sampler is not None else 0, sampler)
+        self.step += done
+        self.n_rebuilds += rebuilds
+        self._stepped = self._stepped or done > 0
+        if status == _core.PK_STATUS_STEP_TOO_LARGE or status == _core.PK_STATUS_NONFINITE:
+            what = ("a non-finite position or force" if status == _core.PK_STATUS_NONFINITE
+                    else f"a disk moved {worst:.3g} d0 in one step (limit max_step={self.max_step:.3g})")
+            raise _core.StepTooLargeError(
+                f"unstable integration at step {self.step}: {what}; dt={self.dt!r} is too "
+                "large for this configuration: reduce dt (or relax with fire_minimize first)")
+        _core.raise_on_status(status, "Simulation.run")
+        return self
+
+    def checkpoint(self):
+        """Everything needed to continue bit-identically, as a dict of arrays
+        and numbers (storage order, neighbour-list reference positions)."""
+        e = self._engine
+        xref, yref, offset_ref = e.reference()
+        return dict(x=e.x.copy(), y=e.y.copy(), radius=e.radius.copy(), tag=e.tag.copy(),
+                    vx=e.vx.copy(), vy=e.vy.copy(), xref=xref, yref=yref,
+                    offset_ref=offset_ref, L=e.L, offset=e.offset, step=self.step,
+                    n_rebuilds=self.n_rebuilds, stepped=self._stepped, dt=self.dt,
+                    skin=self.skin, max_step=self.max_step)
+
+    @classmethod
+    def from_checkpoint(cls, data, flow):
+        """A Simulation continuing exactly from `checkpoint()` output."""
+        from .state import State
+        n = len(data["x"])
+        pos = np.column_stack([data["x"], data["y"]])
+        sim = cls(State(pos, data["radius"], float(data["L"]), float(data["offset"])), flow,
+                  dt=float(data["dt"]), skin=float(data["skin"]), max_step=float(data["max_step"]))
+        e = sim._engine
+        e.offset = float(data["offset"])
+        e.restore(data["x"], data["y"], data["radius"], data["tag"], data["xref"],
+                  data["yref"], float(data["offset_ref"]))
+        e.vx = np.array(data["vx"], dtype=float).reshape(n)
+        e.vy = np.array(data["vy"], dtype=float).reshape(n)
+        sim.step = int(data["step"])
+        sim.n_rebuilds = int(data["n_rebuilds"])
+        sim._stepped = bool(data["stepped"])
+        return sim

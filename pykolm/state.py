@@ -1,0 +1,57 @@
+"""The configuration of disks in a periodic (Lees-Edwards) box.
+
+Units: lengths in d0 = (dL + dS)/2. Positions live in [0, L) x [0, L); the
+image of a point one box up is shifted in x by `shear_offset`.
+"""
+import numpy as np
+
+from . import _validate
+
+
+class State:
+    """Disk positions (N, 2), radii (N,), box length L and Lees-Edwards offset.
+
+    Positions are validated (finite) and wrapped into [0, L); crossing the
+    top or bottom edge shifts x by the offset, as for the Lees-Edwards images.
+    The arrays are copies owned by the State.
+    """
+
+    def __init__(self, positions, radii, L, shear_offset=0.0):
+        L = _validate.real("L", L, low=0.0, low_open=True)
+        pos = _validate.array("positions", positions, (None, 2))
+        radii = _validate.array("radii", radii, (pos.shape[0],))
+        if np.any(radii <= 0):
+            raise ValueError(f"radii contain {radii[radii <= 0][0]!r}: expected values > 0")
+        offset = _validate.real("shear_offset", shear_offset)
+        offset -= L * np.floor(offset / L + 0.5)
+        self.positions = wrap_positions(pos, L, offset)
+        self.radii = radii.copy()
+        self.L = L
+        self.shear_offset = float(offset)
+
+    @property
+    def N(self):
+        return self.positions.shape[0]
+
+    @property
+    def phi(self):
+        """Area fraction sum(pi R^2) / L^2."""
+        return float(np.pi * np.sum(self.radii ** 2) / self.L ** 2)
+
+    def copy(self):
+        return State(self.positions, self.radii, self.L, self.shear_offset)
+
+    def __repr__(self):
+        return f"State(N={self.N}, L={self.L:.6g}, phi={self.phi:.6g}, shear_offset={self.shear_offset:.6g})"
+
+
+def wrap_positions(positions, L, offset=0.0):
+    """Positions wrapped into [0, L)^2 with Lees-Edwards shifts (a new array)."""
+    pos = np.array(positions, dtype=np.float64)
+    ky = np.floor(pos[:, 1] / L)
+    pos[:, 1] -= ky * L
+    pos[:, 0] -= ky * offset
+    pos[:, 0] -= L * np.floor(pos[:, 0] / L)
+    # -tiny + L rounds to L: map it to 0
+    pos[pos >= L] -= L
+    return pos
