@@ -6,8 +6,13 @@ t0 = eta/k, stresses in the 2D unit k; the domain is the period y in [0, L).
 - :func:`solve_nonlocal` -- second/fourth order non-local stress (Eqs. 7-10)
   on the periodic domain with C1 Hermite elements;
 - :func:`green_function`, :func:`green_function_exact`, :func:`nonlocal_symbol`
-  -- propagator of those models (FEM, closed form, Fourier symbol).
+  -- propagator of those models (FEM, closed form, Fourier symbol);
+- :class:`LocalLaw` -- the local viscosity law, Eq. (1);
+- :func:`solve_local_balance` -- local model with particle migration, Eqs. (3)-(4).
 """
+
+from .local_balance import LocalSolution, solve_local_balance
+from .local_law import LocalLaw
 
 from .nonlocal_stress import (
     NonlocalOperator,
@@ -20,6 +25,8 @@ from .nonlocal_stress import (
 from .periodic import PeriodicLine, periodic_line, periodic_map
 
 __all__ = [
+    "LocalLaw",
+    "LocalSolution",
     "NonlocalOperator",
     "PeriodicLine",
     "green_function",
@@ -28,5 +35,6 @@ __all__ = [
     "nonlocal_symbol",
     "periodic_line",
     "periodic_map",
+    "solve_local_balance",
     "solve_nonlocal",
 ]

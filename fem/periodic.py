@@ -99,6 +99,13 @@ class PeriodicLine:
         pts = np.atleast_1d(np.asarray(y, dtype=float))
         return (self.basis.probes(pts[None, :]) @ self.P).tocsr()
 
+    def from_nodes(self, values, slopes):
+        """Periodic DOFs of the Hermite interpolant with given values and d/dy at :attr:`nodes`."""
+        z = np.zeros(self.n_dofs)
+        z[self._value_columns] = values
+        z[self._slope_columns] = slopes
+        return z
+
     def node_values(self, z):
         """Function values at :attr:`nodes` from periodic DOFs ``z``."""
         return np.asarray(z)[self._value_columns]
