@@ -32,6 +32,7 @@ derivatives of the user's laws by central differences), bordered by the
 mean-phi constraint, with a backtracking line search.
 """
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -133,7 +134,9 @@ def solve_local_balance(eta_s, eta_c, *, amplitude, mode, L, phi_mean, migration
     phi_bounds : (float, float)
         Bracket for the inversion of sigma_yy for phi.
     tol : float
-        Newton tolerance on the scaled residual.
+        Newton tolerance on the residual scaled by that of the imposed
+        forcing (a line search stalled below 100 tol, or a Newton step below
+        1e-11 A, also counts as converged: the round-off floor).
     max_newton : int
         Newton steps allowed per regularisation level.
 
@@ -181,7 +184,9 @@ def solve_local_balance(eta_s, eta_c, *, amplitude, mode, L, phi_mean, migration
     while True:
         try:
             z_new, P_new, k = prob.newton(z, P, level, tol, max_newton)
-        except _NoConvergence:
+        except _NoConvergence as fail:
+            if fail.args[0]:
+                raise RuntimeError(_pinned_message(fail.args[0], (lo, hi), P, level)) from None
             if not path or step > 0.95:
                 raise RuntimeError(
                     f"Newton did not converge at eps={level:.3g} (continuation from "
@@ -201,10 +206,7 @@ def solve_local_balance(eta_s, eta_c, *, amplitude, mode, L, phi_mean, migration
 
     fields = prob.nodal_fields(z, P, eps)
     if fields["clipped"]:
-        raise RuntimeError(
-            f"phi(y) is pinned at phi_bounds={(lo, hi)!r} at {fields['clipped']} node(s): no area "
-            f"fraction gives sigma_yy={P:.6g} at the local shear rate; give eta_c a yield stress "
-            "above phi_J, widen phi_bounds or increase eps")
+        raise RuntimeError(_pinned_message(fields["clipped"], (lo, hi), P, eps))
     return LocalSolution(
         y=prob.line.nodes.copy(), v_x=fields["v_x"], shear_rate=fields["shear_rate"],
         phi=fields["phi"], sigma_xy=fields["sigma_xy"], sigma_yy=fields["sigma_yy"],
@@ -213,7 +215,13 @@ def solve_local_balance(eta_s, eta_c, *, amplitude, mode, L, phi_mean, migration
 
 
 class _NoConvergence(Exception):
-    pass
+    """Newton failed; args[0] is the number of nodes with phi pinned at a bound."""
+
+
+def _pinned_message(count, bounds, P, eps):
+    return (f"phi(y) is pinned at phi_bounds={bounds!r} at {count} node(s) (eps={eps:.3g}): no "
+            f"area fraction gives sigma_yy={P:.6g} at the local shear rate; give eta_c a yield "
+            "stress above phi_J, widen phi_bounds or increase eps")
 
 
 class _Problem:
@@ -226,6 +234,7 @@ class _Problem:
         self.line = periodic_line(L, n_elements)
         self.basis = self.line.basis
         self.u = A * np.sin(q * self.basis.mapping.F(self.basis.X)[0])
+        self._cache = None
 
     # -- pointwise material functions -------------------------------------
     def _eta(self, f, phi, G):
@@ -234,8 +243,8 @@ class _Problem:
     def phi_of(self, P, G):
         """Invert eta_c(phi, G) G = P for phi; returns phi and the mask of points pinned at a bound.
 
-        Vectorised Illinois (modified regula falsi) iteration on the bracket
-        ``phi_bounds``, which needs only continuity and monotonicity in phi.
+        Vectorised bisection, then Illinois (modified regula falsi) steps on
+        the bracket ``phi_bounds``; needs only continuity and monotonicity in phi.
         """
         lo, hi = self.bounds
 
@@ -247,8 +256,13 @@ class _Problem:
         below, above = fa >= 0.0, fb <= 0.0
         clipped = below | above
         fa, fb = np.where(clipped, -1.0, fa), np.where(clipped, 1.0, fb)
+        for _ in range(10):  # bisection first: the law can be very nonlinear near phi_J
+            c = 0.5 * (a + b)
+            fc = np.where(clipped, 0.0, f(c))
+            pos = fc > 0.0
+            b, fb = np.where(pos, c, b), np.where(pos, fc, fb)
+            a, fa = np.where(pos, a, c), np.where(pos, fa, fc)
         side = np.zeros(G.shape, dtype=np.int8)
-        c = a
         for _ in range(200):
             c = np.clip(b - fb * (b - a) / (fb - fa), a, b)
             fc = np.where(clipped, 0.0, f(c))
@@ -262,10 +276,18 @@ class _Problem:
                 break
         return np.where(below, lo, np.where(above, hi, c)), clipped
 
-    def local(self, z, P, eps, derivatives=True):
-        """Fields and pointwise derivatives at the quadrature points."""
+    def local(self, z, P, eps):
+        """Fields and pointwise derivatives at the quadrature points (last call cached)."""
+        key = (z.tobytes(), float(P), eps)
+        if self._cache is not None and self._cache[0] == key:
+            return self._cache[1]
+        out = self._local(z, P, eps)
+        self._cache = (key, out)
+        return out
+
+    def _local(self, z, P, eps):
         field = self.basis.interpolate(self.line.expand(z))
-        v, g = field.value, field.grad[0]
+        v, g = np.asarray(field), np.asarray(field.grad[0])
         G = np.sqrt(g * g + eps * eps)
         if self.migration:
             phi, clipped = self.phi_of(P, G)
@@ -274,8 +296,6 @@ class _Problem:
         es = self._eta(self.eta_s, phi, G)
         out = {"v": v, "g": g, "G": G, "phi": phi, "sig": es * g,
                "fric": FOUR_OVER_PI * phi * (v - self.u), "n": FOUR_OVER_PI * phi}
-        if not derivatives:
-            return out
         hG, hp = 1e-6, 1e-7
         des_dG = (self._eta(self.eta_s, phi, G * (1 + hG)) - self._eta(self.eta_s, phi, G * (1 - hG))) / (2 * hG * G)
         des_dp = (self._eta(self.eta_s, phi + hp, G) - self._eta(self.eta_s, phi - hp, G)) / (2 * hp)
@@ -299,7 +319,7 @@ class _Problem:
 
     # -- discrete equations ------------------------------------------------
     def residual(self, z, P, eps):
-        w = self.local(z, P, eps, derivatives=False)
+        w = self.local(z, P, eps)
         r = self.line.P.T @ asm(_residual, self.basis, sig=w["sig"], fric=w["fric"])
         if not self.migration:
             return r
@@ -330,12 +350,25 @@ class _Problem:
             rz = np.linalg.norm(r[:n]) / r_ref
             return np.hypot(rz, r[n]) if self.migration else rz
 
+        # Newton steps are measured in units of A (velocity DOFs) and of P itself
+        x_scale = np.full_like(x, self.A)
+        if self.migration:
+            x_scale[n] = abs(P)
         r = self.residual(*split(x), eps)
         res = norm(r)
         for k in range(1, max_newton + 1):
-            dx = spla.spsolve(self.jacobian(*split(x), eps), -r)
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", spla.MatrixRankWarning)
+                try:
+                    dx = spla.spsolve(self.jacobian(*split(x), eps), -r)
+                except spla.MatrixRankWarning:
+                    raise _NoConvergence(self.clipped(*split(x), eps)) from None
             if not np.isfinite(dx).all():
-                raise _NoConvergence
+                raise _NoConvergence(self.clipped(*split(x), eps))
+            if np.abs(dx / x_scale).max() <= 1e-11:
+                # converged to round-off (the residual cannot drop below tol)
+                z, P = split(x)
+                return z, float(P), k
             t = 1.0
             while True:
                 x_try = x + t * dx
@@ -348,12 +381,19 @@ class _Problem:
                     break
                 t *= 0.5
                 if t < 1e-4:
-                    raise _NoConvergence
+                    if res < 1e2 * tol:  # stalled on the round-off floor just above tol
+                        z, P = split(x)
+                        return z, float(P), k
+                    raise _NoConvergence(self.clipped(*split(x), eps))
             x, r, res = x_try, r_try, res_try
             if res < tol:
                 z, P = split(x)
                 return z, float(P), k
-        raise _NoConvergence
+        raise _NoConvergence(self.clipped(*split(x), eps))
+
+    def clipped(self, z, P, eps):
+        """Number of nodes where phi is pinned at a bound of phi_bounds."""
+        return self.nodal_fields(z, P, eps)["clipped"]
 
     def initial_guess(self, eps):
         """Linear solution A B sin(q y) with eta_s at (phi_mean, A q); P from the mean of phi."""
@@ -366,7 +406,7 @@ class _Problem:
                                  self.A * B * self.q * np.cos(self.q * nodes))
         if not self.migration:
             return z, np.nan
-        G = np.sqrt(self.basis.interpolate(self.line.expand(z)).grad[0] ** 2 + eps ** 2)
+        G = np.sqrt(np.asarray(self.basis.interpolate(self.line.expand(z)).grad[0]) ** 2 + eps ** 2)
         lo, hi = self.bounds
         # bracket P between the normal stresses at the phi bounds, bisect on log P
         p_lo = float((self._eta(self.eta_c, np.full_like(G, lo), G) * G).min())
