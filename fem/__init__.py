@@ -8,8 +8,12 @@ t0 = eta/k, stresses in the 2D unit k; the domain is the period y in [0, L).
 - :func:`green_function`, :func:`green_function_exact`, :func:`nonlocal_symbol`
   -- propagator of those models (FEM, closed form, Fourier symbol);
 - :class:`LocalLaw` -- the local viscosity law, Eq. (1);
-- :func:`solve_local_balance` -- local model with particle migration, Eqs. (3)-(4).
+- :func:`solve_local_balance` -- local model with particle migration, Eqs. (3)-(4);
+- :func:`fit_nonlocal`, :func:`compare_models` -- fits of xi, zeta to measured
+  profiles and the local / 2nd / 4th order comparison by AIC.
 """
+
+from .fitting import ModelComparison, NonlocalFit, compare_models, fit_nonlocal
 
 from .local_balance import LocalSolution, solve_local_balance
 from .local_law import LocalLaw
@@ -27,8 +31,12 @@ from .periodic import PeriodicLine, periodic_line, periodic_map
 __all__ = [
     "LocalLaw",
     "LocalSolution",
+    "ModelComparison",
+    "NonlocalFit",
     "NonlocalOperator",
     "PeriodicLine",
+    "compare_models",
+    "fit_nonlocal",
     "green_function",
     "green_function_exact",
     "nonlocal_operator",

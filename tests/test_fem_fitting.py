@@ -1,0 +1,110 @@
+"""Fits of the non-local lengths (pykolm.fem.fit_nonlocal, compare_models)."""
+
+import numpy as np
+import pytest
+
+from pykolm.fem import compare_models, fit_nonlocal
+
+L = 20.0
+Q = 2 * np.pi / L
+Y = (np.arange(80) + 0.5) * L / 80  # bin centres
+HARMONICS = [(1, 1.0), (3, 0.5), (5, 0.3)]  # source sum_m a_m cos(m q y)
+XI, ZETA = 1.0, 0.8
+NOISE = 0.01
+
+
+def exact_profiles(xi, zeta):
+    """Local stress and its exact non-local response, harmonic by harmonic (Fourier)."""
+    c = 0.0 if zeta is None else xi**4 - zeta**4
+    local = sum(a * np.cos(m * Q * Y) for m, a in HARMONICS)
+    sigma = sum(a * np.cos(m * Q * Y) / (1 + (xi * m * Q) ** 2 + c * (m * Q) ** 4)
+                for m, a in HARMONICS)
+    return local, sigma
+
+
+def test_noise_free_fit_recovers_lengths():
+    local, sigma = exact_profiles(XI, ZETA)
+    fit = fit_nonlocal(Y, sigma, local, L, order=4)
+    assert fit.xi == pytest.approx(XI, rel=1e-4)
+    assert fit.zeta == pytest.approx(ZETA, rel=1e-4)
+    np.testing.assert_allclose(fit.residuals, sigma - fit.sigma_fit)
+    fit2 = fit_nonlocal(Y, *exact_profiles(1.3, None)[::-1], L, order=2)
+    assert fit2.xi == pytest.approx(1.3, rel=1e-4) and fit2.zeta is None and fit2.zeta_err is None
+
+
+@pytest.mark.parametrize("weighted", [True, False])
+def test_error_bars_cover_true_values(weighted):
+    """Over 40 noise draws the true (xi, zeta) lie within 2 reported sigma in >= 85% of fits."""
+    local, clean = exact_profiles(XI, ZETA)
+    rng = np.random.default_rng(12345 + weighted)
+    xi, zeta, xi_err, zeta_err = [], [], [], []
+    for _ in range(40):
+        noisy = clean + NOISE * rng.standard_normal(Y.size)
+        fit = fit_nonlocal(Y, noisy, local, L, order=4,
+                           sigma_err=np.full(Y.size, NOISE) if weighted else None)
+        assert not fit.at_bound
+        xi.append(fit.xi), zeta.append(fit.zeta), xi_err.append(fit.xi_err), zeta_err.append(fit.zeta_err)
+    xi, zeta, xi_err, zeta_err = map(np.array, (xi, zeta, xi_err, zeta_err))
+    assert np.mean(np.abs(xi - XI) < 2 * xi_err) >= 0.85
+    assert np.mean(np.abs(zeta - ZETA) < 2 * zeta_err) >= 0.85
+    # the errors are honest, not inflated: they match the scatter of the estimates
+    assert 0.67 < np.std(xi) / np.mean(xi_err) < 1.5
+    assert 0.67 < np.std(zeta) / np.mean(zeta_err) < 1.5
+    assert np.mean(xi_err) < 0.05 * XI
+
+
+def test_model_comparison_picks_the_generating_model():
+    rng = np.random.default_rng(7)
+    err = np.full(Y.size, NOISE)
+    local4, sigma4 = exact_profiles(XI, ZETA)
+    cmp4 = compare_models(Y, sigma4 + NOISE * rng.standard_normal(Y.size), local4, L, sigma_err=err)
+    assert cmp4.best == "4th" and cmp4.delta_aic["2nd"] > 10
+    local2, sigma2 = exact_profiles(1.3, None)
+    cmp2 = compare_models(Y, sigma2 + NOISE * rng.standard_normal(Y.size), local2, L, sigma_err=err)
+    assert cmp2.best == "2nd" and cmp2.delta_aic["local"] > 10
+    assert cmp2.fits["2nd"].xi == pytest.approx(1.3, abs=4 * cmp2.fits["2nd"].xi_err)
+    cmp0 = compare_models(Y, local2 + NOISE * rng.standard_normal(Y.size), local2, L, sigma_err=err)
+    assert cmp0.best == "local"
+    assert sum(cmp0.akaike_weights.values()) == pytest.approx(1.0)
+    f0 = cmp0.fits["local"]
+    assert f0.xi is None and f0.n_params == 0 and f0.dof == Y.size
+    assert f0.aic == pytest.approx(np.sum(((f0.sigma - local2) / NOISE) ** 2))
+    assert "best" in cmp4.table()
+
+
+def test_unweighted_aic_definition():
+    local, sigma = exact_profiles(XI, ZETA)
+    noisy = sigma + NOISE * np.random.default_rng(3).standard_normal(Y.size)
+    fit = fit_nonlocal(Y, noisy, local, L, order=2)
+    rss = np.sum((noisy - fit.sigma_fit) ** 2)
+    assert fit.chi2 == pytest.approx(rss)
+    assert fit.aic == pytest.approx(Y.size * np.log(rss / Y.size) + 2)
+    assert fit.dof == Y.size - 1
+
+
+def test_bad_input_refused():
+    local, sigma = exact_profiles(XI, ZETA)
+    with pytest.raises(ValueError, match="xi0=0.0"):
+        fit_nonlocal(Y, sigma, local, L, xi0=0.0)
+    with pytest.raises(ValueError, match="xi0=-1.0"):
+        fit_nonlocal(Y, sigma, local, L, xi0=-1.0)
+    with pytest.raises(ValueError, match="zeta0=2.0"):
+        fit_nonlocal(Y, sigma, local, L, xi0=1.0, zeta0=2.0)
+    with pytest.raises(ValueError, match="same length"):
+        fit_nonlocal(Y, sigma[:-1], local, L)
+    with pytest.raises(ValueError, match="same length"):
+        fit_nonlocal(Y, sigma, local, L, sigma_err=np.ones(5))
+    bad = sigma.copy()
+    bad[10] = np.nan
+    with pytest.raises(ValueError, match=r"sigma\[10\]"):
+        fit_nonlocal(Y, bad, local, L)
+    with pytest.raises(ValueError, match="sigma_local"):
+        fit_nonlocal(Y, sigma, bad, L)
+    with pytest.raises(ValueError, match="does not cover"):
+        fit_nonlocal(Y[:40], sigma[:40], local[:40], L)
+    with pytest.raises(ValueError, match="sigma_err"):
+        fit_nonlocal(Y, sigma, local, L, sigma_err=np.zeros(Y.size))
+    with pytest.raises(ValueError, match="order=3"):
+        fit_nonlocal(Y, sigma, local, L, order=3)
+    with pytest.raises(ValueError, match="orders"):
+        compare_models(Y, sigma, local, L, orders=(1,))
