@@ -90,6 +90,9 @@ def main(argv=None) -> int:
     ap.add_argument("--no-flow", action="store_true",
                     help="also time LAMMPS without the forcing (the issue's 3.7e7/5.9e7 anchors)")
     ap.add_argument("--no-cache", action="store_true")
+    ap.add_argument("--max-wait", type=float, default=600.0,
+                    help="before each measurement wait up to this many s for an idle machine "
+                         "(0: don't check)")
     a = ap.parse_args(argv)
 
     lines = []
@@ -123,34 +126,38 @@ def main(argv=None) -> int:
             variants += [("lammps-mpi-noflow", t) for t in a.threads]
         meas = {v: [] for v in variants}
         nl_builds = {}
+        runs = []
         for r in range(a.repeats):
             # alternate: for each thread count pykolm then LAMMPS, reversed on odd repeats
             order = [v for t in a.threads for v in variants if v[1] == t]
             if r % 2:
                 order = order[::-1]
             for code, t in order:
+                q = bu.wait_quiet(a.max_wait, log=log) if a.max_wait > 0 else {"quiet": None}
                 if code == "pykolm":
                     res = bu.run_child({"config": str(cfg), "amplitude": a.amplitude,
                                         "mode": a.mode, "dt": a.dt, "pre": a.pre,
                                         "steps": a.steps}, t)
-                    pss = res["particle_steps_per_s"]
+                    pss, cpu, nb = res["particle_steps_per_s"], res["cpu_pct_per_thread"], res["rebuilds"]
                 else:
                     amp = 0.0 if code.endswith("noflow") else a.amplitude
                     procs, omp = (t, 1) if code.startswith("lammps-mpi") else (1, t)
                     lr = ld.run_lammps(inst, c["positions"], c["radii"], c["L"], amplitude=amp,
                                        mode=a.mode, dt=a.dt, steps=a.steps, procs=procs,
                                        omp_threads=omp, data_file=data, skin=a.skin)
-                    pss = lr.particle_steps_per_s
-                    for l in lr.log.splitlines():
-                        if l.startswith("Neighbor list builds"):
-                            nl_builds[(code, t)] = int(l.split("=")[1])
+                    pss, cpu, nb = lr.particle_steps_per_s, lr.cpu_pct, lr.neighbor_builds
+                    nl_builds[(code, t)] = nb
                 meas[(code, t)].append(pss)
-                log(f"  repeat {r + 1}: {code:18s} T={t}: {pss:.3e} particle-steps/s")
+                runs.append({"code": code, "threads": t, "repeat": r, "pss": pss, "cpu_pct": cpu,
+                             "rebuilds": nb, "quiet_before": q.get("quiet")})
+                log(f"  repeat {r + 1}: {code:18s} T={t}: {pss:.3e} particle-steps/s "
+                    f"(CPU {cpu if cpu is not None else float('nan'):.0f}%/thread, "
+                    f"{nb} list builds{'' if q.get('quiet') is not False else ', machine BUSY'})")
 
         log(f"\n| N | threads | pykolm | LAMMPS (T MPI ranks) | ratio pykolm/LAMMPS "
             f"(of medians) | ratio (median of paired) |")
         log("|---|---|---|---|---|---|")
-        case = {"n": n, "checks": checks, "variants": {}, "lammps_neighbor_builds": {}}
+        case = {"n": n, "checks": checks, "variants": {}, "lammps_neighbor_builds": {}, "runs": runs}
         for (code, t), xs in meas.items():
             case["variants"][f"{code}/{t}"] = bu.summary(xs)
         for k, v in nl_builds.items():

@@ -69,6 +69,42 @@ def machine_markdown(m: dict) -> str:
             f"- date: {m['date']}\n")
 
 
+# ----------------------------------------------------------------------------- quiet machine
+def _cpu_times():
+    with open("/proc/stat") as f:
+        v = [int(x) for x in f.readline().split()[1:]]
+    idle = v[3] + v[4]
+    return sum(v), idle
+
+
+def busy_fraction(interval: float = 1.0) -> float:
+    """Fraction of all CPUs busy (anyone's work) over `interval` seconds."""
+    t0, i0 = _cpu_times()
+    time.sleep(interval)
+    t1, i1 = _cpu_times()
+    return 1.0 - (i1 - i0) / max(t1 - t0, 1)
+
+
+def wait_quiet(max_wait: float = 600.0, threshold: float = 0.15, log=print) -> dict:
+    """Wait (up to max_wait s) until the machine is idle: other people's jobs on a
+    2-core box ruin a timing (an oversubscribed OpenMP barrier is 10x slower).
+    Returns {"waited": s, "busy": last busy fraction, "quiet": bool}."""
+    t0 = time.perf_counter()
+    warned = False
+    while True:
+        b = busy_fraction(1.0)
+        waited = time.perf_counter() - t0
+        if b < threshold:
+            return {"waited": waited, "busy": b, "quiet": True}
+        if waited > max_wait:
+            log(f"    machine still {b:.0%} busy after {waited:.0f}s: measuring anyway (flagged)")
+            return {"waited": waited, "busy": b, "quiet": False}
+        if not warned:
+            log(f"    machine {b:.0%} busy (someone else's job): waiting up to {max_wait:.0f}s")
+            warned = True
+        time.sleep(2.0)
+
+
 # ----------------------------------------------------------------------------- stats
 def summary(xs) -> dict:
     xs = [float(x) for x in xs]

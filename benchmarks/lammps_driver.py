@@ -140,6 +140,17 @@ class LammpsRun:
     log: str
 
     @property
+    def cpu_pct(self) -> float | None:
+        """LAMMPS's own '% CPU use' line (per task and thread)."""
+        m = re.search(r"([0-9.]+)% CPU use with", self.log)
+        return float(m.group(1)) if m else None
+
+    @property
+    def neighbor_builds(self) -> int | None:
+        m = re.search(r"Neighbor list builds = (\d+)", self.log)
+        return int(m.group(1)) if m else None
+
+    @property
     def particle_steps_per_s(self) -> float:
         return self.natoms * self.steps / self.loop_time
 

@@ -11,6 +11,7 @@ Prints one line 'RESULT {json}'. OMP_NUM_THREADS is set by the parent before sta
 from __future__ import annotations
 
 import json
+import os
 import pickle
 import resource
 import sys
@@ -47,13 +48,18 @@ def main() -> None:
         sim.run(pre)
     rss2 = rss_bytes()
     steps = int(task["steps"])
+    c0 = os.times()
     t0 = time.perf_counter()
     sim.run(steps)
     sec = time.perf_counter() - t0
+    c1 = os.times()
+    cpu = (c1.user - c0.user + c1.system - c0.system)
     rss3 = rss_bytes()
     n = len(state.positions)
     res = {"seconds": sec, "steps": steps, "n": n, "threads": threads,
            "particle_steps_per_s": n * steps / sec,
+           "cpu_seconds": cpu, "cpu_pct_per_thread": 100 * cpu / sec / max(threads or 1, 1),
+           "rebuilds": getattr(sim, "n_rebuilds", None),
            "rss_before_state": rss0, "rss_state": rss1, "rss_after_pre": rss2,
            "rss_after_run": rss3,
            "maxrss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}
