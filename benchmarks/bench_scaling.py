@@ -46,6 +46,8 @@ def main(argv=None) -> int:
     ap.add_argument("--skip-scaling", action="store_true")
     ap.add_argument("--skip-fire", action="store_true")
     ap.add_argument("--no-cache", action="store_true")
+    ap.add_argument("--max-wait", type=float, default=600.0,
+                    help="before each measurement wait up to this many s for an idle machine")
     a = ap.parse_args(argv)
 
     lines = []
@@ -65,14 +67,19 @@ def main(argv=None) -> int:
         for n in a.n:
             cfg = bu.warm_config(n, a.phi, a.seed, a.amplitude, a.mode, a.dt, a.warm,
                                  ftol=a.ftol, cache=not a.no_cache, log=log)
-            rs = [bu.run_child({"config": str(cfg), "amplitude": a.amplitude, "mode": a.mode,
-                                "dt": a.dt, "pre": a.pre, "steps": a.steps}, a.threads)
-                  for _ in range(a.repeats)]
+            rs = []
+            for _ in range(a.repeats):
+                q = bu.wait_quiet(a.max_wait, log=log) if a.max_wait > 0 else {}
+                r = bu.run_child({"config": str(cfg), "amplitude": a.amplitude, "mode": a.mode,
+                                  "dt": a.dt, "pre": a.pre, "steps": a.steps}, a.threads)
+                r["quiet_before"] = q.get("quiet")
+                rs.append(r)
             pss = bu.summary([r["particle_steps_per_s"] for r in rs])
             mem_tot = statistics.median([(r["rss_after_pre"] - r["rss_before_state"]) / n for r in rs])
             mem_sim = statistics.median([(r["rss_after_pre"] - r["rss_state"]) / n for r in rs])
             ns = 1e9 / pss["median"]
-            log(f"  N={n}: {pss['median']:.3e} particle-steps/s, {ns:.1f} ns/particle-step, "
+            log(f"  N={n}: {pss['median']:.3e} particle-steps/s (rebuilds {rs[0].get('rebuilds')}, "
+                f"CPU {rs[0].get('cpu_pct_per_thread', 0):.0f}%), {ns:.1f} ns/particle-step, "
                 f"{mem_tot:.0f} B/disk (state+sim), {mem_sim:.0f} B/disk (sim)")
             row = {"n": n, "pss": pss, "ns_per_particle_step": ns, "bytes_per_disk_total": mem_tot,
                    "bytes_per_disk_sim": mem_sim, "runs": rs}
@@ -94,8 +101,15 @@ def main(argv=None) -> int:
             "us / (particle * FIRE step) |")
         log("|---:|---:|---:|---:|---|---:|---:|")
         for t in a.fire_threads:
-            rs = [bu.run_child({"kind": "fire", "n": a.fire_n, "phi": a.phi, "seed": a.fire_seed,
-                                "ftol": a.fire_ftol}, t) for _ in range(a.fire_repeats)]
+            rs = []
+            for _ in range(a.fire_repeats):
+                q = bu.wait_quiet(a.max_wait, log=log) if a.max_wait > 0 else {}
+                r = bu.run_child({"kind": "fire", "n": a.fire_n, "phi": a.phi,
+                                  "seed": a.fire_seed, "ftol": a.fire_ftol}, t)
+                r["quiet_before"] = q.get("quiet")
+                log(f"  FIRE T={t}: {r['fire_seconds']:.2f}s, {r['steps']} steps, "
+                    f"max force {r['max_force']:.1e}")
+                rs.append(r)
             fs = bu.summary([r["fire_seconds"] for r in rs])
             ps = statistics.median([r["packing_seconds"] for r in rs])
             steps = rs[0]["steps"]
