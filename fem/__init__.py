@@ -13,7 +13,7 @@ t0 = eta/k, stresses in the 2D unit k; the domain is the period y in [0, L).
   profiles and the local / 2nd / 4th order comparison by AIC.
 """
 
-from .fitting import ModelComparison, NonlocalFit, compare_models, fit_nonlocal
+from .fitting import ModelComparison, NonlocalFit, compare_models, fit_nonlocal, model_profile
 
 from .local_balance import LocalSolution, solve_local_balance
 from .local_law import LocalLaw
@@ -27,6 +27,7 @@ from .nonlocal_stress import (
     solve_nonlocal,
 )
 from .periodic import PeriodicLine, periodic_line, periodic_map
+from .vtu import write_profiles_vtu
 
 __all__ = [
     "LocalLaw",
@@ -38,6 +39,7 @@ __all__ = [
     "compare_models",
     "fit_nonlocal",
     "green_function",
+    "model_profile",
     "green_function_exact",
     "nonlocal_operator",
     "nonlocal_symbol",
@@ -45,4 +47,5 @@ __all__ = [
     "periodic_map",
     "solve_local_balance",
     "solve_nonlocal",
+    "write_profiles_vtu",
 ]

@@ -27,7 +27,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from . import _checks
-from .nonlocal_stress import nonlocal_operator
+from .nonlocal_stress import nonlocal_operator, periodic_spline
 
 ORDER_NAMES = {0: "local", 2: "2nd", 4: "4th"}
 _N_PARAMS = {0: 0, 2: 1, 4: 2}
@@ -237,6 +237,19 @@ def compare_models(y, sigma, sigma_local, L, *, orders=(0, 2, 4), sigma_err=None
     total = sum(w.values())
     return ModelComparison(fits=fits, best=best, delta_aic=delta,
                            akaike_weights={n: float(v / total) for n, v in w.items()})
+
+
+def model_profile(fit, y):
+    """The fitted model of a :class:`NonlocalFit` at any points ``y`` in [0, L) (d0).
+
+    Order 0 returns the periodic cubic spline of sigma_L; orders 2 and 4
+    solve the non-local problem with the fitted lengths on the fit's mesh.
+    """
+    op = nonlocal_operator(fit.L, fit.n_elements)
+    y = _checks.points_in_period("y", y, fit.L)
+    if fit.order == 0:
+        return periodic_spline(fit.y, fit.sigma_local, fit.L)(y)
+    return op.evaluate(op.solve(op.load(fit.sigma_local, fit.y), fit.xi, fit.zeta), y)
 
 
 class _Model:

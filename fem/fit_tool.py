@@ -1,0 +1,273 @@
+"""``pykolm fit``: fit local / 2nd / 4th order non-local models to measured profiles.
+
+Input (one or more files):
+  HDF5: datasets ``profiles/y`` (bin positions, d0), ``profiles/sigma_xy``,
+        ``profiles/sigma_local`` and optionally ``profiles/sigma_xy_err``; the
+        box length from the file attribute ``L`` (else ``--L``, else inferred
+        from the uniform bin grid).
+  CSV:  header with columns ``y, sigma_xy, sigma_local`` and optionally
+        ``sigma_xy_err``; ``--L`` or inferred the same way.
+Inferring L: uniform bins centred in [0, L) give L = y[-1] + y[0]; bins
+starting at y = 0 give L = y[-1] + dy.
+
+Output per input ``NAME.EXT`` in ``--out`` (``NAME_EXT`` when two inputs share
+NAME): ``NAME_fit.json`` (all fit results),
+``NAME_fit.png`` (paper Fig. 3 style) and ``NAME_fit.vtu`` (point data
+sigma_measured, sigma_local, sigma_2nd, sigma_4th on the bins), all written
+atomically; a table on stdout. Bad input: exit status 2 and one line
+``pykolm fit: error: ...`` on stderr.
+
+Hooks for the ``pykolm`` CLI: :func:`add_arguments` (fills a subparser),
+:func:`run` (takes the parsed namespace, returns the exit status) and
+:func:`main` (standalone: parses ``argv`` and runs).
+"""
+
+import argparse
+import json
+import math
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .fitting import compare_models, model_profile
+from .vtu import write_profiles_vtu
+
+PROG = "pykolm fit"
+_ORDERS = {"2": (0, 2), "4": (0, 4), "both": (0, 2, 4)}
+
+
+class FitToolError(Exception):
+    """A user-facing error: printed as one line, exit status 2."""
+
+
+def add_arguments(parser):
+    """Add the ``pykolm fit`` arguments to an ``argparse`` parser (or subparser)."""
+    parser.add_argument("profiles", nargs="+", metavar="PROFILES",
+                        help="HDF5 (profiles/y, profiles/sigma_xy, profiles/sigma_local"
+                             "[, profiles/sigma_xy_err]) or CSV (y,sigma_xy,sigma_local"
+                             "[,sigma_xy_err]) profile files")
+    parser.add_argument("--order", default="both", type=_order,
+                        help="non-local order to fit besides the local model: 2, 4 or both "
+                             "(default both)")
+    parser.add_argument("--out", default=".", metavar="DIR",
+                        help="output directory for NAME_fit.{json,png,vtu} (default .)")
+    parser.add_argument("--L", type=float, default=None, dest="L",
+                        help="box length in d0 (default: file attribute L, else inferred "
+                             "from the bin grid)")
+    parser.add_argument("--n-elements", type=int, default=None, dest="n_elements",
+                        help="FEM elements (default max(256, 2 * number of bins))")
+    return parser
+
+
+def run(args):
+    """Run the fits for parsed arguments; returns the exit status (0 ok, 2 bad input)."""
+    try:
+        orders = _ORDERS[_order(str(args.order))]
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        paths = [Path(p) for p in args.profiles]
+        stems = [p.stem for p in paths]
+        for path in paths:
+            # run.csv and run.h5 given together: name the outputs run_csv_fit.* and run_h5_fit.*
+            stem = path.stem if stems.count(path.stem) == 1 else f"{path.stem}_{path.suffix[1:]}"
+            _fit_one(path, stem, orders, out, args.L, args.n_elements)
+    except (FitToolError, ValueError, OSError, argparse.ArgumentTypeError) as exc:
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def main(argv=None):
+    """Standalone entry point: ``main(["run.h5", "--order", "4"])``; returns the exit status."""
+    parser = _Parser(prog=PROG, description="Fit non-local stress models to measured profiles.")
+    add_arguments(parser)
+    try:
+        args = parser.parse_args(argv)
+    except FitToolError as exc:
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    return run(args)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise FitToolError(message)
+
+
+def _order(value):
+    if value not in _ORDERS:
+        raise argparse.ArgumentTypeError(f"--order {value!r} is not accepted: use 2, 4 or both")
+    return value
+
+
+def _one_line(exc):
+    return " ".join(str(exc).split())
+
+
+def _fit_one(path, stem, orders, out, L_arg, n_elements):
+    data = read_profiles(path, L_arg)
+    cmp = compare_models(data["y"], data["sigma_xy"], data["sigma_local"], data["L"],
+                         orders=orders, sigma_err=data["sigma_xy_err"], n_elements=n_elements)
+    print(f"{path}: L = {data['L']:.6g} d0, {data['y'].size} bins, "
+          f"{'weighted by sigma_xy_err' if data['sigma_xy_err'] is not None else 'unweighted'}")
+    print(cmp.table())
+    _write_json(out / f"{stem}_fit.json", _report(path, data, cmp))
+    _write_figure(out / f"{stem}_fit.png", stem, data, cmp)
+    fields = {"sigma_measured": data["sigma_xy"], "sigma_local": data["sigma_local"]}
+    for name in ("2nd", "4th"):
+        if name in cmp.fits:
+            fields[f"sigma_{name}"] = cmp.fits[name].sigma_fit
+    if data["sigma_xy_err"] is not None:
+        fields["sigma_measured_err"] = data["sigma_xy_err"]
+    write_profiles_vtu(out / f"{stem}_fit.vtu", data["y"], fields)
+
+
+def read_profiles(path, L=None):
+    """Read y, sigma_xy, sigma_local, sigma_xy_err (or None) and L from an HDF5 or CSV file.
+
+    Returns a dict; raises :class:`FitToolError` for a missing file, dataset
+    or column, or when L can be neither read nor inferred.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FitToolError(f"{path}: no such file")
+    if path.suffix.lower() in (".h5", ".hdf5", ".hdf"):
+        data, L_file = _read_hdf5(path)
+    else:
+        data, L_file = _read_csv(path), None
+    L = L if L is not None else L_file
+    data["L"] = float(L) if L is not None else infer_length(data["y"], path)
+    return data
+
+
+def infer_length(y, path="y"):
+    """Box length from a uniform bin grid: centred bins L = y[-1] + y[0], bins from 0 L = y[-1] + dy."""
+    y = np.asarray(y, dtype=float)
+    if y.size < 2:
+        raise FitToolError(f"{path}: cannot infer L from {y.size} bin(s); give --L")
+    dy = np.diff(y)
+    h = dy.mean()
+    if not np.allclose(dy, h, rtol=1e-6, atol=0):
+        raise FitToolError(f"{path}: the bins are not uniform, cannot infer L; give --L")
+    if math.isclose(y[0], h / 2, rel_tol=1e-6):
+        return float(y[-1] + y[0])
+    if abs(y[0]) <= 1e-9 * h:
+        return float(y[-1] + h)
+    raise FitToolError(f"{path}: the first bin y[0]={y[0]!r} is neither centred (dy/2) nor at 0, "
+                       "cannot infer L; give --L")
+
+
+def _read_hdf5(path):
+    import h5py
+
+    names = {"y": "profiles/y", "sigma_xy": "profiles/sigma_xy",
+             "sigma_local": "profiles/sigma_local", "sigma_xy_err": "profiles/sigma_xy_err"}
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        raise FitToolError(f"{path}: not a readable HDF5 file ({exc})") from None
+    with f:
+        data = {}
+        for key, name in names.items():
+            if name not in f:
+                if key == "sigma_xy_err":
+                    data[key] = None
+                    continue
+                raise FitToolError(f"{path}: missing dataset {name}")
+            data[key] = np.asarray(f[name][()], dtype=float).ravel()
+        L = f.attrs.get("L", f["profiles"].attrs.get("L"))
+    return data, (None if L is None else float(np.asarray(L)))
+
+
+def _read_csv(path):
+    try:
+        table = np.genfromtxt(path, delimiter=",", names=True, dtype=float, comments="#",
+                              encoding="utf-8")
+    except ValueError as exc:
+        raise FitToolError(f"{path}: not a readable CSV file ({exc})") from None
+    if table.dtype.names is None:
+        raise FitToolError(f"{path}: no header line with column names")
+    cols = [c.strip() for c in table.dtype.names]
+    data = {}
+    for key in ("y", "sigma_xy", "sigma_local", "sigma_xy_err"):
+        if key not in cols:
+            if key == "sigma_xy_err":
+                data[key] = None
+                continue
+            raise FitToolError(f"{path}: missing column {key} (columns: {', '.join(cols)})")
+        data[key] = np.atleast_1d(table[table.dtype.names[cols.index(key)]]).astype(float)
+    return data
+
+
+def _report(path, data, cmp):
+    try:
+        from importlib.metadata import version
+
+        pkg_version = version("pykolm")
+    except Exception:  # not installed: the report still records everything else
+        pkg_version = None
+    return _clean({
+        "input": str(path), "L": data["L"], "n_bins": int(data["y"].size),
+        "weighted": data["sigma_xy_err"] is not None, "units": {"y": "d0", "xi": "d0", "zeta": "d0"},
+        "best": cmp.best, "delta_aic": cmp.delta_aic, "akaike_weights": cmp.akaike_weights,
+        "models": {name: f.summary() for name, f in cmp.fits.items()},
+        "pykolm_version": pkg_version,
+    })
+
+
+def _clean(obj):
+    """JSON-safe copy: non-finite floats become None, numpy scalars Python ones."""
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+def _write_json(path, report):
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", encoding="utf-8") as fh:
+        json.dump(report, fh, indent=2)
+        fh.write("\n")
+    os.replace(tmp, path)
+
+
+def _write_figure(path, stem, data, cmp):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    y, L = data["y"], data["L"]
+    fine = np.linspace(0.0, L, 8 * y.size, endpoint=False)
+    fig, ax = plt.subplots(figsize=(5.0, 3.6))
+    ax.errorbar(y, data["sigma_xy"], yerr=data["sigma_xy_err"], fmt="o", mfc="none", ms=4,
+                color="k", lw=0.8, label="measured")
+    styles = {"local": ("k", ":"), "2nd": ("tab:blue", "--"), "4th": ("tab:red", "-")}
+    for name, fit in cmp.fits.items():
+        color, ls = styles[name]
+        if name == "local":
+            label = r"local $\sigma^L$"
+        elif name == "2nd":
+            label = rf"2nd order, $\xi$={fit.xi:.3g}"
+        else:
+            label = rf"4th order, $\xi$={fit.xi:.3g}, $\zeta$={fit.zeta:.3g}"
+        ax.plot(fine, model_profile(fit, fine), color=color, ls=ls, lw=1.4, label=label)
+    ax.set_xlabel(r"$y / d_0$")
+    ax.set_ylabel(r"$\sigma_{xy}$")
+    ax.set_xlim(0.0, L)
+    ax.legend(fontsize=7, frameon=False)
+    ax.set_title(f"{stem}: best model {cmp.best} (AIC)", fontsize=8)
+    fig.tight_layout()
+    tmp = path.with_name(path.name + ".tmp")
+    fig.savefig(tmp, format="png", dpi=150)
+    plt.close(fig)
+    os.replace(tmp, path)
