@@ -1,0 +1,139 @@
+"""End-to-end tests of the `pykolm fit` tool body (pykolm.fem.fit_tool)."""
+
+import argparse
+import json
+
+import h5py
+import meshio
+import numpy as np
+import pytest
+
+from pykolm.fem import fit_tool
+
+L = 20.0
+Y = (np.arange(80) + 0.5) * L / 80
+XI, ZETA, NOISE = 1.0, 0.8, 0.01
+
+
+def synthetic():
+    q = 2 * np.pi / L
+    c = XI**4 - ZETA**4
+    harmonics = [(1, 1.0), (3, 0.5), (5, 0.3)]
+    local = sum(a * np.cos(m * q * Y) for m, a in harmonics)
+    sigma = sum(a * np.cos(m * q * Y) / (1 + (XI * m * q) ** 2 + c * (m * q) ** 4) for m, a in harmonics)
+    return local, sigma + NOISE * np.random.default_rng(0).standard_normal(Y.size)
+
+
+def write_csv(path, with_err=True, columns=("y", "sigma_xy", "sigma_local", "sigma_xy_err")):
+    local, sigma = synthetic()
+    data = {"y": Y, "sigma_xy": sigma, "sigma_local": local, "sigma_xy_err": np.full(Y.size, NOISE)}
+    cols = [c for c in columns if with_err or c != "sigma_xy_err"]
+    np.savetxt(path, np.column_stack([data[c] for c in cols]), delimiter=",",
+               header=",".join(cols), comments="")
+    return path
+
+
+def write_h5(path, attr_L=True, drop=None):
+    local, sigma = synthetic()
+    with h5py.File(path, "w") as f:
+        if attr_L:
+            f.attrs["L"] = L
+        g = f.create_group("profiles")
+        for name, v in [("y", Y), ("sigma_xy", sigma), ("sigma_local", local),
+                        ("sigma_xy_err", np.full(Y.size, NOISE))]:
+            if name != drop:
+                g[name] = v
+    return path
+
+
+def check_outputs(out, stem, orders=("2nd", "4th")):
+    report = json.loads((out / f"{stem}_fit.json").read_text())
+    assert report["L"] == pytest.approx(L)
+    assert report["best"] == ("4th" if "4th" in orders else "2nd")
+    m = report["models"]
+    assert set(m) == {"local", *orders}
+    if "4th" in orders:
+        assert abs(m["4th"]["xi"] - XI) < 4 * m["4th"]["xi_err"]
+        assert abs(m["4th"]["zeta"] - ZETA) < 4 * m["4th"]["zeta_err"]
+    png = (out / f"{stem}_fit.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    mesh = meshio.read(out / f"{stem}_fit.vtu")
+    assert mesh.points.shape == (Y.size, 3)
+    np.testing.assert_allclose(mesh.points[:, 0], Y)
+    assert (mesh.points[:, 1:] == 0).all()
+    assert mesh.cells_dict["line"].shape == (Y.size - 1, 2)
+    expected = {"sigma_measured", "sigma_local"} | {f"sigma_{o}" for o in orders}
+    assert expected <= set(mesh.point_data)
+    np.testing.assert_allclose(mesh.point_data["sigma_local"], synthetic()[0])
+    return report
+
+
+def test_csv_end_to_end(tmp_path, capsys):
+    src = write_csv(tmp_path / "run.csv")
+    assert fit_tool.main([str(src), "--out", str(tmp_path / "out")]) == 0
+    out = capsys.readouterr().out
+    assert "4th" in out and "<- best" in out
+    report = check_outputs(tmp_path / "out", "run")
+    assert report["weighted"] is True
+    assert not list((tmp_path / "out").glob("*.tmp"))
+
+
+def test_csv_without_errors_infers_L_and_order_2(tmp_path):
+    src = write_csv(tmp_path / "noerr.csv", with_err=False)
+    assert fit_tool.main([str(src), "--order", "2", "--out", str(tmp_path)]) == 0
+    report = check_outputs(tmp_path, "noerr", orders=("2nd",))
+    assert report["weighted"] is False
+
+
+def test_hdf5_end_to_end(tmp_path):
+    src = write_h5(tmp_path / "run.h5")
+    assert fit_tool.main([str(src), "--order", "both", "--out", str(tmp_path / "o")]) == 0
+    check_outputs(tmp_path / "o", "run")
+    # without the attribute L is inferred from the centred bins; --L overrides
+    src2 = write_h5(tmp_path / "noattr.h5", attr_L=False)
+    assert fit_tool.main([str(src2), "--out", str(tmp_path / "o")]) == 0
+    assert json.loads((tmp_path / "o" / "noattr_fit.json").read_text())["L"] == pytest.approx(L)
+
+
+def test_infer_length():
+    assert fit_tool.infer_length(Y) == pytest.approx(L)
+    assert fit_tool.infer_length(np.arange(10) * 0.5) == pytest.approx(5.0)
+    with pytest.raises(fit_tool.FitToolError, match="not uniform"):
+        fit_tool.infer_length(np.array([0.5, 1.0, 2.0]))
+
+
+@pytest.mark.parametrize("case, message", [
+    ("missing_file", "no such file"),
+    ("missing_dataset", "missing dataset profiles/sigma_local"),
+    ("missing_column", "missing column sigma_local"),
+    ("bad_order", "--order"),
+    ("wrong_L", "does not cover"),
+    ("no_args", "required"),
+])
+def test_bad_input_exit_status_2(tmp_path, capsys, case, message):
+    if case == "missing_file":
+        argv = [str(tmp_path / "nope.h5")]
+    elif case == "missing_dataset":
+        argv = [str(write_h5(tmp_path / "x.h5", drop="sigma_local"))]
+    elif case == "missing_column":
+        argv = [str(write_csv(tmp_path / "x.csv", columns=("y", "sigma_xy")))]
+    elif case == "bad_order":
+        argv = [str(write_csv(tmp_path / "x.csv")), "--order", "3"]
+    elif case == "wrong_L":
+        argv = [str(write_csv(tmp_path / "x.csv")), "--L", "40"]
+    else:
+        argv = []
+    assert fit_tool.main(argv + ["--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("pykolm fit: error: ")
+    assert message in lines[0] and "Traceback" not in err
+
+
+def test_hooks_work_in_a_subparser(tmp_path):
+    parser = argparse.ArgumentParser(prog="pykolm")
+    sub = parser.add_subparsers(dest="command")
+    fit_tool.add_arguments(sub.add_parser("fit"))
+    args = parser.parse_args(["fit", str(write_csv(tmp_path / "s.csv")), "--out", str(tmp_path)])
+    assert fit_tool.run(args) == 0
+    assert (tmp_path / "s_fit.json").is_file()
