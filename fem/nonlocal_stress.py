@@ -95,7 +95,7 @@ class NonlocalOperator:
         cubic spline (exact for cubics between samples, error O(h^4)).
         """
         basis = self.line.basis
-        x = basis.global_coordinates().value[0]
+        x = basis.mapping.F(basis.X)[0]
         if callable(source):
             s = np.asarray(source(x), dtype=float)
             if s.shape != x.shape or not np.isfinite(s).all():
