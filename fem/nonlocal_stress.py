@@ -92,7 +92,7 @@ class NonlocalOperator:
         ``source`` is a vectorised callable s(y) (y in d0, any real y; it is
         called at quadrature points in [0, L]) or, with ``y`` given, sample
         values s(y_i) on a grid covering [0, L), interpolated by a periodic
-        cubic spline (exact for cubics between samples, error O(h^4)).
+        cubic spline (error O(h^4) for smooth profiles, h the sample spacing).
         """
         basis = self.line.basis
         x = basis.mapping.F(basis.X)[0]
