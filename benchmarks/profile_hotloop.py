@@ -39,6 +39,27 @@ def perf_profile(task: dict, out_prefix, top: int) -> str:
     return "\n".join(rows[:top])
 
 
+def perf_source_lines(data: str, symbol: str, top: int) -> str:
+    """perf annotate of `symbol`, instruction samples summed per source line (the
+    extension carries line tables even without -g; inlined lines are attributed to the
+    inlined function's line)."""
+    ann = subprocess.run(["perf", "annotate", "-i", data, "--stdio", "-s", symbol],
+                         capture_output=True, text=True).stdout
+    src, acc, order = "?", {}, []
+    for line in ann.splitlines():
+        m = re.match(r"^\s+:\s+\d+\s+(.*)$", line)
+        if m:
+            src = m.group(1).strip()
+            continue
+        m = re.match(r"^\s+([0-9.]+)\s+:\s+[0-9a-f]+:", line)
+        if m:
+            if src not in acc:
+                order.append(src)
+            acc[src] = acc.get(src, 0.0) + float(m.group(1))
+    rows = sorted(acc.items(), key=lambda kv: -kv[1])[:top]
+    return "\n".join(f"{v:6.2f}%  {k}" for k, v in rows)
+
+
 def callgrind_profile(task: dict, out_prefix, top: int) -> str:
     out = f"{out_prefix}.callgrind.out"
     env = dict(os.environ, OMP_NUM_THREADS=str(task["threads"]))
@@ -84,7 +105,12 @@ def main(argv=None) -> int:
     if use_perf:
         log(f"## perf record -e cpu-clock, pykolm N={n}, {steps} steps (+20 untimed), "
             f"{a.threads} thread(s); whole process (incl. import and load)")
-        log("```\n" + perf_profile(task, prefix, a.top) + "\n```")
+        top = perf_profile(task, prefix, a.top)
+        log("```\n" + top + "\n```")
+        sym = top.split("[.]")[1].split()[0] if "[.]" in top else None
+        if sym:
+            log(f"### {sym}: samples per source line (perf annotate)")
+            log("```\n" + perf_source_lines(f"{prefix}.perf.data", sym, a.top) + "\n```")
     elif shutil.which("valgrind"):
         log(f"## callgrind, pykolm N={n}, {steps} steps, {a.threads} thread(s)")
         log("```\n" + callgrind_profile(task, prefix, a.top) + "\n```")
