@@ -14,14 +14,12 @@ static inline double pk_pair(double xi, double yi, double ri, double xj,
     *dx = xi - xj;
     *dy = yi - yj;
     pk_min_image(dx, dy, L, inv_L, offset);
-    double r2 = *dx * *dx + *dy * *dy, s = ri + rj;
-    double overlap = -1.0, f = 0.0;
-    if (r2 < s * s && r2 > 0.0) {
-        double r = sqrt(r2);
-        overlap = s - r;
-        f = overlap / r;
-    }
-    *fr = f;
+    /* branch-free: whether a listed pair touches is unpredictable, and a
+     * mispredicted branch costs more than the sqrt and division */
+    double r = sqrt(*dx * *dx + *dy * *dy);
+    double overlap = (ri + rj) - r;
+    double touching = (overlap > 0.0) & (r > 0.0);
+    *fr = touching * (overlap / (r + (1.0 - touching)));
     return overlap;
 }
 
