@@ -117,3 +117,28 @@ cdef extern from "fire.h" nogil:
     pk_fire_params pk_fire_default_params()
     int pk_fire_minimize(pk_particles *p, const pk_box *box, pk_nlist *nl,
                          const pk_fire_params *prm, double *work, pk_fire_report *report)
+
+cdef extern from "sampling.h" nogil:
+    enum pk_bin_quantity:
+        PK_BIN_COUNT
+        PK_BIN_VX
+        PK_BIN_U
+        PK_BIN_AREA
+        PK_BIN_SXX
+        PK_BIN_SXY
+        PK_BIN_SYY
+        PK_BIN_MOP
+        PK_BIN_NQ
+    enum pk_series_quantity:
+        PK_SERIES_NQ
+    ctypedef struct pk_sampler:
+        pass
+    pk_sampler *pk_sampler_create(size_t n_bins, double L, const pk_flow *flow,
+                                  size_t series_cap)
+    void pk_sampler_destroy(pk_sampler *s)
+    int pk_sampler_accumulate(void *ctx, const pk_particles *p, const pk_box *box,
+                              const pk_nlist *nl, const double *vx, const double *vy)
+    void pk_sampler_set_clock(pk_sampler *s, long next_step, long every)
+    void pk_sampler_read(const pk_sampler *s, double *bins, long *n_samples,
+                         double *series, size_t *rows, size_t *overflow)
+    void pk_sampler_reset(pk_sampler *s)

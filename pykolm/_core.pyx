@@ -221,7 +221,7 @@ cdef class Engine:
         io.sample = NULL
         io.sample_ctx = NULL
         if sampler is not None:
-            (<Sampler?>sampler).attach(&io)
+            (<BinSampler?>sampler).attach(&io)
         if self.p.n:
             io.xbuf = &xb[0]
             io.ybuf = &yb[0]
@@ -273,10 +273,67 @@ cdef class Engine:
         raise_on_status(st, "the restart")
 
 
-cdef class Sampler:
-    """Base of the samplers the run loop calls (see pykolm._sampling)."""
+cdef class BinSampler:
+    """Accumulators per bin along y (csrc/sampling.h), filled by Engine.run."""
+    cdef pk_sampler *s
+    cdef readonly size_t n_bins
+    cdef readonly double L
+    cdef readonly size_t series_cap
+
+    def __cinit__(self, size_t n_bins, double L, int flow_kind, double amplitude,
+                  double q, double rate, size_t series_cap):
+        cdef pk_flow flow
+        flow.kind = <pk_flow_kind>flow_kind
+        flow.amplitude = amplitude
+        flow.q = q
+        flow.rate = rate
+        self.s = pk_sampler_create(n_bins, L, &flow, series_cap)
+        if self.s is NULL:
+            raise ValueError(f"n_bins={n_bins} and L={L} are invalid: expected n_bins >= 1, L > 0")
+        self.n_bins = n_bins
+        self.L = L
+        self.series_cap = series_cap
+
+    def __dealloc__(self):
+        pk_sampler_destroy(self.s)
+
     cdef void attach(self, pk_run_io *io):
-        pass
+        io.sample = pk_sampler_accumulate
+        io.sample_ctx = self.s
+
+    def set_clock(self, long next_step, long every):
+        pk_sampler_set_clock(self.s, next_step, every)
+
+    def reset(self):
+        pk_sampler_reset(self.s)
+
+    def read(self):
+        """(bins (n_bins, 8) sums, n_samples, series (rows, 6), overflow)."""
+        bins = np.zeros((self.n_bins, PK_BIN_NQ))
+        series = np.zeros((max(self.series_cap, 1), PK_SERIES_NQ))
+        cdef double[:, ::1] bv = bins, sv = series
+        cdef long n_samples = 0
+        cdef size_t rows = 0, overflow = 0
+        pk_sampler_read(self.s, &bv[0, 0], &n_samples, &sv[0, 0], &rows, &overflow)
+        return bins, n_samples, series[:rows].copy(), overflow
+
+    def sample(self, Engine engine):
+        """Add one sample of the engine's current configuration, with the
+        velocities of its last step (engine.vx, engine.vy)."""
+        engine.update_list()
+        engine.bind()
+        cdef double[::1] vx = engine.vx, vy = engine.vy
+        cdef int st
+        if engine.p.n == 0:
+            return
+        with nogil:
+            st = pk_sampler_accumulate(self.s, &engine.p, &engine.box, engine.nl,
+                                       &vx[0], &vy[0])
+        raise_on_status(st, "the sampler")
+
+
+BIN_COLUMNS = ("count", "vx", "u", "area", "sxx", "sxy", "syy", "mop")
+SERIES_COLUMNS = ("step", "sigma_xx", "sigma_xy", "sigma_yy", "energy", "n_contacts")
 
 PK_STATUS_STEP_TOO_LARGE = PK_ERR_STEP_TOO_LARGE
 PK_STATUS_NONFINITE = PK_ERR_NONFINITE

@@ -1,0 +1,199 @@
+/* sampling.c - see sampling.h. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "pair.h"
+#include "parallel.h"
+#include "sampling.h"
+#include "status.h"
+
+#define SAMPLE_CHUNK 4096
+#define PK_PI 3.14159265358979323846
+enum { G_SXX, G_SXY, G_SYY, G_ENERGY, G_CONTACTS, G_NQ };
+
+struct pk_sampler {
+    size_t n_bins;
+    double L, h;
+    pk_flow flow;
+    double *bins;          /* n_bins * PK_BIN_NQ */
+    long n_samples;
+    double *series;        /* series_cap * PK_SERIES_NQ */
+    size_t series_cap, rows, overflow;
+    long next_step, every;
+    double *chunk_acc;     /* per chunk: n_bins * PK_BIN_NQ + G_NQ */
+    size_t chunk_cap;
+};
+
+pk_sampler *pk_sampler_create(size_t n_bins, double L, const pk_flow *flow,
+                              size_t series_cap)
+{
+    if (n_bins < 1 || !(L > 0.0) || !isfinite(L) || !flow) return NULL;
+    pk_sampler *s = calloc(1, sizeof *s);
+    if (!s) return NULL;
+    s->n_bins = n_bins;
+    s->L = L;
+    s->h = L / (double)n_bins;
+    s->flow = *flow;
+    s->series_cap = series_cap;
+    s->every = 1;
+    s->bins = calloc(n_bins * PK_BIN_NQ, sizeof *s->bins);
+    s->series = calloc(series_cap > 0 ? series_cap * PK_SERIES_NQ : 1, sizeof *s->series);
+    if (!s->bins || !s->series) { pk_sampler_destroy(s); return NULL; }
+    return s;
+}
+
+void pk_sampler_destroy(pk_sampler *s)
+{
+    if (!s) return;
+    free(s->bins); free(s->series); free(s->chunk_acc);
+    free(s);
+}
+
+void pk_sampler_set_clock(pk_sampler *s, long next_step, long every)
+{
+    s->next_step = next_step;
+    s->every = every > 0 ? every : 1;
+}
+
+void pk_sampler_reset(pk_sampler *s)
+{
+    memset(s->bins, 0, s->n_bins * PK_BIN_NQ * sizeof *s->bins);
+    s->n_samples = 0;
+    s->rows = s->overflow = 0;
+}
+
+void pk_sampler_read(const pk_sampler *s, double *bins, long *n_samples,
+                     double *series, size_t *rows, size_t *overflow)
+{
+    if (bins) memcpy(bins, s->bins, s->n_bins * PK_BIN_NQ * sizeof *bins);
+    if (n_samples) *n_samples = s->n_samples;
+    if (series) memcpy(series, s->series, s->rows * PK_SERIES_NQ * sizeof *series);
+    if (rows) *rows = s->rows;
+    if (overflow) *overflow = s->overflow;
+}
+
+static inline size_t wrap_bin(long k, size_t nb)
+{
+    long m = k % (long)nb;
+    return (size_t)(m < 0 ? m + (long)nb : m);
+}
+
+static inline long floor_index(double v, double inv_h)
+{
+    double f = floor(v * inv_h);
+    return (long)f;
+}
+
+/* Disk area below height t above its centre, radius R. */
+static inline double area_below(double t, double R)
+{
+    double tau = t / R;
+    if (tau <= -1.0) return 0.0;
+    if (tau >= 1.0) return PK_PI * R * R;
+    return R * R * (asin(tau) + tau * sqrt(1.0 - tau * tau) + 0.5 * PK_PI);
+}
+
+static void add_disk(double *acc, size_t nb, double h, double inv_h, double y,
+                     double R, double vx, double u)
+{
+    size_t b = wrap_bin(floor_index(y, inv_h), nb);
+    acc[b * PK_BIN_NQ + PK_BIN_COUNT] += 1.0;
+    acc[b * PK_BIN_NQ + PK_BIN_VX] += vx;
+    acc[b * PK_BIN_NQ + PK_BIN_U] += u;
+    long k0 = floor_index(y - R, inv_h), k1 = floor_index(y + R, inv_h);
+    for (long k = k0; k <= k1; k++) {
+        double a = area_below(k * h + h - y, R) - area_below(k * h - y, R);
+        acc[wrap_bin(k, nb) * PK_BIN_NQ + PK_BIN_AREA] += a;
+    }
+}
+
+/* Pair contributions: yi is the centre of i, dy = yi - yj' (image of j). */
+static void add_pair(double *acc, size_t nb, double h, double inv_h, double yi,
+                     double dx, double dy, double fr)
+{
+    double cxx = fr * dx * dx, cxy = -fr * dx * dy, cyy = fr * dy * dy;
+    double yj = yi - dy;
+    double lo = yi < yj ? yi : yj, hi = yi < yj ? yj : yi;
+    long k0 = floor_index(lo, inv_h), k1 = floor_index(hi, inv_h);
+    if (k0 == k1) {
+        double *a = acc + wrap_bin(k0, nb) * PK_BIN_NQ;
+        a[PK_BIN_SXX] += cxx; a[PK_BIN_SXY] += cxy; a[PK_BIN_SYY] += cyy;
+        return;
+    }
+    double inv_len = 1.0 / (hi - lo);
+    double sgn_fx = dy > 0.0 ? -fr * dx : fr * dx; /* -f_x sgn(dy) */
+    for (long k = k0; k <= k1; k++) {
+        double top = (k + 1) * h < hi ? (k + 1) * h : hi;
+        double bottom = k * h > lo ? k * h : lo;
+        double frac = (top - bottom) * inv_len;
+        double *a = acc + wrap_bin(k, nb) * PK_BIN_NQ;
+        a[PK_BIN_SXX] += frac * cxx; a[PK_BIN_SXY] += frac * cxy; a[PK_BIN_SYY] += frac * cyy;
+        if (k > k0) a[PK_BIN_MOP] += sgn_fx;
+    }
+}
+
+int pk_sampler_accumulate(void *ctx, const pk_particles *p, const pk_box *box,
+                          const pk_nlist *nl, const double *vx, const double *vy)
+{
+    (void)vy;
+    pk_sampler *s = ctx;
+    if (!s || !p || !box || !nl) return PK_ERR_ARG;
+    if (box->L != s->L) return PK_ERR_ARG;
+    size_t n = p->n, nb = s->n_bins, stride = nb * PK_BIN_NQ + G_NQ;
+    size_t nchunk = (n + SAMPLE_CHUNK - 1) / SAMPLE_CHUNK;
+    if (nchunk * stride > s->chunk_cap) {
+        double *q = realloc(s->chunk_acc, nchunk * stride * sizeof *q);
+        if (!q) return PK_ERR_ALLOC;
+        s->chunk_acc = q;
+        s->chunk_cap = nchunk * stride;
+    }
+    memset(s->chunk_acc, 0, nchunk * stride * sizeof *s->chunk_acc);
+    const int32_t *start = pk_nlist_start(nl), *nbr = pk_nlist_neighbors(nl);
+    const double L = box->L, inv_L = 1.0 / L, h = s->h, inv_h = 1.0 / h;
+
+    #pragma omp parallel for schedule(dynamic, 1)
+    for (size_t c = 0; c < nchunk; c++) {
+        double *acc = s->chunk_acc + c * stride, *g = acc + nb * PK_BIN_NQ;
+        size_t end = (c + 1) * SAMPLE_CHUNK < n ? (c + 1) * SAMPLE_CHUNK : n;
+        for (size_t i = c * SAMPLE_CHUNK; i < end; i++) {
+            add_disk(acc, nb, h, inv_h, p->y[i], p->radius[i], vx[i],
+                     pk_flow_ux(&s->flow, p->y[i]));
+            for (int32_t k = start[i]; k < start[i + 1]; k++) {
+                int32_t j = nbr[k];
+                if (p->tag[j] < p->tag[i]) continue; /* each pair once */
+                double dx, dy, fr;
+                double ov = pk_pair(p->x[i], p->y[i], p->radius[i], p->x[j], p->y[j],
+                                    p->radius[j], L, inv_L, box->offset, &dx, &dy, &fr);
+                if (fr == 0.0) continue;
+                add_pair(acc, nb, h, inv_h, p->y[i], dx, dy, fr);
+                g[G_SXX] += fr * dx * dx;
+                g[G_SXY] -= fr * dx * dy;
+                g[G_SYY] += fr * dy * dy;
+                g[G_ENERGY] += 0.5 * ov * ov;
+                g[G_CONTACTS] += 1.0;
+            }
+        }
+    }
+    double glob[G_NQ] = {0};
+    for (size_t c = 0; c < nchunk; c++) {
+        const double *acc = s->chunk_acc + c * stride;
+        for (size_t q = 0; q < nb * PK_BIN_NQ; q++) s->bins[q] += acc[q];
+        for (int q = 0; q < G_NQ; q++) glob[q] += acc[nb * PK_BIN_NQ + q];
+    }
+    s->n_samples++;
+    if (s->rows < s->series_cap) {
+        double *row = s->series + s->rows * PK_SERIES_NQ;
+        double inv_area = inv_L * inv_L;
+        row[PK_SERIES_STEP] = (double)s->next_step;
+        row[PK_SERIES_SXX] = glob[G_SXX] * inv_area;
+        row[PK_SERIES_SXY] = glob[G_SXY] * inv_area;
+        row[PK_SERIES_SYY] = glob[G_SYY] * inv_area;
+        row[PK_SERIES_ENERGY] = glob[G_ENERGY];
+        row[PK_SERIES_CONTACTS] = glob[G_CONTACTS];
+        s->rows++;
+    } else {
+        s->overflow++;
+    }
+    s->next_step += s->every;
+    return PK_OK;
+}

@@ -1,0 +1,68 @@
+/* sampling.h - bin accumulators along y, filled during a run.
+ *
+ * The box is cut into n_bins slabs of width h = L / n_bins along y; bin k is
+ * [k h, (k+1) h). Every sample adds, per bin:
+ *   COUNT  number of disk centres in the bin
+ *   VX     sum of v_x of those disks          U   sum of u_x(y_i) of those disks
+ *   AREA   disk area inside the bin (exact circular segments; a disk spans
+ *          several bins and wraps around y = 0 / L)
+ *   SXX, SXY, SYY  virial stress times the bin area L h (DESIGN.md signs):
+ *          each pair's contribution is split along its segment r_j -> r_i
+ *          between the bins it crosses, in proportion to the y-extent in each
+ *          (Irving-Kirkwood), so summing over bins gives the global virial
+ *   MOP    method of planes at the lower edge y = k h of bin k: L sigma_xy(k h)
+ *          = -sum over pairs whose segment crosses the plane of f_ij,x sgn(y_ij)
+ * and the global observables of the sample to a time series.
+ *
+ * Exact identity for one configuration: MOP[k+1] - MOP[k] = sum over disks in
+ * bin k of F_ix = sum (v_x - u) (eta = 1): the slab momentum balance.
+ * Sums are taken in fixed chunks of disks, so results do not depend on the
+ * thread count.
+ */
+#ifndef PK_SAMPLING_H
+#define PK_SAMPLING_H
+
+#include "box.h"
+#include "dynamics.h"
+#include "neighbors.h"
+#include "particles.h"
+
+enum pk_bin_quantity {
+    PK_BIN_COUNT, PK_BIN_VX, PK_BIN_U, PK_BIN_AREA,
+    PK_BIN_SXX, PK_BIN_SXY, PK_BIN_SYY, PK_BIN_MOP,
+    PK_BIN_NQ
+};
+
+enum pk_series_quantity {
+    PK_SERIES_STEP, PK_SERIES_SXX, PK_SERIES_SXY, PK_SERIES_SYY,
+    PK_SERIES_ENERGY, PK_SERIES_CONTACTS, PK_SERIES_NQ
+};
+
+typedef struct pk_sampler pk_sampler;
+
+/* n_bins >= 1; L > 0; flow gives u for the U column (copied);
+ * series_cap >= 0 rows of PK_SERIES_NQ values. NULL on bad input or
+ * allocation failure. */
+pk_sampler *pk_sampler_create(size_t n_bins, double L, const pk_flow *flow,
+                              size_t series_cap);
+void pk_sampler_destroy(pk_sampler *s);
+
+/* A pk_sample_fn (ctx is the pk_sampler). Uses p's positions, the list (valid
+ * for them) and the velocities of the same step. 'step' is taken from the
+ * sampler's own counter set with pk_sampler_set_step. */
+int pk_sampler_accumulate(void *ctx, const pk_particles *p, const pk_box *box,
+                          const pk_nlist *nl, const double *vx, const double *vy);
+
+/* Global step index of the next sample (stored in the series); the run loop
+ * does not know it, so the caller sets step0 and the sampler adds 'every'. */
+void pk_sampler_set_clock(pk_sampler *s, long next_step, long every);
+
+/* Copy out the accumulated bins (n_bins * PK_BIN_NQ, bin-major), the number
+ * of samples, and the series rows (*rows <= series_cap; *overflow counts rows
+ * that did not fit). */
+void pk_sampler_read(const pk_sampler *s, double *bins, long *n_samples,
+                     double *series, size_t *rows, size_t *overflow);
+/* Zero bins and series. */
+void pk_sampler_reset(pk_sampler *s);
+
+#endif
