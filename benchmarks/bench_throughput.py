@@ -90,6 +90,8 @@ def main(argv=None) -> int:
     ap.add_argument("--no-flow", action="store_true",
                     help="also time LAMMPS without the forcing (the issue's 3.7e7/5.9e7 anchors)")
     ap.add_argument("--no-cache", action="store_true")
+    ap.add_argument("--min-cpu", type=float, default=90.0,
+                    help="drop runs whose CPU use per thread was below this (%%): contended")
     ap.add_argument("--max-wait", type=float, default=600.0,
                     help="before each measurement wait up to this many s for an idle machine "
                          "(0: don't check)")
@@ -125,8 +127,10 @@ def main(argv=None) -> int:
         if a.no_flow:
             variants += [("lammps-mpi-noflow", t) for t in a.threads]
         meas = {v: [] for v in variants}
+        raw = {v: [] for v in variants}
         nl_builds = {}
         runs = []
+        contended = {}
         for r in range(a.repeats):
             # alternate: for each thread count pykolm then LAMMPS, reversed on odd repeats
             order = [v for t in a.threads for v in variants if v[1] == t]
@@ -147,13 +151,20 @@ def main(argv=None) -> int:
                                        omp_threads=omp, data_file=data, skin=a.skin)
                     pss, cpu, nb = lr.particle_steps_per_s, lr.cpu_pct, lr.neighbor_builds
                     nl_builds[(code, t)] = nb
-                meas[(code, t)].append(pss)
+                raw[(code, t)].append(pss)
+                if cpu is None or cpu >= a.min_cpu:
+                    meas[(code, t)].append(pss)
+                else:
+                    contended[(code, t)] = contended.get((code, t), 0) + 1
                 runs.append({"code": code, "threads": t, "repeat": r, "pss": pss, "cpu_pct": cpu,
                              "rebuilds": nb, "quiet_before": q.get("quiet")})
                 log(f"  repeat {r + 1}: {code:18s} T={t}: {pss:.3e} particle-steps/s "
                     f"(CPU {cpu if cpu is not None else float('nan'):.0f}%/thread, "
                     f"{nb} list builds{'' if q.get('quiet') is not False else ', machine BUSY'})")
 
+        for v in variants:  # every run contended: keep them rather than nothing (flagged above)
+            if not meas[v]:
+                meas[v] = raw[v]
         log(f"\n| N | threads | pykolm | LAMMPS (T MPI ranks) | ratio pykolm/LAMMPS "
             f"(of medians) | ratio (median of paired) |")
         log("|---|---|---|---|---|---|")
@@ -173,6 +184,10 @@ def main(argv=None) -> int:
             if code not in ("pykolm", "lammps-mpi"):
                 log(f"| {n} | {t} | | {code}: {bu.fmt_spread(bu.summary(xs), 1e6)} M | "
                     f"{statistics.median(meas[('pykolm', t)]) / statistics.median(xs):.2f} | |")
+        if contended:
+            log(f"  excluded as contended (CPU < {a.min_cpu:.0f}%/thread, someone else's job): "
+                + ", ".join(f"{k[0]} T={k[1]}: {v}" for k, v in contended.items()))
+        case["contended_excluded"] = {f"{k[0]}/{k[1]}": v for k, v in contended.items()}
         if nl_builds:
             log(f"  LAMMPS neighbour-list builds per {a.steps} steps: {nl_builds}")
         results["cases"].append(case)
