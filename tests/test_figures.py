@@ -1,0 +1,119 @@
+"""pykolm.figures: snapshot (Fig. 1a) and profiles (Fig. 2) on small synthetic inputs."""
+import os
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import pykolm
+from pykolm import figures
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def _pairs(state):
+    """Overlapping pairs (i, j, overlap) by brute force, minimum image."""
+    pos, R, L = state.positions, state.radii, state.L
+    d = pos[:, None, :] - pos[None, :, :]
+    d -= L * np.round(d / L)
+    r = np.hypot(d[..., 0], d[..., 1])
+    overlap = R[:, None] + R[None, :] - r
+    i, j = np.nonzero(np.triu(overlap > 0, k=1))
+    return i, j, overlap[i, j]
+
+
+@pytest.fixture(scope="module")
+def snapshot_input():
+    state = pykolm.random_packing(200, 0.8, seed=3)
+    A = 0.05
+    q = 2 * np.pi / state.L
+    rng = np.random.default_rng(0)
+    v = np.zeros((state.N, 2))
+    # deliberately beyond +-A so the clipping is exercised
+    v[:, 0] = 1.5 * A * np.sin(q * state.positions[:, 1]) + 0.1 * A * rng.standard_normal(state.N)
+    return state, v, _pairs(state), A
+
+
+def _is_png(path):
+    with open(path, "rb") as fh:
+        head = fh.read(8)
+    return head == PNG and os.path.getsize(path) > 1000
+
+
+def test_snapshot_png_and_colour_normalisation(tmp_path, snapshot_input):
+    state, v, contacts, A = snapshot_input
+    assert len(contacts[0]) > 0
+    path = tmp_path / "snapshot.png"
+    fig = figures.plot_snapshot(state, v, contacts, A, path)
+    assert _is_png(path)
+    assert not [p for p in os.listdir(tmp_path) if p != "snapshot.png"]  # no temp files left
+    ax = fig.axes[0]
+    disks = ax.collections[0]
+    arr = np.asarray(disks.get_array())
+    assert disks.norm.vmin == -1.0 and disks.norm.vmax == 1.0
+    assert arr.min() >= -1.0 and arr.max() <= 1.0
+    # the first N entries are the disks themselves (images follow): v_x / A clipped
+    np.testing.assert_allclose(arr[:state.N], np.clip(v[:, 0] / A, -1, 1))
+    assert np.any(np.abs(v[:, 0] / A) > 1)  # clipping really happened
+    # true radii in data units
+    assert ax.get_xlim() == (0.0, state.L) and ax.get_ylim() == (0.0, state.L)
+    # force lines: widths proportional to the overlap
+    lines = ax.collections[1]
+    widths = np.asarray(lines.get_linewidths())
+    segs = lines.get_segments()
+    assert len(segs) >= len(contacts[0])
+    first = widths[:len(contacts[0])]
+    np.testing.assert_allclose(first / first.max(), contacts[2] / contacts[2].max())
+
+
+def test_contact_segments_minimum_image():
+    L = 10.0
+    pos = np.array([[0.2, 5.0], [9.9, 5.0], [5.0, 5.0], [5.5, 5.2]])
+    seg, which = figures.contact_segments(pos, L, [0, 2], [1, 3])
+    # the boundary-crossing contact gives two halves, each of length 0.3
+    assert sorted(which.tolist()) == [0, 0, 1]
+    lengths = np.linalg.norm(seg[:, 1] - seg[:, 0], axis=1)
+    np.testing.assert_allclose(lengths[which == 0], 0.3)
+    np.testing.assert_allclose(lengths[which == 1], np.hypot(0.5, 0.2))
+
+
+def test_snapshot_without_contacts_and_bad_amplitude(tmp_path, snapshot_input):
+    state, v, _, A = snapshot_input
+    path = tmp_path / "s.png"
+    figures.plot_snapshot(state, v, None, A, path)
+    assert _is_png(path)
+    with pytest.raises(ValueError, match="amplitude"):
+        figures.plot_snapshot(state, v, None, 0.0, tmp_path / "t.png")
+
+
+def _synthetic_result(n=2, A=0.01, L=20.0, nbins=16):
+    edges = np.linspace(0, L, nbins + 1)
+    y = 0.5 * (edges[1:] + edges[:-1])
+    q = 2 * np.pi * n / L
+    prof = {
+        "y": y, "y_edges": edges, "u": A * np.sin(q * y), "v_x": 0.8 * A * np.sin(q * y),
+        "shear_rate": 0.8 * A * q * np.cos(q * y), "sigma_xy": 0.3 * A * np.cos(q * y),
+        "sigma_yy": np.full(nbins, 0.01), "sigma_xx": np.full(nbins, 0.01),
+        "phi": 0.82 + 0.01 * np.cos(2 * q * y), "number_density": np.full(nbins, 1.0),
+        "drag": np.zeros(nbins), "sigma_xy_mop": 0.3 * A * np.cos(q * edges[:-1]),
+    }
+    errors = {k: 0.05 * np.abs(v) + 1e-6 for k, v in prof.items()}
+    cfg = SimpleNamespace(N=256, phi=0.82, amplitude=A, mode=n)
+    return SimpleNamespace(config=cfg, profiles=prof, errors=errors, metadata={"L": L})
+
+
+def test_profiles_png(tmp_path):
+    path = tmp_path / "profiles.png"
+    fig = figures.plot_profiles(_synthetic_result(), path)
+    assert _is_png(path)
+    assert len(fig.axes) == 4
+    # (a) has the dashed imposed flow u/A, peak 1
+    dashed = [ln for ln in fig.axes[0].get_lines() if ln.get_linestyle() == "--"]
+    assert dashed and np.max(np.abs(dashed[0].get_ydata())) == pytest.approx(
+        np.max(np.abs(np.sin(2 * np.pi * 2 * _synthetic_result().profiles["y"] / 20))))
+
+
+def test_profiles_overlay_and_svg(tmp_path):
+    path = tmp_path / "profiles.svg"
+    figures.plot_profiles([_synthetic_result(n=1), _synthetic_result(n=2)], path)
+    assert path.read_text().lstrip().startswith("<?xml")
