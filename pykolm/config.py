@@ -1,0 +1,179 @@
+"""Parameters of a Kolmogorov-flow run, from TOML or a dict, validated.
+
+Every error is a ConfigError whose message is one line naming the key and
+what is accepted (the CLI prints it and exits with status 2).
+"""
+import dataclasses
+import math
+import numbers
+import tomllib
+from dataclasses import dataclass, field
+
+
+class ConfigError(ValueError):
+    """A configuration key is unknown, of the wrong type or out of range."""
+
+
+@dataclass(frozen=True)
+class KolmogorovConfig:
+    """A Kolmogorov-flow run (units d0, t0 = eta/k).
+
+    N: number of disks; phi: area fraction in (0, 1); ratio: dL/dS >= 1;
+    amplitude: A > 0 of u = A sin(q_n y); mode: n >= 1 (q_n = 2 pi n / L);
+    dt: Euler step; seed: RNG seed of the packing; window: (start, end) of the
+    averaging window in units of A t / d0 (the transient before it is
+    discarded); bin_width: profile bin width in d0 (None: at most 1 and at
+    least 16 bins per wavelength); output: result directory; sample_every:
+    steps between samples; checkpoint_every: steps between checkpoints (None:
+    about 1% of the run); n_blocks: blocks of the window for standard errors
+    and the steady-state check (even, >= 2); fire_ftol: FIRE max-force
+    tolerance; threads: OpenMP threads (None: OMP_NUM_THREADS or all cores);
+    skin: Verlet skin in d0.
+    """
+
+    N: int = 4096
+    phi: float = 0.82
+    ratio: float = 1.4
+    amplitude: float = 1e-3
+    mode: int = 2
+    dt: float = 0.1
+    seed: int = 0
+    window: tuple = (20.0, 50.0)
+    bin_width: float | None = None
+    output: str = "kolmogorov-run"
+    sample_every: int = 10
+    checkpoint_every: int | None = None
+    n_blocks: int = 10
+    fire_ftol: float = 1e-12
+    threads: int | None = None
+    skin: float = 0.3
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            object.__setattr__(self, f.name, _check(f.name, getattr(self, f.name)))
+        if self.n_blocks % 2:
+            raise ConfigError(f"n_blocks={self.n_blocks}: expected an even integer >= 2 (halves are compared)")
+        if self.window[1] <= self.window[0]:
+            raise ConfigError(f"window={list(self.window)}: expected [start, end] with end > start >= 0")
+        L = self.box_length
+        if self.bin_width is not None and self.bin_width > L / 2:
+            raise ConfigError(f"bin_width={self.bin_width}: expected a number in (0, L/2 = {L / 2:.4g}]")
+
+    @property
+    def box_length(self):
+        from .packing import box_length
+        return box_length(self.N, self.phi, self.ratio)
+
+    @property
+    def n_bins(self):
+        """Bins along y: width bin_width, or min(1, wavelength/16) by default."""
+        L = self.box_length
+        width = self.bin_width if self.bin_width is not None else min(1.0, L / self.mode / 16.0)
+        return max(2, int(round(L / width)))
+
+    @property
+    def steps_per_strain(self):
+        """Steps per unit of A t / d0."""
+        return 1.0 / (self.amplitude * self.dt)
+
+    @property
+    def window_steps(self):
+        """(first, last) step of the averaging window, multiples of n_blocks * sample_every."""
+        unit = self.n_blocks * self.sample_every
+        start = int(round(self.window[0] * self.steps_per_strain / unit)) * unit
+        end = int(round(self.window[1] * self.steps_per_strain / unit)) * unit
+        return start, max(end, start + unit)
+
+    @property
+    def checkpoint_interval(self):
+        if self.checkpoint_every is not None:
+            return self.checkpoint_every
+        total = self.window_steps[1]
+        return max(self.sample_every, int(math.ceil(total / 100 / self.sample_every)) * self.sample_every)
+
+    def to_dict(self):
+        d = dataclasses.asdict(self)
+        d["window"] = list(self.window)
+        return {k: v for k, v in d.items() if v is not None}
+
+    @classmethod
+    def from_dict(cls, data):
+        if not isinstance(data, dict):
+            raise ConfigError(f"config must be a table of keys, got {type(data).__name__}")
+        names = {f.name for f in dataclasses.fields(cls)}
+        for key in data:
+            if key not in names:
+                raise ConfigError(f"unknown config key {key!r}: accepted keys are {', '.join(sorted(names))}")
+        return cls(**data)
+
+    @classmethod
+    def from_toml(cls, path):
+        try:
+            with open(path, "rb") as fh:
+                data = tomllib.load(fh)
+        except FileNotFoundError:
+            raise ConfigError(f"config file {str(path)!r} does not exist") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
+        return cls.from_dict(data)
+
+    def to_toml(self):
+        lines = []
+        for k, v in self.to_dict().items():
+            if isinstance(v, str):
+                lines.append(f'{k} = "{v}"')
+            elif isinstance(v, list):
+                lines.append(f"{k} = [{', '.join(repr(float(x)) for x in v)}]")
+            else:
+                lines.append(f"{k} = {v!r}")
+        return "\n".join(lines) + "\n"
+
+
+# key: (kind, low, high, low_open, nullable)
+_RULES = {
+    "N": ("int", 1, None, False, False),
+    "phi": ("real", 0.0, 1.0, True, False),
+    "ratio": ("real", 1.0, None, False, False),
+    "amplitude": ("real", 0.0, None, True, False),
+    "mode": ("int", 1, None, False, False),
+    "dt": ("real", 0.0, None, True, False),
+    "seed": ("int", 0, None, False, False),
+    "bin_width": ("real", 0.0, None, True, True),
+    "sample_every": ("int", 1, None, False, False),
+    "checkpoint_every": ("int", 1, None, False, True),
+    "n_blocks": ("int", 2, None, False, False),
+    "fire_ftol": ("real", 0.0, None, True, False),
+    "threads": ("int", 1, None, False, True),
+    "skin": ("real", 0.0, None, True, False),
+}
+
+
+def _check(key, value):
+    if key == "output":
+        if not isinstance(value, str) or not value:
+            raise ConfigError(f"output={value!r}: expected a non-empty directory path string")
+        return value
+    if key == "window":
+        ok = (isinstance(value, (list, tuple)) and len(value) == 2
+              and all(isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) and v >= 0
+                      for v in value))
+        if not ok:
+            raise ConfigError(f"window={value!r}: expected two numbers [start, end] (units A t / d0), 0 <= start < end")
+        return (float(value[0]), float(value[1]))
+    kind, low, high, low_open, nullable = _RULES[key]
+    if value is None and nullable:
+        return None
+    if kind == "int":
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+            raise ConfigError(f"{key}={value!r}: expected an integer >= {low}")
+        if value < low:
+            raise ConfigError(f"{key}={value!r}: expected an integer >= {low}")
+        return int(value)
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
+        raise ConfigError(f"{key}={value!r}: expected a finite number")
+    bad = value < low or (low_open and value == low) or (high is not None and value >= high)
+    if bad:
+        lo = "(" if low_open else "["
+        hi = f"{high})" if high is not None else "inf)"
+        raise ConfigError(f"{key}={value!r}: expected a number in {lo}{low}, {hi}")
+    return float(value)

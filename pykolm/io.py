@@ -1,0 +1,175 @@
+"""Files: HDF5 results, GSD snapshots, checkpoints. Every file is written to a
+temporary name in its directory and renamed into place, so a crash never
+leaves a truncated file behind."""
+import contextlib
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+UNITS = "lengths d0 = (dL + dS)/2; times t0 = eta/k; stresses k (2D, force per length); eta = k = 1"
+
+
+@contextlib.contextmanager
+def atomic_path(path):
+    """Yield a temporary path next to `path`; rename it to `path` on success."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+@dataclass
+class KolmogorovResult:
+    """Averaged profiles and diagnostics of a Kolmogorov-flow run.
+
+    profiles / errors: dicts of arrays on the bin centres `profiles['y']`
+    (standard errors from block averages); 'y_edges' and 'sigma_xy_mop' are on
+    the lower bin edges. fourier: name -> complex coefficients c_m at m q_n,
+    m = 1..3 (A sin(q y) gives c_1 = -i A). series: global time series.
+    steady: {'steady': bool, 'details': str}. momentum_residual(_mop): see
+    pykolm.profiles.momentum_residual. metadata: version, seed, timings...
+    """
+
+    config: object
+    profiles: dict
+    errors: dict
+    fourier: dict
+    fourier_err: dict
+    series: dict
+    steady: dict
+    momentum_residual: float
+    momentum_residual_mop: float
+    metadata: dict
+    final_state: object = None
+    final_velocities: np.ndarray = None
+    contacts: tuple = field(default=None)
+
+
+def write_result(path, result):
+    import h5py
+
+    from ._version import __version__
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+        for k, v in result.config.to_dict().items():
+            f.attrs[k] = v
+        for k, v in result.metadata.items():
+            f.attrs[k] = v
+        f.attrs["pykolm_version"] = __version__
+        f.attrs["units"] = UNITS
+        f.attrs["steady"] = bool(result.steady["steady"])
+        f.attrs["steady_details"] = result.steady["details"]
+        f.attrs["momentum_residual"] = result.momentum_residual
+        f.attrs["momentum_residual_mop"] = result.momentum_residual_mop
+        f.attrs["config_json"] = json.dumps(result.config.to_dict())
+        g = f.create_group("profiles")
+        for k, v in result.profiles.items():
+            g[k] = v
+        for k, v in result.errors.items():
+            g[k + "_err"] = v
+        g = f.create_group("fourier")
+        g.attrs["harmonics"] = "rows m = 1, 2, 3 of c_m = (2/n) sum f(y) exp(-i m q_n y); columns real, imag"
+        for k, v in result.fourier.items():
+            g[k] = np.column_stack([v.real, v.imag])
+            g[k + "_err"] = result.fourier_err[k]
+        g = f.create_group("series")
+        for k, v in result.series.items():
+            g[k] = v
+        if result.final_state is not None:
+            g = f.create_group("snapshot")
+            g["positions"] = result.final_state.positions
+            g["radii"] = result.final_state.radii
+            g["velocities"] = result.final_velocities
+            g.attrs["L"] = result.final_state.L
+            g.attrs["shear_offset"] = result.final_state.shear_offset
+            ci, cj, ov = result.contacts
+            g["contact_i"], g["contact_j"], g["contact_overlap"] = ci, cj, ov
+
+
+def load_result(path):
+    """Read a result.h5 written by run_kolmogorov into a KolmogorovResult."""
+    import h5py
+
+    from .config import KolmogorovConfig
+    from .state import State
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"result file {str(path)!r} does not exist")
+    with h5py.File(path, "r") as f:
+        if "profiles" not in f:
+            raise ValueError(f"{str(path)!r} is not a pykolm result: no 'profiles' group")
+        config = KolmogorovConfig.from_dict(json.loads(f.attrs["config_json"]))
+        prof = {k: f["profiles"][k][()] for k in f["profiles"] if not k.endswith("_err")}
+        err = {k[:-4]: f["profiles"][k][()] for k in f["profiles"] if k.endswith("_err")}
+        fourier = {k: f["fourier"][k][:, 0] + 1j * f["fourier"][k][:, 1]
+                   for k in f["fourier"] if not k.endswith("_err")}
+        fourier_err = {k[:-4]: f["fourier"][k][()] for k in f["fourier"] if k.endswith("_err")}
+        series = {k: f["series"][k][()] for k in f["series"]}
+        skip = set(config.to_dict()) | {"config_json", "steady", "steady_details", "momentum_residual",
+                                        "momentum_residual_mop"}
+        meta = {k: (v.tolist() if isinstance(v, np.ndarray) else v.item() if isinstance(v, np.generic) else v)
+                for k, v in f.attrs.items() if k not in skip}
+        state = velocities = contacts = None
+        if "snapshot" in f:
+            g = f["snapshot"]
+            state = State(g["positions"][()], g["radii"][()], g.attrs["L"], g.attrs["shear_offset"])
+            velocities = g["velocities"][()]
+            contacts = (g["contact_i"][()], g["contact_j"][()], g["contact_overlap"][()])
+        return KolmogorovResult(
+            config=config, profiles=prof, errors=err, fourier=fourier, fourier_err=fourier_err,
+            series=series, steady=dict(steady=bool(f.attrs["steady"]), details=str(f.attrs["steady_details"])),
+            momentum_residual=float(f.attrs["momentum_residual"]),
+            momentum_residual_mop=float(f.attrs["momentum_residual_mop"]), metadata=meta,
+            final_state=state, final_velocities=velocities, contacts=contacts)
+
+
+def write_snapshot(path, state, velocities, step=0):
+    """One-frame GSD file (HOOMD schema, 2D) that OVITO and freud read:
+    box [L, L, 0, xy, 0, 0] with xy = offset / L, z = 0, positions centred in
+    [-L/2, L/2), types 'L' (large) and 'S' (small), diameters, velocities."""
+    import gsd.hoomd
+
+    L = state.L
+    frame = gsd.hoomd.Frame()
+    frame.configuration.step = int(step)
+    frame.configuration.dimensions = 2
+    frame.configuration.box = [L, L, 0.0, state.shear_offset / L, 0.0, 0.0]
+    n = state.N
+    pos = np.zeros((n, 3), dtype=np.float32)
+    centred = state.positions - L / 2
+    pos[:, :2] = centred
+    pos[pos >= L / 2] = -L / 2  # float32 rounding can hit the upper edge
+    frame.particles.N = n
+    frame.particles.position = pos
+    large = state.radii >= state.radii.max() - 1e-12
+    frame.particles.types = ["L", "S"]
+    frame.particles.typeid = np.where(large, 0, 1).astype(np.uint32)
+    frame.particles.diameter = (2 * state.radii).astype(np.float32)
+    vel = np.zeros((n, 3), dtype=np.float32)
+    vel[:, :2] = velocities
+    frame.particles.velocity = vel
+    with atomic_path(path) as tmp:
+        with gsd.hoomd.open(str(tmp), "w") as traj:
+            traj.append(frame)
+
+
+def write_checkpoint(path, arrays):
+    """np.savez of a dict of arrays/scalars, atomically."""
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **arrays)
+
+
+def read_checkpoint(path):
+    with np.load(path, allow_pickle=False) as data:
+        return {k: data[k] for k in data.files}

@@ -1,0 +1,188 @@
+"""The paper's measurement as one call: random packing -> FIRE -> Kolmogorov
+flow -> steady-state window sampled in C -> profiles, files, diagnostics.
+
+The run advances in chunks that end on block edges and checkpoint steps; a
+checkpoint holds the full engine state and every accumulated sum, so a
+resumed run is bit-identical to an uninterrupted one.
+"""
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import _core, profiles
+from ._version import __version__
+from .config import KolmogorovConfig
+from .flows import KolmogorovFlow
+from .io import KolmogorovResult, read_checkpoint, write_checkpoint, write_result, write_snapshot
+from .minimize import fire_minimize
+from .packing import random_packing
+from .simulate import Simulation
+
+CHECKPOINT = "checkpoint.npz"
+RESULT = "result.h5"
+SNAPSHOT = "snapshot.gsd"
+CONFIG = "config.toml"
+
+
+class OutputExistsError(FileExistsError):
+    """The output directory exists and neither force nor resume was given."""
+
+
+def _resumable_keys(d):
+    return {k: v for k, v in d.items() if k not in ("output", "threads")}
+
+
+def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progress=True):
+    """Run the Kolmogorov-flow protocol of `config` (a KolmogorovConfig or a
+    dict; default KolmogorovConfig()) and write into the output directory:
+    config.toml, checkpoint.npz (every config.checkpoint_interval steps),
+    result.h5 and snapshot.gsd. Returns the KolmogorovResult.
+
+    resume: continue from output/checkpoint.npz (the config must match).
+    force: overwrite an existing output directory.
+    """
+    cfg = config if isinstance(config, KolmogorovConfig) else KolmogorovConfig.from_dict(config or {})
+    out = Path(output if output is not None else cfg.output)
+    if resume and force:
+        raise ValueError("resume and force exclude each other: choose one")
+    if resume:
+        if not (out / CHECKPOINT).is_file():
+            raise ValueError(f"cannot resume: no {CHECKPOINT} in {str(out)!r}")
+        ck = read_checkpoint(out / CHECKPOINT)
+        saved = json.loads(str(ck["config_json"]))
+        if _resumable_keys(saved) != _resumable_keys(cfg.to_dict()):
+            diff = sorted(k for k in set(saved) | set(cfg.to_dict())
+                          if k not in ("output", "threads") and saved.get(k) != cfg.to_dict().get(k))
+            raise ValueError(f"cannot resume {str(out)!r}: the config differs from the checkpoint's in {', '.join(diff)}")
+    else:
+        if out.exists() and any(out.iterdir()) and not force:
+            raise OutputExistsError(f"output directory {str(out)!r} exists: use --force to overwrite or --resume to continue")
+        out.mkdir(parents=True, exist_ok=True)
+        for name in (CHECKPOINT, RESULT, SNAPSHOT):
+            (out / name).unlink(missing_ok=True)
+        (out / CONFIG).write_text(cfg.to_toml())
+        ck = None
+    if cfg.threads is not None:
+        _core.set_num_threads(cfg.threads)
+    return _Run(cfg, out, ck).execute(progress)
+
+
+class _Run:
+    def __init__(self, cfg, out, ck):
+        self.cfg, self.out = cfg, out
+        self.flow = KolmogorovFlow(cfg.amplitude, cfg.mode)
+        self.start, self.end = cfg.window_steps
+        self.block_len = (self.end - self.start) // cfg.n_blocks
+        self.n_bins = cfg.n_bins
+        if ck is None:
+            t0 = time.perf_counter()
+            fire = fire_minimize(random_packing(cfg.N, cfg.phi, ratio=cfg.ratio, seed=cfg.seed),
+                                 ftol=cfg.fire_ftol, skin=cfg.skin)
+            self.fire_info = dict(fire_converged=fire.converged, fire_steps=fire.steps,
+                                  fire_max_force=fire.max_force, fire_energy=fire.energy)
+            self.sim = Simulation(fire.state, self.flow, dt=cfg.dt, skin=cfg.skin)
+            self.block_bins = np.zeros((0, self.n_bins, len(_core.BIN_COLUMNS)))
+            self.block_samples = np.zeros(0, dtype=np.int64)
+            self.current = np.zeros((self.n_bins, len(_core.BIN_COLUMNS)))
+            self.current_samples = 0
+            self.series = np.zeros((0, len(_core.SERIES_COLUMNS)))
+            self.wall = time.perf_counter() - t0
+            self.resumed = 0
+        else:
+            self.fire_info = json.loads(str(ck["fire_json"]))
+            sim_keys = [k[4:] for k in ck if k.startswith("sim_")]
+            self.sim = Simulation.from_checkpoint({k: ck["sim_" + k] for k in sim_keys}, self.flow)
+            self.block_bins = ck["block_bins"]
+            self.block_samples = ck["block_samples"]
+            self.current = ck["current"]
+            self.current_samples = int(ck["current_samples"])
+            self.series = ck["series"]
+            self.wall = float(ck["wall"])
+            self.resumed = int(ck["resumed"]) + 1
+        self.L = self.sim.L
+
+    def boundaries(self):
+        ck = self.cfg.checkpoint_interval
+        edges = {self.start + k * self.block_len for k in range(self.cfg.n_blocks + 1)}
+        edges |= set(range(ck, self.end, ck))
+        return sorted(e for e in edges if e > self.sim.step and e <= self.end)
+
+    def checkpoint(self):
+        data = {"sim_" + k: np.asarray(v) for k, v in self.sim.checkpoint().items()}
+        data.update(block_bins=self.block_bins, block_samples=self.block_samples,
+                    current=self.current, current_samples=self.current_samples,
+                    series=self.series, wall=self.wall, resumed=self.resumed,
+                    config_json=json.dumps(self.cfg.to_dict()), fire_json=json.dumps(self.fire_info),
+                    version=__version__)
+        write_checkpoint(self.out / CHECKPOINT, data)
+
+    def execute(self, progress):
+        from tqdm.auto import tqdm
+        every = self.cfg.sample_every
+        sampler = None
+        bar = tqdm(total=self.end, initial=self.sim.step, disable=not progress, unit="step",
+                   unit_scale=True, dynamic_ncols=True, desc="Kolmogorov flow")
+        try:
+            for target in self.boundaries():
+                t0 = time.perf_counter()
+                steps = target - self.sim.step
+                sampler = _core.BinSampler(self.n_bins, self.L, *self.flow.core_args(self.L),
+                                           steps // every + 2)
+                first = -(-self.sim.step // every) * every
+                sampler.set_clock(first, every)
+                self.sim.run(steps, sampler=sampler, every=every)
+                bins, n_samples, rows, _ = sampler.read()
+                self.series = np.concatenate([self.series, rows])
+                if self.sim.step > self.start:
+                    self.current += bins
+                    self.current_samples += n_samples
+                if self.sim.step > self.start and (self.sim.step - self.start) % self.block_len == 0:
+                    self.block_bins = np.concatenate([self.block_bins, self.current[None]])
+                    self.block_samples = np.append(self.block_samples, self.current_samples)
+                    self.current = np.zeros_like(self.current)
+                    self.current_samples = 0
+                self.wall += time.perf_counter() - t0
+                if self.sim.step % self.cfg.checkpoint_interval == 0 or self.sim.step == self.end:
+                    self.checkpoint()
+                bar.set_postfix_str(f"A t/d0 = {self.sim.strain:.3g}", refresh=False)
+                bar.update(steps)
+        finally:
+            bar.close()
+        return self.finish()
+
+    def finish(self):
+        cfg, L = self.cfg, self.L
+        blocks = [profiles.profiles_from_sums(b, n, L) for b, n in zip(self.block_bins, self.block_samples)]
+        mean, err = profiles.block_statistics(blocks)
+        h = L / self.n_bins
+        mean["y"] = profiles.bin_centres(L, self.n_bins)
+        mean["y_edges"] = np.arange(self.n_bins) * h
+        fourier, fourier_err = {}, {}
+        for name in ("v_x", "shear_rate", "sigma_xy", "sigma_yy", "phi"):
+            per_block = np.array([profiles.fourier_coefficients(b[name], L, cfg.mode) for b in blocks])
+            fourier[name] = profiles.fourier_coefficients(mean[name], L, cfg.mode)
+            fourier_err[name] = np.abs(per_block).std(axis=0, ddof=1) / np.sqrt(len(blocks))
+        res_ik, res_mop = profiles.momentum_residual(mean, L, cfg.mode)
+        s = self.series
+        series = {name: s[:, k] for k, name in enumerate(_core.SERIES_COLUMNS)}
+        series["time"] = series["step"] * cfg.dt
+        series["strain"] = series["time"] * cfg.amplitude
+        metadata = dict(version=__version__, seed=cfg.seed, wall_time=self.wall,
+                        threads=_core.get_num_threads(), L=L, q_n=2 * np.pi * cfg.mode / L,
+                        n_bins=self.n_bins, bin_width=h, steps=self.sim.step,
+                        window_steps=[self.start, self.end], n_rebuilds=self.sim.n_rebuilds,
+                        resumed=self.resumed, **self.fire_info)
+        state = self.sim.state
+        e = self.sim._engine
+        ci, cj, ov = e.contacts()
+        result = KolmogorovResult(
+            config=cfg, profiles=mean, errors=err, fourier=fourier, fourier_err=fourier_err,
+            series=series, steady=profiles.steady_state_check(blocks, L, cfg.mode),
+            momentum_residual=res_ik, momentum_residual_mop=res_mop, metadata=metadata,
+            final_state=state, final_velocities=self.sim.velocities,
+            contacts=(e.tag[ci], e.tag[cj], ov))
+        write_result(self.out / RESULT, result)
+        write_snapshot(self.out / SNAPSHOT, state, result.final_velocities, self.sim.step)
+        return result

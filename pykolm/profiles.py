@@ -1,0 +1,127 @@
+"""Binned profiles along y from the C sampler's sums, block statistics,
+Fourier coefficients, the slab momentum balance and the steady-state check.
+
+Conventions (DESIGN.md section 2): sigma_xy = -(1/area) sum f_x y_ij,
+sigma_yy = +(1/area) sum f_y y_ij; slab momentum balance in steady state:
+d sigma_xy / dy = eta n(y) (v_x(y) - u(y)) with eta = 1.
+"""
+import numpy as np
+
+from ._core import BIN_COLUMNS
+
+COL = {name: k for k, name in enumerate(BIN_COLUMNS)}
+PROFILE_NAMES = ("v_x", "u", "shear_rate", "sigma_xy", "sigma_yy", "sigma_xx", "phi",
+                 "number_density", "drag", "sigma_xy_mop")
+HARMONICS = 3
+
+
+def bin_centres(L, n_bins):
+    h = L / n_bins
+    return (np.arange(n_bins) + 0.5) * h
+
+
+def derivative(f, L, method="spectral"):
+    """d f / dy of a periodic profile on bin centres: 'spectral' (FFT) or
+    'central' (second-order finite differences)."""
+    f = np.asarray(f, dtype=float)
+    n = f.shape[-1]
+    if method == "spectral":
+        k = 2 * np.pi * np.fft.rfftfreq(n, d=L / n)
+        fk = np.fft.rfft(f) * 1j * k
+        if n % 2 == 0:
+            fk[-1] = 0.0  # the Nyquist mode has no well-defined derivative
+        return np.fft.irfft(fk, n)
+    if method == "central":
+        return (np.roll(f, -1) - np.roll(f, 1)) / (2 * L / n)
+    raise ValueError(f"method={method!r} is invalid: expected 'spectral' or 'central'")
+
+
+def profiles_from_sums(bins, n_samples, L, *, method="spectral"):
+    """Profiles of one block from the sampler's bin sums (n_bins, 8) over
+    n_samples samples. Bins without disks give NaN velocities."""
+    n_bins = bins.shape[0]
+    h = L / n_bins
+    slab = L * h * n_samples
+    count = bins[:, COL["count"]]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        v_x = bins[:, COL["vx"]] / count
+        u = bins[:, COL["u"]] / count
+    out = dict(
+        v_x=v_x,
+        u=u,
+        sigma_xy=bins[:, COL["sxy"]] / slab,
+        sigma_yy=bins[:, COL["syy"]] / slab,
+        sigma_xx=bins[:, COL["sxx"]] / slab,
+        phi=bins[:, COL["area"]] / slab,
+        number_density=count / slab,
+        # eta n (v_x - u): the drag force density on the disks of the bin
+        drag=(bins[:, COL["vx"]] - bins[:, COL["u"]]) / slab,
+        # method of planes at the lower bin edges y = k h
+        sigma_xy_mop=bins[:, COL["mop"]] / (L * n_samples),
+    )
+    out["shear_rate"] = derivative(v_x, L, method)
+    return out
+
+
+def block_statistics(blocks):
+    """Mean and standard error (std / sqrt(n_blocks)) over block profiles."""
+    names = blocks[0].keys()
+    stacked = {k: np.array([b[k] for b in blocks]) for k in names}
+    n = len(blocks)
+    mean = {k: v.mean(axis=0) for k, v in stacked.items()}
+    err = {k: (v.std(axis=0, ddof=1) / np.sqrt(n) if n > 1 else np.full(v.shape[1:], np.nan))
+           for k, v in stacked.items()}
+    return mean, err
+
+
+def fourier_coefficients(f, L, mode, harmonics=HARMONICS, y=None):
+    """c_m = (2/n) sum_b f(y_b) exp(-i m q_n y_b) for m = 1..harmonics, so that
+    f = Re(c_m) cos + (-Im(c_m)) sin: a profile A sin(q_n y) gives c_1 = -i A."""
+    f = np.asarray(f, dtype=float)
+    n = f.shape[-1]
+    y = bin_centres(L, n) if y is None else y
+    q = 2 * np.pi * mode / L
+    m = np.arange(1, harmonics + 1)[:, None]
+    return (2.0 / n) * np.sum(f * np.exp(-1j * m * q * y), axis=-1)
+
+
+def momentum_residual(profiles, L, mode):
+    """Residuals of the slab momentum balance d sigma_xy/dy = eta n (v_x - u).
+
+    Returns (ik, mop):
+    ik: at the imposed wave number, |i q_n s - d| / |d| with s, d the q_n
+        Fourier coefficients of the Irving-Kirkwood sigma_xy and of the drag
+        density eta n (v_x - u). The mode carries the signal; bin-to-bin
+        derivatives of a noisy profile would measure the noise instead.
+    mop: rms over bins of (sigma_mop(top) - sigma_mop(bottom))/h - drag,
+        relative to the rms drag: an exact identity for every configuration,
+        so it is zero to rounding for any run.
+    """
+    q = 2 * np.pi * mode / L
+    h = L / len(profiles["drag"])
+    s = fourier_coefficients(profiles["sigma_xy"], L, mode)[0]
+    d = fourier_coefficients(profiles["drag"], L, mode)[0]
+    ik = float(abs(1j * q * s - d) / abs(d)) if abs(d) > 0 else float("nan")
+    mop = (np.roll(profiles["sigma_xy_mop"], -1) - profiles["sigma_xy_mop"]) / h - profiles["drag"]
+    scale = np.sqrt(np.mean(profiles["drag"] ** 2))
+    return ik, float(np.sqrt(np.mean(mop ** 2)) / scale) if scale > 0 else 0.0
+
+
+def steady_state_check(blocks, L, mode, n_sigma=3.0, tolerance=0.1):
+    """Compare the q_n Fourier amplitudes of sigma_xy and v_x between the first
+    and second halves of the window. Steady when for both the difference is
+    within n_sigma standard errors or within `tolerance` (relative)."""
+    half = len(blocks) // 2
+    verdicts, details = [], []
+    for name in ("sigma_xy", "v_x"):
+        amps = np.array([abs(fourier_coefficients(b[name], L, mode)[0]) for b in blocks])
+        a, b = amps[:half], amps[half:]
+        ma, mb = a.mean(), b.mean()
+        ea = a.std(ddof=1) / np.sqrt(len(a)) if len(a) > 1 else 0.0
+        eb = b.std(ddof=1) / np.sqrt(len(b)) if len(b) > 1 else 0.0
+        diff = abs(mb - ma)
+        ok = bool(diff <= n_sigma * np.hypot(ea, eb) or diff <= tolerance * max(ma, mb))
+        verdicts.append(ok)
+        details.append(f"|{name}(q_n)|: first half {ma:.4g} +- {ea:.2g}, second half {mb:.4g} +- {eb:.2g}"
+                       f" -> {'consistent' if ok else 'DRIFTING'}")
+    return dict(steady=all(verdicts), details="; ".join(details))
