@@ -1,0 +1,298 @@
+"""The ``pykolm`` command line.
+
+    pykolm --version
+    pykolm run [CONFIG.toml] [--output DIR] [--force | --resume] [--threads N] [--no-progress]
+    pykolm show RESULT.h5
+    pykolm fit PROFILES... [--order {2,4,both}] [--out DIR] [--L L] [--n-elements M]
+
+``run`` performs the paper's protocol (random packing -> FIRE -> Kolmogorov flow
+-> averaging window) with :func:`pykolm.run_kolmogorov`, writes result.h5,
+snapshot.gsd, checkpoint.npz, config.toml, snapshot.png (Fig. 1a) and
+profiles.png (Fig. 2) into the output directory and prints the summary that
+``show`` prints for a result file. ``fit`` is :mod:`pykolm.fem.fit_tool`.
+
+Exit status: 0 success; 2 bad input (configuration error, existing output
+directory, missing or unreadable file, invalid argument: one line
+``pykolm: error: ...`` on stderr, no traceback); 1 a run that failed
+(unstable integration, out of memory); 130 interrupted (Ctrl-C; ``run
+--resume`` continues from the last checkpoint).
+"""
+import argparse
+import dataclasses
+import sys
+import textwrap
+from pathlib import Path
+
+PROG = "pykolm"
+
+#: What each KolmogorovConfig key means (``run --help``); keys missing here
+#: are still listed, with their default.
+KEY_HELP = {
+    "N": "number of disks (50:50 mixture)",
+    "phi": "area fraction, 0 < phi < 1",
+    "ratio": "diameter ratio dL/dS >= 1",
+    "amplitude": "forcing amplitude A of u = A sin(q_n y), d0/t0",
+    "mode": "wave number index n >= 1, q_n = 2 pi n / L",
+    "dt": "Euler time step, t0",
+    "seed": "RNG seed of the random packing",
+    "window": "averaging window [start, end] in A t / d0 (the transient before start is discarded)",
+    "bin_width": "profile bin width in d0 (default: min(1, wavelength/16))",
+    "output": "output directory (overridden by --output)",
+    "sample_every": "steps between samples",
+    "checkpoint_every": "steps between checkpoints (default: about 1% of the run)",
+    "n_blocks": "blocks of the window for standard errors and the steady-state check (even)",
+    "fire_ftol": "FIRE tolerance on the largest per-disk force",
+    "threads": "OpenMP threads (default: OMP_NUM_THREADS or all cores; overridden by --threads)",
+    "skin": "Verlet-list skin, d0",
+}
+
+
+class CLIError(Exception):
+    """A user-facing error of the command line itself (exit status 2)."""
+
+
+def _version():
+    from ._version import __version__
+    return __version__
+
+
+def _toml_value(v):
+    if v is None:
+        return "unset"
+    if isinstance(v, str):
+        return f'"{v}"'
+    if isinstance(v, (tuple, list)):
+        return "[" + ", ".join(repr(float(x)) for x in v) + "]"
+    return repr(v)
+
+
+def config_keys_help():
+    """The ``run --help`` epilog: every KolmogorovConfig key with default and meaning."""
+    from .config import KolmogorovConfig
+    fields = dataclasses.fields(KolmogorovConfig)
+    default = KolmogorovConfig()
+    width = max(len(f.name) for f in fields)
+    lines = ["configuration keys (TOML, all optional; the defaults are the embedded config):"]
+    for f in fields:
+        value = _toml_value(getattr(default, f.name))
+        head = f"  {f.name:<{width}} = {value:<16} "
+        text = KEY_HELP.get(f.name, "")
+        wrapped = textwrap.wrap(text, width=max(30, 96 - len(head))) or [""]
+        lines.append((head + wrapped[0]).rstrip())
+        lines += [" " * len(head) + w for w in wrapped[1:]]
+    lines += ["", "example CONFIG.toml:", '  N = 2048', '  phi = 0.82', '  amplitude = 1e-3',
+              '  mode = 2', '  window = [20.0, 50.0]', '  output = "kolmogorov-n2"', "",
+              "files written to the output directory: config.toml, checkpoint.npz, result.h5,",
+              "snapshot.gsd, snapshot.png (Fig. 1a), profiles.png (Fig. 2a-d)."]
+    return "\n".join(lines)
+
+
+def build_parser(with_fit=True):
+    parser = argparse.ArgumentParser(
+        prog=PROG, description="Soft athermal disks under Kolmogorov flow (Saitoh & Tighe, "
+                               "PRL 122, 188001): run, inspect and fit.")
+    parser.add_argument("--version", action="version", version=f"{PROG} {_version()}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    p = sub.add_parser("run", help="run a Kolmogorov flow and write results and figures",
+                       description="Random packing -> FIRE -> Kolmogorov flow -> time average "
+                                   "over the window; writes the results and both figures into "
+                                   "the output directory and prints a summary.",
+                       epilog=config_keys_help(), formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("config", nargs="?", metavar="CONFIG.toml",
+                   help="TOML file of configuration keys (default: the embedded defaults)")
+    p.add_argument("--output", "-o", metavar="DIR", help="output directory (default: the config's output)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--force", action="store_true", help="overwrite an existing output directory")
+    g.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
+    p.add_argument("--threads", type=_positive_int, metavar="N", help="OpenMP threads (overrides the config)")
+    p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    p.set_defaults(handler=_cmd_run)
+
+    p = sub.add_parser("show", help="print the summary of a result file",
+                       description="Parameters, steady-state verdict, momentum-balance residuals, "
+                                   "Fourier amplitudes, wall time and version of a result.h5.")
+    p.add_argument("result", metavar="RESULT.h5", help="result file written by `pykolm run`")
+    p.set_defaults(handler=_cmd_show)
+
+    fit_help = "fit local / 2nd / 4th-order non-local models to measured stress profiles"
+    if with_fit:
+        from .fem import fit_tool  # scipy + scikit-fem: imported only for `pykolm fit`
+        p = sub.add_parser("fit", help=fit_help, description=fit_help + " (pykolm.fem.fit_tool)")
+        fit_tool.add_arguments(p)
+        p.set_defaults(handler=fit_tool.run)
+    else:
+        sub.add_parser("fit", help=fit_help, add_help=False).add_argument(
+            "rest", nargs=argparse.REMAINDER)
+    return parser
+
+
+def _command(argv):
+    """The sub-command named in argv (first token not starting with '-'), or None."""
+    for token in argv:
+        if not token.startswith("-"):
+            return token
+    return None
+
+
+def _positive_int(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is invalid: expected an integer >= 1")
+    return value
+
+
+# --------------------------------------------------------------------------- summary
+
+def _fmt(x, spec=".4g"):
+    try:
+        return format(float(x), spec)
+    except (TypeError, ValueError):
+        return str(x)
+
+
+def format_summary(result, source=None):
+    """A short human-readable summary of a KolmogorovResult (what `show` prints)."""
+    import numpy as np
+
+    cfg, meta = result.config, result.metadata
+    A = float(cfg.amplitude)
+    lines = []
+    head = f"pykolm result{f': {source}' if source else ''}"
+    lines.append(head)
+    lines.append(f"  parameters   N={cfg.N} phi={_fmt(cfg.phi)} ratio={_fmt(cfg.ratio)} A={_fmt(A)} "
+                 f"n={cfg.mode} dt={_fmt(cfg.dt)} seed={cfg.seed}")
+    w0, w1 = cfg.window
+    box = []
+    if "L" in meta:
+        box.append(f"L={_fmt(meta['L'])} d0")
+    if "q_n" in meta:
+        box.append(f"q_n={_fmt(meta['q_n'])}/d0")
+    if "n_bins" in meta:
+        box.append(f"{meta['n_bins']} bins")
+    lines.append(f"  window       {_fmt(w0)} <= A t/d0 <= {_fmt(w1)} in {cfg.n_blocks} blocks; "
+                 + ", ".join(box))
+    steady = result.steady or {}
+    verdict = "yes" if steady.get("steady") else "NO"
+    details = str(steady.get("details", "")).replace("\n", " ").strip()
+    lines.append(f"  steady state {verdict}" + (f" ({details})" if details else ""))
+    lines.append(f"  momentum balance residual  Irving-Kirkwood {_fmt(result.momentum_residual, '.3g')}"
+                 f", method of planes {_fmt(result.momentum_residual_mop, '.3g')}")
+    fourier = result.fourier or {}
+    names = [k for k in ("v_x", "shear_rate", "sigma_xy", "sigma_yy", "phi") if k in fourier]
+    if names:
+        lines.append("  Fourier |c_m| at m q_n:     m=1         m=2         m=3")
+        for k in names:
+            c = np.abs(np.asarray(fourier[k]))
+            lines.append(f"    {k:<24}" + "".join(f"{v:12.4g}" for v in c[:3]))
+        if "v_x" in fourier:
+            lines.append(f"  |v_x(q_n)|/A {np.abs(np.asarray(fourier['v_x'])[0]) / A:.4g}")
+    wall = meta.get("wall_time")
+    run = []
+    if wall is not None:
+        run.append(f"wall time {_fmt(wall, '.3g')} s")
+    if meta.get("threads") is not None:
+        run.append(f"{meta['threads']} threads")
+    if meta.get("steps") is not None:
+        run.append(f"{meta['steps']} steps")
+    if run:
+        lines.append("  run          " + ", ".join(run))
+    lines.append(f"  version      pykolm {meta.get('version', meta.get('pykolm_version', '?'))}")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- commands
+
+def _cmd_run(args):
+    from . import figures
+    from .config import KolmogorovConfig
+    from .kolmogorov import run_kolmogorov
+
+    if args.config is not None:
+        path = Path(args.config)
+        if path.exists() and not path.is_file():
+            raise CLIError(f"config file {str(path)!r} is not a file")
+        cfg = KolmogorovConfig.from_toml(path)
+    else:
+        cfg = KolmogorovConfig()
+    if args.threads is not None:
+        cfg = dataclasses.replace(cfg, threads=args.threads)
+    out = Path(args.output if args.output is not None else cfg.output)
+    result = run_kolmogorov(cfg, output=out, resume=args.resume, force=args.force,
+                            progress=args.progress)
+    write_figures(result, out)
+    print(format_summary(result, str(out / "result.h5")))
+    print(f"  figures      {out / 'snapshot.png'}, {out / 'profiles.png'}")
+    return 0
+
+
+def write_figures(result, out):
+    """snapshot.png (Fig. 1a) and profiles.png (Fig. 2) of `result` into `out`."""
+    from . import figures
+
+    out = Path(out)
+    if result.final_state is not None:
+        figures.plot_snapshot(result.final_state, result.final_velocities, result.contacts,
+                              result.config.amplitude, out / "snapshot.png",
+                              title=rf"$n={result.config.mode}$, $\phi={result.config.phi:g}$, "
+                                    rf"$A={result.config.amplitude:g}$")
+    figures.plot_profiles(result, out / "profiles.png")
+
+
+def _cmd_show(args):
+    from .io import load_result
+
+    path = Path(args.result)
+    if not path.exists():
+        raise FileNotFoundError(f"result file {str(path)!r} does not exist")
+    try:
+        result = load_result(path)
+    except (OSError, KeyError) as exc:
+        raise CLIError(f"cannot read {str(path)!r} as a pykolm result: {_one_line(exc)}") from None
+    print(format_summary(result, str(path)))
+    return 0
+
+
+# --------------------------------------------------------------------------- entry point
+
+def _one_line(exc):
+    text = str(exc) or type(exc).__name__
+    if isinstance(exc, OSError) and exc.strerror and exc.filename and str(exc.filename) not in text:
+        text = f"{text}: {exc.filename}"
+    if isinstance(exc, KeyError):
+        text = f"missing entry {text}"
+    return " ".join(text.split())
+
+
+def _error(message):
+    print(f"{PROG}: error: {message}", file=sys.stderr)
+
+
+def main(argv=None):
+    """Entry point of ``pykolm`` / ``python -m pykolm``; returns the exit status."""
+    try:
+        argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
+        parser = build_parser(with_fit=_command(argv) == "fit")
+        args = parser.parse_args(argv)
+        if getattr(args, "handler", None) is None:
+            parser.print_help(sys.stderr)
+            return 2
+        return int(args.handler(args) or 0)
+    except SystemExit as exc:  # argparse: --help, --version, usage errors
+        code = exc.code
+        return code if isinstance(code, int) else (0 if code is None else 2)
+    except KeyboardInterrupt:
+        _error("interrupted (run `pykolm run --resume` to continue from the last checkpoint)")
+        return 130
+    except (CLIError, ValueError, OSError) as exc:
+        # ConfigError and ValueError from the API, OutputExistsError (a FileExistsError),
+        # missing or unreadable files
+        _error(_one_line(exc))
+        return 2
+    except (RuntimeError, FloatingPointError, MemoryError) as exc:
+        # a run that failed: unstable integration (StepTooLargeError), out of memory
+        _error(_one_line(exc))
+        return 1
