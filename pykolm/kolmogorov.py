@@ -159,6 +159,7 @@ class _Run:
         h = L / self.n_bins
         mean["y"] = profiles.bin_centres(L, self.n_bins)
         mean["y_edges"] = np.arange(self.n_bins) * h
+        err["y"] = err["y_edges"] = np.zeros(self.n_bins)  # exact bin positions
         fourier, fourier_err = {}, {}
         for name in ("v_x", "shear_rate", "sigma_xy", "sigma_yy", "phi"):
             per_block = np.array([profiles.fourier_coefficients(b[name], L, cfg.mode) for b in blocks])

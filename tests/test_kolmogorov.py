@@ -1,0 +1,129 @@
+"""The Kolmogorov-flow protocol end to end: identities, files, resume."""
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+import pykolm
+from pykolm.kolmogorov import CHECKPOINT, OutputExistsError
+
+TINY = dict(N=256, phi=0.80, amplitude=0.02, mode=1, window=[1.0, 3.0], n_blocks=4, threads=1)
+
+
+@pytest.fixture(scope="module")
+def tiny_result(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run")
+    return pykolm.run_kolmogorov(TINY, output=out, progress=False), out
+
+
+def test_momentum_balance_and_area_fraction(tiny_result):
+    result, _ = tiny_result
+    assert result.momentum_residual < 0.05
+    assert result.momentum_residual_mop < 1e-10
+    phi = result.profiles["phi"]
+    assert phi.mean() == pytest.approx(0.80, rel=1e-12)  # phi(y) integrates to the global phi
+    n = result.profiles["number_density"]
+    assert n.mean() * result.metadata["L"] ** 2 == pytest.approx(256, rel=1e-12)
+
+
+def test_result_file_contents(tiny_result):
+    result, out = tiny_result
+    with h5py.File(out / "result.h5", "r") as f:
+        for name in ("y", "v_x", "shear_rate", "sigma_xy", "sigma_yy", "phi", "number_density"):
+            assert f[f"profiles/{name}"].shape == (result.metadata["n_bins"],)
+            assert f[f"profiles/{name}_err"].shape == (result.metadata["n_bins"],)
+        for name in ("sigma_xy", "sigma_yy", "energy", "n_contacts"):
+            assert len(f[f"series/{name}"]) == len(f["series/step"]) > 0
+        assert f.attrs["seed"] == 0 and f.attrs["pykolm_version"] == pykolm.__version__
+        assert "d0" in f.attrs["units"]
+    loaded = pykolm.load_result(out / "result.h5")
+    assert np.array_equal(loaded.profiles["sigma_xy"], result.profiles["sigma_xy"])
+    assert loaded.config == result.config
+
+
+def test_gsd_snapshot_reads_back(tiny_result):
+    import gsd.hoomd
+    result, out = tiny_result
+    L = result.metadata["L"]
+    with gsd.hoomd.open(str(out / "snapshot.gsd"), "r") as traj:
+        frame = traj[-1]
+    assert frame.particles.N == 256
+    assert np.allclose(frame.configuration.box, [L, L, 0, 0, 0, 0])
+    pos = frame.particles.position
+    assert np.all(pos[:, 2] == 0) and np.all(pos[:, :2] >= -L / 2) and np.all(pos[:, :2] < L / 2)
+    assert np.allclose(frame.particles.diameter, 2 * result.final_state.radii)
+
+
+def test_dilute_profile_equals_the_imposed_flow(tmp_path):
+    cfg = dict(N=64, phi=0.02, amplitude=0.05, mode=1, window=[0.5, 1.0], n_blocks=2,
+               bin_width=2.0, threads=1)
+    result = pykolm.run_kolmogorov(cfg, output=tmp_path, progress=False)
+    v, u = result.profiles["v_x"], result.profiles["u"]
+    ok = np.isfinite(v)  # bins that held a disk
+    assert np.count_nonzero(ok) > len(v) // 2
+    assert np.abs(v[ok] - u[ok]).max() < 1e-15
+    # and u is the imposed A sin(q y) averaged over the disks' heights: close to it at the bin centre
+    q = result.metadata["q_n"]
+    assert np.abs(u[ok] - 0.05 * np.sin(q * result.profiles["y"][ok])).max() < 0.05 * q * 1.0
+
+
+def test_existing_output_is_refused(tiny_result):
+    _, out = tiny_result
+    with pytest.raises(OutputExistsError, match="exists"):
+        pykolm.run_kolmogorov(TINY, output=out, progress=False)
+    with pytest.raises(ValueError, match="differs"):
+        pykolm.run_kolmogorov(dict(TINY, seed=3), output=out, resume=True, progress=False)
+
+
+def test_resume_is_bit_identical(tmp_path):
+    """M steps + resume + M steps == 2M steps, bit for bit (positions, profiles, series)."""
+    cfg = dict(TINY, checkpoint_every=200)
+    whole = pykolm.run_kolmogorov(cfg, output=tmp_path / "a", progress=False)
+    mid = _run_until_checkpoint(cfg, tmp_path / "c", step=int(whole.metadata["steps"]) // 2)
+    assert int(np.load(mid / CHECKPOINT)["sim_step"]) < whole.metadata["steps"]
+    resumed = pykolm.run_kolmogorov(cfg, output=mid, resume=True, progress=False)
+    assert resumed.metadata["resumed"] == 1
+    assert np.array_equal(resumed.final_state.positions, whole.final_state.positions)
+    assert np.array_equal(resumed.profiles["sigma_xy"], whole.profiles["sigma_xy"])
+    assert np.array_equal(resumed.series["sigma_xy"], whole.series["sigma_xy"])
+
+
+def _run_until_checkpoint(cfg, out, step):
+    """Run in a child process and SIGKILL it once the checkpoint has passed `step`."""
+    code = ("import sys, pykolm, json; pykolm.run_kolmogorov(json.loads(sys.argv[1]), "
+            "output=sys.argv[2], progress=False)")
+    import json
+    proc = subprocess.Popen([sys.executable, "-c", code, json.dumps(cfg), str(out)])
+    deadline = time.time() + 120
+    try:
+        while time.time() < deadline:
+            ck = out / CHECKPOINT
+            if ck.is_file():
+                try:
+                    if int(np.load(ck)["sim_step"]) >= step:
+                        break
+                except (OSError, ValueError, KeyError):
+                    pass  # cannot happen with atomic writes; keep polling to prove it
+            if proc.poll() is not None:
+                break
+            time.sleep(0.02)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait()
+    return out
+
+
+def test_sigkill_then_resume_gives_the_uninterrupted_result(tmp_path):
+    cfg = dict(TINY, checkpoint_every=100)
+    whole = pykolm.run_kolmogorov(cfg, output=tmp_path / "whole", progress=False)
+    out = _run_until_checkpoint(cfg, tmp_path / "killed", step=300)
+    data = np.load(out / CHECKPOINT)  # the checkpoint on disk is complete
+    assert int(data["sim_step"]) >= 300
+    assert not (out / "result.h5").exists()  # killed before the end: no partial result
+    resumed = pykolm.run_kolmogorov(cfg, output=out, resume=True, progress=False)
+    assert np.array_equal(resumed.final_state.positions, whole.final_state.positions)
+    assert np.array_equal(resumed.profiles["v_x"], whole.profiles["v_x"])

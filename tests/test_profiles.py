@@ -1,0 +1,46 @@
+"""Profile reduction: derivatives, Fourier coefficients, block statistics."""
+import numpy as np
+import pytest
+
+from pykolm import profiles
+
+
+def test_spectral_and_central_derivatives_of_a_sine():
+    L, n = 30.0, 64
+    y = profiles.bin_centres(L, n)
+    q = 2 * np.pi * 3 / L
+    f = np.sin(q * y)
+    assert np.allclose(profiles.derivative(f, L), q * np.cos(q * y), atol=1e-12)
+    central = profiles.derivative(f, L, "central")
+    assert np.allclose(central, q * np.cos(q * y) * np.sinc(q * L / n / np.pi), atol=1e-12)
+    with pytest.raises(ValueError, match="method='x'"):
+        profiles.derivative(f, L, "x")
+
+
+def test_fourier_coefficients_convention():
+    L, n = 20.0, 40
+    y = profiles.bin_centres(L, n)
+    q = 2 * np.pi * 2 / L
+    c = profiles.fourier_coefficients(0.3 * np.sin(q * y) + 0.1 * np.cos(2 * q * y), L, 2)
+    assert c[0] == pytest.approx(-0.3j, abs=1e-14)
+    assert c[1] == pytest.approx(0.1, abs=1e-14)
+    assert abs(c[2]) < 1e-14
+
+
+def test_block_statistics_is_the_standard_error():
+    rng = np.random.default_rng(0)
+    blocks = [dict(a=rng.normal(size=5)) for _ in range(8)]
+    mean, err = profiles.block_statistics(blocks)
+    stack = np.array([b["a"] for b in blocks])
+    assert np.allclose(mean["a"], stack.mean(axis=0))
+    assert np.allclose(err["a"], stack.std(axis=0, ddof=1) / np.sqrt(8))
+
+
+def test_steady_state_check_flags_a_drift():
+    L, n = 10.0, 16
+    y = profiles.bin_centres(L, n)
+    q = 2 * np.pi / L
+    make = lambda a: dict(sigma_xy=a * np.cos(q * y), v_x=a * np.sin(q * y))
+    assert profiles.steady_state_check([make(1.0 + 0.001 * k % 2) for k in range(6)], L, 1)["steady"]
+    drifting = profiles.steady_state_check([make(1.0 + 0.5 * k) for k in range(6)], L, 1)
+    assert not drifting["steady"] and "DRIFTING" in drifting["details"]

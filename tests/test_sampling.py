@@ -1,0 +1,66 @@
+"""The C bin sampler against exact identities of a single configuration."""
+import numpy as np
+import pytest
+
+import pykolm
+from pykolm import _core
+from pykolm.profiles import COL
+
+
+def sampled(state, flow, n_bins):
+    """Bin sums of one sample of `state` with the velocities v = u + F."""
+    sim = pykolm.Simulation(state, flow)
+    e = sim._engine
+    fx, fy, obs = e.forces()
+    e.vx[:] = flow.velocity(e.y, e.L) + fx
+    e.vy[:] = fy
+    sampler = _core.BinSampler(n_bins, e.L, *flow.core_args(e.L), 4)
+    sampler.sample(e)
+    bins, n_samples, series, overflow = sampler.read()
+    return bins, series, obs, e
+
+
+@pytest.fixture(scope="module")
+def dense():
+    state = pykolm.random_packing(800, 0.86, seed=4)
+    return pykolm.State(state.positions, state.radii, state.L, shear_offset=1.3)
+
+
+@pytest.mark.parametrize("n_bins", [7, 31, 64])
+def test_bin_stresses_sum_to_the_global_virial(dense, n_bins):
+    flow = pykolm.KolmogorovFlow(0.1, 2)
+    bins, series, obs, e = sampled(dense, flow, n_bins)
+    area = e.L ** 2
+    for col, key in (("sxy", "sigma_xy"), ("syy", "sigma_yy"), ("sxx", "sigma_xx")):
+        assert bins[:, COL[col]].sum() / area == pytest.approx(obs[key], rel=1e-12)
+    assert series[0, 2] == pytest.approx(obs["sigma_xy"], rel=1e-12)
+    assert series[0, 4] == pytest.approx(obs["energy"], rel=1e-12)
+    assert series[0, 5] == obs["n_contacts"]
+
+
+@pytest.mark.parametrize("n_bins", [5, 40])
+def test_method_of_planes_momentum_balance_is_exact(dense, n_bins):
+    """L (sigma_mop(top) - sigma_mop(bottom)) = sum over the slab of F_x = v_x - u."""
+    flow = pykolm.KolmogorovFlow(0.1, 3)
+    bins, _, _, _ = sampled(dense, flow, n_bins)
+    drag = bins[:, COL["vx"]] - bins[:, COL["u"]]
+    jump = np.roll(bins[:, COL["mop"]], -1) - bins[:, COL["mop"]]
+    assert np.abs(jump - drag).max() < 1e-12 * np.abs(drag).max()
+    assert np.abs(drag).max() > 1e-3  # the identity is not trivially 0 = 0
+
+
+def test_area_and_counts_against_brute_force(dense):
+    n_bins = 23
+    bins, _, _, e = sampled(dense, pykolm.NoFlow(), n_bins)
+    h = e.L / n_bins
+    y, r = dense.positions[:, 1], dense.radii
+    # area by fine quadrature over the circle chords, periodic images included
+    fine = np.linspace(0, e.L, 40 * n_bins, endpoint=False) + e.L / (80 * n_bins)
+    dy = fine[None, :] - y[:, None]
+    dy -= e.L * np.round(dy / e.L)
+    chord = 2 * np.sqrt(np.clip(r[:, None] ** 2 - dy ** 2, 0, None))
+    area = chord.sum(axis=0).reshape(n_bins, 40).sum(axis=1) * (e.L / (40 * n_bins))
+    assert np.allclose(bins[:, COL["area"]], area, rtol=2e-3)
+    assert bins[:, COL["area"]].sum() == pytest.approx(np.pi * np.sum(r ** 2), rel=1e-12)
+    counts = np.bincount(np.floor(y / h).astype(int), minlength=n_bins)
+    assert np.array_equal(bins[:, COL["count"]], counts)
