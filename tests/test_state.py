@@ -1,0 +1,138 @@
+"""pykolm.State: wrapping with Lees-Edwards shifts, copies, phi, validation."""
+import re
+
+import numpy as np
+import pytest
+
+import pykolm
+from reference import all_pairs
+
+
+def test_wraps_into_box_with_lees_edwards_shift():
+    L, off = 10.0, 2.5
+    pos = np.array([[1.0, 11.0],     # one box up -> x - off, y - L
+                    [1.0, -1.0],     # one box down -> x + off, y + L
+                    [12.0, 3.0],     # x only
+                    [-0.5, 25.0],    # two boxes up
+                    [3.0, 4.0]])     # inside
+    st = pykolm.State(pos, [0.5] * 5, L, off)
+    want = np.array([[1.0 - off + L, 1.0],
+                     [1.0 + off, 9.0],
+                     [2.0, 3.0],
+                     [(-0.5 - 2 * off) % L, 5.0],
+                     [3.0, 4.0]])
+    np.testing.assert_allclose(st.positions, want, rtol=0, atol=1e-12)
+    assert np.all(st.positions >= 0) and np.all(st.positions < L)
+
+
+def test_wrapping_keeps_the_physics():
+    """Unwrapped positions (images of the wrapped ones) give the same forces."""
+    base = pykolm.random_packing(150, 0.9, seed=4)
+    L, off = base.L, 0.3 * base.L
+    rng = np.random.default_rng(1)
+    shift = rng.integers(-2, 3, size=(base.N, 2))
+    pos = base.positions.copy()
+    pos[:, 0] += shift[:, 0] * L + shift[:, 1] * off
+    pos[:, 1] += shift[:, 1] * L
+    a = pykolm.State(base.positions, base.radii, L, off)
+    b = pykolm.State(pos, base.radii, L, off)
+    np.testing.assert_allclose(b.positions, a.positions, rtol=0, atol=1e-11 * L)
+    fa = pykolm.contact_forces(a).forces
+    fb = pykolm.contact_forces(b).forces
+    np.testing.assert_allclose(fb, fa, rtol=0, atol=1e-9 * np.abs(fa).max())
+    ref = all_pairs(a.positions, a.radii, L, a.shear_offset)[0]
+    np.testing.assert_allclose(fb, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
+
+
+def test_edge_values_wrap_to_zero():
+    L = 7.0
+    st = pykolm.State([[-1e-300, 0.0], [-1e-17, -1e-17], [L, L]], [0.4] * 3, L)
+    assert np.all(st.positions >= 0) and np.all(st.positions < L)
+
+
+def test_offset_wrapped_into_half_open_interval():
+    L = 8.0
+    for off, want in ((0.0, 0.0), (3.0, 3.0), (4.0, -4.0), (-4.0, -4.0), (9.0, 1.0),
+                      (-13.0, 3.0), (12.0, -4.0)):
+        st = pykolm.State([[1.0, 1.0]], [0.5], L, off)
+        assert st.shear_offset == pytest.approx(want, abs=1e-12)
+        assert -L / 2 <= st.shear_offset < L / 2
+
+
+def test_copies_and_phi():
+    pos = np.array([[1.0, 2.0], [3.0, 4.0]])
+    rad = np.array([0.5, 0.7])
+    st = pykolm.State(pos, rad, 6.0)
+    pos[0, 0] = 5.0
+    rad[0] = 0.1
+    assert st.positions[0, 0] == 1.0 and st.radii[0] == 0.5
+    assert st.N == 2
+    assert st.phi == pytest.approx(np.pi * (0.25 + 0.49) / 36.0, rel=1e-15)
+    c = st.copy()
+    c.positions[0, 0] = 2.0
+    assert st.positions[0, 0] == 1.0
+    assert c.L == st.L and c.shear_offset == st.shear_offset
+    assert "N=2" in repr(st)
+
+
+def test_accepts_lists_and_integer_arrays():
+    st = pykolm.State([[1, 2], [3, 4]], [1, 1], 10)
+    assert st.positions.dtype == np.float64 and st.radii.dtype == np.float64
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_positions_rejected(bad):
+    pos = np.array([[1.0, 2.0], [3.0, bad]])
+    with pytest.raises(ValueError, match=r"positions.*non-finite"):
+        pykolm.State(pos, [0.5, 0.5], 10.0)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_non_finite_radii_rejected(bad):
+    with pytest.raises(ValueError, match=r"radii.*non-finite"):
+        pykolm.State([[1.0, 2.0], [3.0, 4.0]], [0.5, bad], 10.0)
+
+
+@pytest.mark.parametrize("shape", [(5, 3), (5,), (5, 2, 1), (2, 5)])
+def test_wrong_position_shape_rejected(shape):
+    with pytest.raises(ValueError, match=re.escape(f"positions has shape {shape}")):
+        pykolm.State(np.ones(shape), np.full(shape[0], 0.5), 10.0)
+
+
+@pytest.mark.parametrize("n_radii", [4, 6])
+def test_wrong_radii_length_rejected(n_radii):
+    with pytest.raises(ValueError, match=re.escape(f"radii has shape ({n_radii},): expected (5)")):
+        pykolm.State(np.ones((5, 2)), np.full(n_radii, 0.5), 10.0)
+
+
+def test_radii_2d_rejected():
+    with pytest.raises(ValueError, match=r"radii has shape \(5, 1\)"):
+        pykolm.State(np.ones((5, 2)), np.full((5, 1), 0.5), 10.0)
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.5])
+def test_non_positive_radii_rejected(bad):
+    with pytest.raises(ValueError, match=rf"radii.*{re.escape(repr(bad))}.*> 0"):
+        pykolm.State([[1.0, 2.0], [3.0, 4.0]], [0.5, bad], 10.0)
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, np.nan, np.inf])
+def test_bad_box_length_rejected(bad):
+    with pytest.raises(ValueError, match=rf"L={re.escape(repr(bad))} is invalid"):
+        pykolm.State([[1.0, 2.0]], [0.5], bad)
+
+
+def test_box_length_wrong_type_rejected():
+    with pytest.raises(TypeError, match=r"L='10' is invalid"):
+        pykolm.State([[1.0, 2.0]], [0.5], "10")
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_bad_offset_rejected(bad):
+    with pytest.raises(ValueError, match=rf"shear_offset={re.escape(repr(bad))} is invalid"):
+        pykolm.State([[1.0, 2.0]], [0.5], 10.0, bad)
+
+
+def test_non_numeric_positions_rejected():
+    with pytest.raises(TypeError, match=r"positions is invalid"):
+        pykolm.State([["a", "b"]], [0.5], 10.0)
