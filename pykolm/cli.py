@@ -87,8 +87,16 @@ def config_keys_help():
     return "\n".join(lines)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line usage errors: ``pykolm: error: ...`` and status 2."""
+
+    def error(self, message):
+        hint = f" (see `{self.prog} --help`)"
+        self.exit(2, f"{PROG}: error: {' '.join(str(message).split())}{hint}\n")
+
+
 def build_parser(with_fit=True):
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog=PROG, description="Soft athermal disks under Kolmogorov flow (Saitoh & Tighe, "
                                "PRL 122, 188001): run, inspect and fit.")
     parser.add_argument("--version", action="version", version=f"{PROG} {_version()}")

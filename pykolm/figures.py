@@ -249,8 +249,9 @@ def plot_profiles(result, path, *, dpi=150, size=(9.0, 7.0)):
                              alpha=0.8, label=None if many else "method of planes")
     axes[3].axhline(PHI_J, color="red", lw=1.2, label=r"$\phi_J$")
     for ax, letter in zip(axes, "abcd"):
-        ax.text(0.02, 0.95, f"({letter})", transform=ax.transAxes, va="top")
-        ax.axhline(0.0, color="0.7", lw=0.5, zorder=0) if letter != "d" else None
+        ax.set_title(f"({letter})", loc="left", fontsize="medium")
+        if letter != "d":
+            ax.axhline(0.0, color="0.7", lw=0.5, zorder=0)
         ax.grid(alpha=0.2)
     for ax in axes[2:]:
         ax.set_xlabel(r"$y/\lambda_n$")

@@ -1,0 +1,267 @@
+"""The pykolm command line: version, help, a tiny run end to end, show, error paths.
+
+One tiny run (N = 64, phi = 0.5, A = 0.05, n = 1, 0.5 <= A t/d0 <= 1, one
+thread) is shared by the module; exit statuses are checked in a subprocess
+(``python -m pykolm``), the rest in-process through ``cli.main``.
+"""
+import dataclasses
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import pykolm
+from pykolm import cli
+from pykolm.config import KolmogorovConfig
+
+PNG = b"\x89PNG\r\n\x1a\n"
+TINY = """\
+N = 64
+phi = 0.5
+amplitude = 0.05
+window = [0.5, 1.0]
+dt = 0.1
+mode = 1
+threads = 1
+"""
+
+
+def pykolm_cmd(*args, cwd=None):
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    return subprocess.run([sys.executable, "-m", "pykolm", *map(str, args)], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=300)
+
+
+def write_config(path, text):
+    path.write_text(text)
+    return path
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    root = tmp_path_factory.mktemp("cli")
+    config = write_config(root / "tiny.toml", TINY)
+    out = root / "run"
+    status = cli.main(["run", str(config), "--output", str(out), "--no-progress"])
+    assert status == 0
+    return config, out
+
+
+# --------------------------------------------------------------------------- basics
+
+def test_version():
+    r = pykolm_cmd("--version")
+    assert r.returncode == 0
+    assert r.stdout.strip() == f"pykolm {pykolm.__version__}"
+
+
+def test_run_help_lists_every_config_key(capsys):
+    assert cli.main(["run", "--help"]) == 0
+    text = capsys.readouterr().out
+    for f in dataclasses.fields(KolmogorovConfig):
+        assert f"  {f.name} " in text, f.name
+    # defaults shown
+    assert "4096" in text and "[20.0, 50.0]" in text and '"kolmogorov-run"' in text
+    for option in ("--output", "--force", "--resume", "--threads", "--no-progress"):
+        assert option in text
+
+
+def test_no_command_and_unknown_command():
+    assert cli.main([]) == 2
+    r = pykolm_cmd("frobnicate")
+    assert r.returncode == 2
+    assert r.stderr.count("\n") == 1 and r.stderr.startswith("pykolm: error:")
+
+
+# --------------------------------------------------------------------------- tiny run
+
+def test_run_writes_result_h5(tiny_run):
+    import h5py
+
+    _, out = tiny_run
+    with h5py.File(out / "result.h5", "r") as f:
+        g = f["profiles"]
+        n_bins = g["y"].shape[0]
+        assert n_bins >= 2
+        for key in ("y", "v_x", "shear_rate", "sigma_xy", "sigma_yy", "phi", "number_density"):
+            assert g[key].shape == (n_bins,), key
+            assert np.all(np.isfinite(g[key][()])), key
+            if key != "y":
+                assert g[key + "_err"].shape == (n_bins,), key
+        L = KolmogorovConfig(N=64, phi=0.5).box_length
+        y = g["y"][()]
+        assert np.all(np.diff(y) > 0) and 0 < y[0] and y[-1] < L
+        # area fraction profile averages to the global phi (exact bin areas)
+        assert np.mean(g["phi"][()]) == pytest.approx(0.5, rel=1e-6)
+
+
+def test_run_writes_snapshot_gsd(tiny_run):
+    import gsd.hoomd
+
+    _, out = tiny_run
+    L = KolmogorovConfig(N=64, phi=0.5).box_length
+    with gsd.hoomd.open(str(out / "snapshot.gsd"), "r") as traj:
+        assert len(traj) == 1
+        frame = traj[0]
+    box = np.asarray(frame.configuration.box, dtype=float)
+    np.testing.assert_allclose(box[[0, 1]], L, rtol=1e-6)
+    assert box[2] == 0 and box[4] == 0 and box[5] == 0
+    assert box[3] == pytest.approx(0.0, abs=1e-12)  # Kolmogorov flow: no Lees-Edwards tilt
+    assert frame.configuration.dimensions == 2
+    assert frame.particles.N == 64
+    pos = frame.particles.position
+    assert pos.shape == (64, 3)
+    assert np.all(pos[:, 2] == 0)
+    assert np.all(pos[:, :2] >= -L / 2) and np.all(pos[:, :2] < L / 2)
+    dl, ds = pykolm.diameters(1.4)
+    d = np.asarray(frame.particles.diameter, dtype=float)
+    np.testing.assert_allclose(np.sort(np.unique(np.round(d, 5))), np.round([ds, dl], 5))
+    assert np.sum(np.isclose(d, dl, rtol=1e-5)) == 32
+
+
+def test_run_writes_figures(tiny_run):
+    _, out = tiny_run
+    for name in ("snapshot.png", "profiles.png"):
+        data = (out / name).read_bytes()
+        assert data[:8] == PNG and len(data) > 1000, name
+    # no temporary files left behind
+    assert not [p.name for p in out.iterdir() if p.name.startswith(".")]
+
+
+def test_show_prints_verdict_and_residual(tiny_run, capsys):
+    _, out = tiny_run
+    assert cli.main(["show", str(out / "result.h5")]) == 0
+    text = capsys.readouterr().out
+    assert "steady state" in text and ("yes" in text or "NO" in text)
+    assert "momentum balance residual" in text and "method of planes" in text
+    assert "|v_x(q_n)|/A" in text and "wall time" in text
+    assert f"pykolm {pykolm.__version__}" in text
+    ratio = float(text.split("|v_x(q_n)|/A")[1].split()[0])
+    assert 0.5 < ratio <= 1.05  # soft disks at phi = 0.5 follow the flow closely
+
+
+def test_show_matches_run_summary(tiny_run, capsys):
+    from pykolm.io import load_result
+
+    _, out = tiny_run
+    result = load_result(out / "result.h5")
+    cli.main(["show", str(out / "result.h5")])
+    assert capsys.readouterr().out.strip() == cli.format_summary(result, str(out / "result.h5"))
+
+
+# --------------------------------------------------------------------------- errors
+
+def _one_error_line(r, *needles):
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    lines = r.stderr.splitlines()
+    assert len(lines) == 1, r.stderr
+    assert lines[0].startswith("pykolm: error: ")
+    assert "Traceback" not in r.stderr
+    for needle in needles:
+        assert needle in lines[0], (needle, lines[0])
+    return lines[0]
+
+
+def test_existing_output_without_force(tiny_run):
+    config, out = tiny_run
+    before = (out / "result.h5").stat().st_mtime_ns
+    r = pykolm_cmd("run", config, "--output", out, "--no-progress")
+    _one_error_line(r, "--force")
+    assert (out / "result.h5").stat().st_mtime_ns == before
+
+
+def test_unknown_config_key(tmp_path):
+    cfg = write_config(tmp_path / "c.toml", TINY + "temperature = 1.0\n")
+    _one_error_line(pykolm_cmd("run", cfg, "--output", tmp_path / "o"), "temperature")
+    assert not (tmp_path / "o").exists()
+
+
+def test_wrong_type(tmp_path):
+    cfg = write_config(tmp_path / "c.toml", TINY.replace("N = 64", 'N = "many"'))
+    line = _one_error_line(pykolm_cmd("run", cfg, "--output", tmp_path / "o"), "N=", "many")
+    assert "integer" in line
+
+
+def test_out_of_range(tmp_path):
+    cfg = write_config(tmp_path / "c.toml", TINY.replace("phi = 0.5", "phi = 1.5"))
+    _one_error_line(pykolm_cmd("run", cfg, "--output", tmp_path / "o"), "phi", "1.5")
+
+
+def test_invalid_toml(tmp_path):
+    cfg = write_config(tmp_path / "c.toml", "N = = 3\n")
+    _one_error_line(pykolm_cmd("run", cfg, "--output", tmp_path / "o"), "c.toml")
+
+
+def test_missing_config_file(tmp_path):
+    _one_error_line(pykolm_cmd("run", tmp_path / "nope.toml"), "nope.toml")
+
+
+def test_config_is_a_directory(tmp_path):
+    _one_error_line(pykolm_cmd("run", tmp_path), str(tmp_path))
+
+
+def test_show_missing_and_unreadable_files(tmp_path):
+    _one_error_line(pykolm_cmd("show", tmp_path / "nope.h5"), "nope.h5")
+    junk = tmp_path / "junk.h5"
+    junk.write_bytes(b"not hdf5 at all")
+    _one_error_line(pykolm_cmd("show", junk), "junk.h5")
+
+
+def test_bad_option_values():
+    _one_error_line(pykolm_cmd("run", "--threads", "0"), "--threads")
+    _one_error_line(pykolm_cmd("run", "--force", "--resume"), "--resume")
+
+
+def test_resume_without_checkpoint(tmp_path, capsys):
+    cfg = write_config(tmp_path / "c.toml", TINY)
+    status = cli.main(["run", str(cfg), "--output", str(tmp_path / "o"), "--resume", "--no-progress"])
+    assert status == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and "checkpoint" in err
+
+
+def test_keyboard_interrupt_and_failed_run(tmp_path, capsys, monkeypatch):
+    import pykolm.kolmogorov
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pykolm.kolmogorov, "run_kolmogorov", interrupted)
+    cfg = write_config(tmp_path / "c.toml", TINY)
+    assert cli.main(["run", str(cfg), "--output", str(tmp_path / "o")]) == 130
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and "--resume" in err
+
+    def unstable(*args, **kwargs):
+        raise pykolm.StepTooLargeError("unstable integration at step 7: reduce dt")
+
+    monkeypatch.setattr(pykolm.kolmogorov, "run_kolmogorov", unstable)
+    assert cli.main(["run", str(cfg), "--output", str(tmp_path / "o")]) == 1
+    err = capsys.readouterr().err
+    assert err == "pykolm: error: unstable integration at step 7: reduce dt\n"
+
+
+def test_threads_option_reaches_the_config(tmp_path, monkeypatch):
+    import pykolm.kolmogorov
+
+    seen = {}
+
+    def fake(config, **kwargs):
+        seen.update(config=config, **kwargs)
+        raise ValueError("stop here")
+
+    monkeypatch.setattr(pykolm.kolmogorov, "run_kolmogorov", fake)
+    assert cli.main(["run", "--threads", "3", "--output", str(tmp_path / "x"), "--no-progress"]) == 2
+    assert seen["config"].threads == 3
+    assert seen["config"] == dataclasses.replace(KolmogorovConfig(), threads=3)  # embedded default
+    assert str(seen["output"]) == str(tmp_path / "x")
+    assert seen["progress"] is False and seen["force"] is False and seen["resume"] is False
+
+
+def test_fit_subcommand_is_wired(tmp_path):
+    r = pykolm_cmd("fit", "--help")
+    assert r.returncode == 0 and "--order" in r.stdout
+    r = pykolm_cmd("fit", tmp_path / "missing.csv", "--out", tmp_path)
+    assert r.returncode == 2 and len(r.stderr.splitlines()) == 1
