@@ -258,7 +258,7 @@ def plot_profiles(result, path, *, dpi=150, size=(9.0, 7.0)):
     for ax in (axes[0], axes[2], axes[3]):
         handles, _ = ax.get_legend_handles_labels()
         if handles:
-            ax.legend(fontsize="small", loc="lower right" if ax is not axes[0] else "upper right")
+            ax.legend(fontsize="small", loc="best", framealpha=0.8)
     cfg = results[0].config
     fig.suptitle(rf"Kolmogorov flow: $N={cfg.N}$, $\phi={cfg.phi:g}$, $A={cfg.amplitude:g}$"
                  + ("" if many else rf", $n={cfg.mode}$"))
