@@ -117,3 +117,29 @@ def test_profiles_overlay_and_svg(tmp_path):
     path = tmp_path / "profiles.svg"
     figures.plot_profiles([_synthetic_result(n=1), _synthetic_result(n=2)], path)
     assert path.read_text().lstrip().startswith("<?xml")
+
+
+def test_no_pyplot_figures_leak(tmp_path, snapshot_input):
+    import matplotlib.pyplot as plt
+
+    before = plt.get_fignums()
+    state, v, contacts, A = snapshot_input
+    figures.plot_snapshot(state, v, contacts, A, tmp_path / "a.png")
+    figures.plot_profiles(_synthetic_result(), tmp_path / "b.png")
+    assert plt.get_fignums() == before
+
+
+def test_save_is_atomic_on_failure(tmp_path):
+    # an existing file survives a failed save and no temporary file is left
+    target = tmp_path / "keep.png"
+    target.write_bytes(b"old")
+
+    class Broken:
+        def savefig(self, fh, **kwargs):
+            fh.write(b"partial")
+            raise RuntimeError("disk full")
+
+    with pytest.raises(RuntimeError, match="disk full"):
+        figures.save_figure(Broken(), target)
+    assert target.read_bytes() == b"old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.png"]
