@@ -215,7 +215,6 @@ def format_summary(result, source=None):
 # --------------------------------------------------------------------------- commands
 
 def _cmd_run(args):
-    from . import figures
     from .config import KolmogorovConfig
     from .kolmogorov import run_kolmogorov
 
