@@ -1,0 +1,380 @@
+"""Overdamped dynamics (pykolm.Simulation) against the numpy Euler step of
+tests/reference.py, exact trajectories without contacts (periodic and
+Lees-Edwards boundaries), blow-up detection, no missed contacts over 10^4
+steps, reproducibility and checkpoint identity."""
+import io
+
+import numpy as np
+import pytest
+
+import pykolm
+from reference import all_pairs, euler_step
+
+DL, DS = 2.8 / 2.4, 2.0 / 2.4
+
+
+# ------------------------------------------------------ independent helpers
+
+def le_wrap(pos, L, off):
+    """Wrap into [0, L)^2; each box crossed in y shifts x by -/+ off."""
+    p = np.array(pos, dtype=float)
+    ky = np.floor(p[:, 1] / L)
+    p[:, 1] -= ky * L
+    p[:, 0] -= ky * off
+    p[:, 0] = np.mod(p[:, 0], L)
+    p[p >= L] -= L
+    return p
+
+
+def le_min_image(d, L, off):
+    d = np.array(d, dtype=float)
+    iy = np.round(d[..., 1] / L)
+    d[..., 1] -= iy * L
+    d[..., 0] -= iy * off
+    d[..., 0] -= L * np.round(d[..., 0] / L)
+    return d
+
+
+def wrap_offset(off, L):
+    return off - L * np.floor(off / L + 0.5)
+
+
+def ux_of(flow, L):
+    if isinstance(flow, pykolm.KolmogorovFlow):
+        return lambda y: flow.amplitude * np.sin(2 * np.pi * flow.mode * y / L)
+    if isinstance(flow, pykolm.SimpleShear):
+        return lambda y: flow.rate * y
+    return lambda y: np.zeros_like(y)
+
+
+def reference_step(state, flow, dt):
+    """(wrapped new positions, v, new offset) from tests/reference.euler_step."""
+    L, off = state.L, state.shear_offset
+    new, v = euler_step(state.positions, state.radii, L, ux_of(flow, L), dt, off)
+    rate = flow.rate if isinstance(flow, pykolm.SimpleShear) else 0.0
+    off_new = wrap_offset(off + rate * L * dt, L)
+    return le_wrap(new, L, off_new), v, off_new
+
+
+def assert_same_offset(got, want, L, tol):
+    """Offsets equal modulo L (x = L/2 - tiny and -L/2 + tiny are neighbours)."""
+    d = wrap_offset(got - want, L)
+    assert abs(d) <= tol, f"offset {got!r} != {want!r} (mod L={L})"
+
+
+def assert_positions_close(got, want, L, off, tol):
+    d = le_min_image(np.asarray(got) - np.asarray(want), L, off)
+    err = np.max(np.abs(d))
+    assert err <= tol, f"position error {err:.3e} > {tol:.3e}"
+
+
+def assert_close_rel(got, want, rtol, what=""):
+    err = np.max(np.abs(np.asarray(got) - np.asarray(want)))
+    scale = np.max(np.abs(want))
+    assert err <= rtol * scale, f"{what}: {err:.3e} > {rtol:.0e} * {scale:.3e}"
+
+
+FLOWS = [pykolm.NoFlow(), pykolm.KolmogorovFlow(0.05, 1), pykolm.KolmogorovFlow(0.2, 3),
+         pykolm.SimpleShear(0.01), pykolm.SimpleShear(0.1)]
+FLOW_IDS = ["none", "kolmogorov-n1", "kolmogorov-n3", "shear", "shear-fast"]
+
+
+# -------------------------------------------------- one step == numpy Euler
+
+@pytest.mark.parametrize("flow", FLOWS, ids=FLOW_IDS)
+@pytest.mark.parametrize("offset_frac", [0.0, 0.35])
+def test_one_step_equals_reference_euler(flow, offset_frac):
+    base = pykolm.random_packing(300, 0.85, seed=9)
+    st = pykolm.State(base.positions, base.radii, base.L, offset_frac * base.L)
+    dt = 0.1
+    sim = pykolm.Simulation(st, flow, dt=dt)
+    # before the first step: velocities of the current configuration
+    f = all_pairs(st.positions, st.radii, st.L, st.shear_offset)[0]
+    v0 = f.copy()
+    v0[:, 0] += ux_of(flow, st.L)(st.positions[:, 1])
+    assert_close_rel(sim.velocities, v0, 1e-12, "initial velocities")
+    sim.run(1)
+    want, v, off = reference_step(st, flow, dt)
+    assert sim.step == 1 and sim.time == pytest.approx(dt, rel=1e-15)
+    assert_same_offset(sim.state.shear_offset, off, st.L, 1e-13 * st.L)
+    assert -st.L / 2 <= sim.state.shear_offset < st.L / 2
+    assert_close_rel(sim.velocities, v, 1e-12, "velocities")
+    tol = 1e-12 * dt * np.max(np.abs(v)) + 4 * np.spacing(st.L)
+    assert_positions_close(sim.state.positions, want, st.L, off, tol)
+    assert np.array_equal(sim.state.radii, st.radii)
+
+
+@pytest.mark.parametrize("flow", FLOWS[1:4], ids=FLOW_IDS[1:4])
+def test_twenty_steps_follow_reference(flow):
+    base = pykolm.random_packing(200, 0.86, seed=12)
+    st = pykolm.State(base.positions, base.radii, base.L, -0.2 * base.L)
+    sim = pykolm.Simulation(st, flow, dt=0.1)
+    sim.run(20)
+    ref = st
+    for _ in range(20):
+        pos, v, off = reference_step(ref, flow, 0.1)
+        ref = pykolm.State(pos, ref.radii, ref.L, off)
+    assert_same_offset(sim.state.shear_offset, ref.shear_offset, st.L, 1e-12 * st.L)
+    assert_positions_close(sim.state.positions, ref.positions, st.L, ref.shear_offset, 1e-11)
+    assert_close_rel(sim.velocities, v, 1e-10, "velocities")
+    assert sim.time == pytest.approx(2.0, rel=1e-14)
+
+
+def test_strain_and_time():
+    st = pykolm.random_packing(50, 0.5, seed=1)
+    for flow, rate in ((pykolm.KolmogorovFlow(0.05, 2), 0.05), (pykolm.SimpleShear(0.02), 0.02),
+                       (pykolm.NoFlow(), 0.0)):
+        sim = pykolm.Simulation(st, flow, dt=0.05)
+        sim.run(40)
+        assert sim.step == 40
+        assert sim.time == pytest.approx(2.0, rel=1e-14)
+        assert sim.strain == pytest.approx(rate * 2.0, rel=1e-14, abs=0)
+
+
+def test_simulation_does_not_modify_input_and_flow_default():
+    st = pykolm.random_packing(100, 0.85, seed=2)
+    pos = st.positions.copy()
+    sim = pykolm.Simulation(st)          # NoFlow by default
+    sim.run(10)
+    assert np.array_equal(st.positions, pos)
+    assert isinstance(sim.flow, pykolm.NoFlow) and sim.strain == 0.0
+
+
+# ------------------------------------------- no contacts: exact trajectories
+
+def rows(N, L, seed=0):
+    """Disks on N horizontal rows spaced L/N > d_L apart: never in contact
+    when nothing moves them vertically."""
+    rng = np.random.default_rng(seed)
+    y = (np.arange(N) + 0.5) * L / N
+    x = rng.uniform(0, L, N)
+    x[0] = L - 1e-3   # starts at the right edge: crosses x = L at once
+    return np.column_stack([x, y])
+
+
+@pytest.mark.parametrize("mode", [1, 3])
+def test_dilute_kolmogorov_follows_flow(mode):
+    N = 10
+    L = pykolm.box_length(N, 0.01)
+    assert L / N > DL
+    pos = rows(N, L)
+    radii = np.where(np.arange(N) < N // 2, DL / 2, DS / 2)
+    A, dt, steps = 0.5, 0.1, 2000
+    flow = pykolm.KolmogorovFlow(A, mode)
+    sim = pykolm.Simulation(pykolm.State(pos, radii, L), flow, dt=dt)
+    sim.run(steps)
+    t = steps * dt
+    q = 2 * np.pi * mode / L
+    exact = np.column_stack([np.mod(pos[:, 0] + A * np.sin(q * pos[:, 1]) * t, L), pos[:, 1]])
+    assert_positions_close(sim.state.positions, exact, L, 0.0, 1e-10)
+    assert np.array_equal(sim.state.positions[:, 1], pos[:, 1])
+    u = A * np.sin(q * pos[:, 1])
+    np.testing.assert_allclose(sim.velocities, np.column_stack([u, 0 * u]), rtol=0, atol=1e-15)
+    assert sim.contacts().n_contacts == 0
+    assert sim.strain == pytest.approx(A * t, rel=1e-14)
+    assert np.max(np.abs(u)) * t > 2 * L   # the disks did cross the box, several times
+
+
+def test_dilute_shear_follows_flow_with_offset():
+    N = 10
+    L = pykolm.box_length(N, 0.01)
+    pos = rows(N, L, seed=1)
+    radii = np.full(N, DL / 2)
+    rate, dt, steps, off0 = 0.01, 0.1, 3000, 0.2 * L
+    sim = pykolm.Simulation(pykolm.State(pos, radii, L, off0), pykolm.SimpleShear(rate), dt=dt)
+    sim.run(steps)
+    t = steps * dt
+    exact_off = wrap_offset(off0 + rate * L * t, L)
+    assert rate * L * t > 2 * L                   # the offset wrapped at least twice
+    assert -L / 2 <= sim.state.shear_offset < L / 2
+    assert_same_offset(sim.state.shear_offset, exact_off, L, 1e-10)
+    exact = np.column_stack([np.mod(pos[:, 0] + rate * pos[:, 1] * t, L), pos[:, 1]])
+    assert_positions_close(sim.state.positions, exact, L, exact_off, 1e-10)
+    np.testing.assert_allclose(sim.velocities[:, 0], rate * pos[:, 1], rtol=1e-15, atol=0)
+    assert np.all(sim.velocities[:, 1] == 0)
+    assert sim.strain == pytest.approx(rate * t, rel=1e-14)
+
+
+def test_lees_edwards_crossing_is_consistent():
+    """Pairs pushed apart across the top and the bottom edge under shear.
+
+    Reference: unwrapped positions integrated with u = rate * y (valid for
+    every y under Lees-Edwards), forces from the brute-force reference on the
+    wrapped copy, offset(t) = off0 + rate L t. At every step the engine's
+    wrapped positions equal the wrapped reference, and the Lees-Edwards
+    minimum-image separation of each pair equals the (continuous) unwrapped
+    separation, including the steps where a disk re-enters at the other edge."""
+    L, off0, rate, dt, steps = 10.0, 0.3, 0.05, 0.1, 300
+    pos = np.array([[5.0, 9.85], [5.2, 9.15],    # a pushed up through y = L
+                    [2.0, 0.15], [2.2, 0.85]])   # c pushed down through y = 0
+    radii = np.full(4, DL / 2)
+    sim = pykolm.Simulation(pykolm.State(pos, radii, L, off0), pykolm.SimpleShear(rate), dt=dt)
+    pu = pos.copy()
+    off = off0
+    crossed_top = crossed_bottom = False
+    prev = sim.state.positions
+    for k in range(steps):
+        f = all_pairs(le_wrap(pu, L, off), radii, L, wrap_offset(off, L))[0]
+        v = f.copy()
+        v[:, 0] += rate * pu[:, 1]
+        pu = pu + dt * v
+        off = off + rate * L * dt
+        sim.run(1)
+        cur = sim.state.positions
+        offw = wrap_offset(off, L)
+        assert_same_offset(sim.state.shear_offset, offw, L, 1e-12)
+        assert_positions_close(cur, le_wrap(pu, L, offw), L, offw, 1e-11)
+        for i, j in ((0, 1), (2, 3)):
+            sep = le_min_image(cur[i] - cur[j], L, sim.state.shear_offset)
+            np.testing.assert_allclose(sep, pu[i] - pu[j], rtol=0, atol=1e-11)
+        crossed_top |= bool(prev[0, 1] > L / 2 and cur[0, 1] < L / 2)
+        crossed_bottom |= bool(prev[2, 1] < L / 2 and cur[2, 1] > L / 2)
+        prev = cur
+    assert crossed_top and crossed_bottom
+    assert pu[0, 1] > L and pu[2, 1] < 0
+
+
+def test_fast_shear_is_not_mistaken_for_blow_up():
+    """No contacts, shear rate with rate * L * dt (the affine displacement of
+    the top row per step) larger than the smallest radius: the motion is the
+    exact affine flow and is stable, so the run must go on. Only the
+    non-affine part of a step (v - u) can carry a disk through a contact."""
+    N = 10
+    L = pykolm.box_length(N, 0.01)
+    pos = rows(N, L, seed=2)
+    radii = np.full(N, DS / 2)
+    rate, dt, steps = 0.5, 0.1, 200
+    assert rate * (L - L / N) * dt > 2 * DS / 2
+    sim = pykolm.Simulation(pykolm.State(pos, radii, L), pykolm.SimpleShear(rate), dt=dt)
+    sim.run(steps)
+    t = steps * dt
+    exact = np.column_stack([np.mod(pos[:, 0] + rate * pos[:, 1] * t, L), pos[:, 1]])
+    off = wrap_offset(rate * L * t, L)
+    assert_same_offset(sim.state.shear_offset, off, L, 1e-10)
+    assert_positions_close(sim.state.positions, exact, L, off, 1e-10)
+
+
+# ---------------------------------------------------------------- blow-up
+
+def test_huge_dt_raises_step_too_large():
+    st = pykolm.random_packing(256, 0.95, seed=0)
+    sim = pykolm.Simulation(st, pykolm.KolmogorovFlow(0.01), dt=50.0)
+    with pytest.raises(pykolm.StepTooLargeError, match=r"dt=50\.0"):
+        sim.run(10)
+    assert issubclass(pykolm.StepTooLargeError, RuntimeError)
+    # the last good state is kept
+    assert sim.step == 0
+    assert np.all(np.isfinite(sim.state.positions))
+    np.testing.assert_array_equal(sim.state.positions, st.positions)
+
+
+def test_max_step_limit_named_in_message():
+    st = pykolm.random_packing(256, 0.9, seed=0)
+    sim = pykolm.Simulation(st, dt=0.1, max_step=1e-6)
+    with pytest.raises(pykolm.StepTooLargeError, match=r"max_step=1e-06.*dt=0\.1"):
+        sim.run(5)
+
+
+def test_unrelaxed_random_packing_runs_at_dt_01():
+    st = pykolm.random_packing(1000, 0.82, seed=4)
+    u0 = pykolm.contact_forces(st).energy
+    for flow in (pykolm.NoFlow(), pykolm.KolmogorovFlow(0.05, 1), pykolm.SimpleShear(0.01)):
+        sim = pykolm.Simulation(st, flow, dt=0.1)
+        sim.run(500)
+        assert sim.step == 500
+        assert sim.n_rebuilds > 1
+        assert np.all(np.isfinite(sim.state.positions))
+        c = sim.contacts()
+        assert c.energy < 1e-2 * u0
+        f, u, nc, _ = all_pairs(sim.state.positions, st.radii, st.L, sim.state.shear_offset)
+        assert c.n_contacts == nc
+        assert_close_rel(c.forces, f, 1e-12, "forces")
+
+
+# ------------------------------------------- no missed contacts over 10^4 steps
+
+@pytest.mark.parametrize("flow", [pykolm.KolmogorovFlow(0.05, 1), pykolm.SimpleShear(0.005)],
+                         ids=["kolmogorov", "shear"])
+def test_no_missed_contacts_over_ten_thousand_steps(flow):
+    """Every 1000 steps: contacts equal brute force, and the last step of the
+    chunk (taken by the fused dynamics kernel on its neighbour list) equals
+    the reference Euler step from the configuration before it."""
+    st = pykolm.random_packing(500, 0.84, seed=6)
+    sim = pykolm.Simulation(st, flow, dt=0.1)
+    rebuilds = []
+    for chunk in range(10):
+        sim.run(999)
+        before = sim.state
+        sim.run(1)
+        want, v, off = reference_step(before, flow, 0.1)
+        assert_close_rel(sim.velocities, v, 1e-12, f"velocities, chunk {chunk}")
+        assert_positions_close(sim.state.positions, want, st.L, off,
+                               1e-12 * 0.1 * np.max(np.abs(v)) + 4 * np.spacing(st.L))
+        now = sim.state
+        c = sim.contacts()
+        f, u, nc, s = all_pairs(now.positions, now.radii, now.L, now.shear_offset)
+        assert c.n_contacts == nc, f"chunk {chunk}"
+        assert_close_rel(c.forces, f, 1e-12, f"forces, chunk {chunk}")
+        assert c.energy == pytest.approx(u, rel=1e-12)
+        assert_close_rel(c.stress, s, 1e-12, f"stress, chunk {chunk}")
+        rebuilds.append(sim.n_rebuilds)
+    assert sim.step == 10_000
+    assert rebuilds[-1] > rebuilds[0] + 10       # the list was rebuilt during the run
+    if isinstance(flow, pykolm.SimpleShear):
+        assert flow.rate * st.L * sim.time > st.L  # the offset went once round the box
+
+
+# ----------------------------------------------------- reproducibility
+
+@pytest.mark.parametrize("flow", [pykolm.KolmogorovFlow(0.05, 2), pykolm.SimpleShear(0.01)],
+                         ids=["kolmogorov", "shear"])
+def test_identical_runs_bit_identical(flow):
+    st = pykolm.random_packing(500, 0.84, seed=3)
+    a = pykolm.Simulation(st, flow, dt=0.1).run(1000)
+    b = pykolm.Simulation(pykolm.random_packing(500, 0.84, seed=3), flow, dt=0.1).run(1000)
+    assert np.array_equal(a.state.positions, b.state.positions)
+    assert np.array_equal(a.velocities, b.velocities)
+    assert a.state.shear_offset == b.state.shear_offset
+    # chunking does not matter either
+    c = pykolm.Simulation(st, flow, dt=0.1)
+    for n in (1, 9, 90, 400, 500):
+        c.run(n)
+    assert np.array_equal(a.state.positions, c.state.positions)
+    assert np.array_equal(a.velocities, c.velocities)
+
+
+def roundtrip_npz(data):
+    buf = io.BytesIO()
+    np.savez(buf, **data)
+    buf.seek(0)
+    with np.load(buf) as z:
+        return {k: z[k] for k in z.files}
+
+
+@pytest.mark.parametrize("flow", [pykolm.KolmogorovFlow(0.05, 1), pykolm.SimpleShear(0.01)],
+                         ids=["kolmogorov", "shear"])
+@pytest.mark.parametrize("through_file", [False, True])
+def test_checkpoint_restart_bit_identical(flow, through_file):
+    M = 700
+    st = pykolm.random_packing(400, 0.84, seed=8)
+    full = pykolm.Simulation(st, flow, dt=0.1).run(2 * M)
+
+    first = pykolm.Simulation(st, flow, dt=0.1).run(M)
+    data = first.checkpoint()
+    if through_file:
+        data = roundtrip_npz(data)
+    rebuilds_at_checkpoint = first.n_rebuilds
+    resumed = pykolm.Simulation.from_checkpoint(data, flow)
+    assert resumed.step == M and resumed.time == pytest.approx(first.time, rel=0)
+    np.testing.assert_array_equal(resumed.velocities, first.velocities)
+    resumed.run(M)
+    first.run(M)  # the original, continued after taking the checkpoint
+    for other in (resumed, first):
+        assert other.step == 2 * M
+        assert np.array_equal(other.state.positions, full.state.positions)
+        assert np.array_equal(other.state.radii, full.state.radii)
+        assert np.array_equal(other.velocities, full.velocities)
+        assert other.state.shear_offset == full.state.shear_offset
+        assert other.time == full.time and other.strain == full.strain
+    assert resumed.n_rebuilds == full.n_rebuilds
+    assert full.n_rebuilds > rebuilds_at_checkpoint   # rebuilds happened after the restart
