@@ -78,7 +78,7 @@ static int check_particles(const pk_particles *p, const pk_box *box, double *max
         if (p->radius[i] > rmax) rmax = p->radius[i];
     }
     if (!finite) return PK_ERR_NONFINITE;
-    if (p->n > 1 && !(box->L > 4.0 * rmax)) return PK_ERR_BOX_TOO_SMALL;
+    if (p->n > 0 && !(box->L > 4.0 * rmax)) return PK_ERR_BOX_TOO_SMALL;
     *max_radius = rmax;
     return PK_OK;
 }
@@ -262,12 +262,15 @@ static int build(pk_nlist *nl, pk_particles *p, const pk_box *box,
     if ((st = reserve(nl, p->n))) return st;
     setup_cells(nl, box, rmax);
     if (!xs) { xs = p->x; ys = p->y; }
+    if (p->n == 0) nl->ncx = nl->ncy = 0; /* nothing to sort; arrays may be NULL */
     if (nl->ncx > 0) {
         if ((st = bin_cells(nl, p, xs, ys))) return st;
         if (reorder) reorder_along_cells(nl, p, extra, n_extra);
     }
-    memcpy(nl->xref, xs, p->n * sizeof(double));
-    memcpy(nl->yref, ys, p->n * sizeof(double));
+    if (p->n > 0) {
+        memcpy(nl->xref, xs, p->n * sizeof(double));
+        memcpy(nl->yref, ys, p->n * sizeof(double));
+    }
     pk_box ref_box = { box->L, offset_ref };
     if ((st = fill_list(nl, p, &ref_box, nl->xref, nl->yref, rmax))) return st;
     nl->offset_ref = offset_ref;
