@@ -1,0 +1,122 @@
+"""Bad input to the flows and the Simulation: each raises ValueError or
+TypeError whose message names the parameter and the value. (random_packing,
+State and fire_minimize inputs: test_packing.py, test_state.py, test_fire.py.)"""
+import re
+
+import numpy as np
+import pytest
+
+import pykolm
+
+
+def named(name, value):
+    return rf"{re.escape(name)}={re.escape(repr(value))} is invalid"
+
+
+@pytest.fixture(scope="module")
+def state():
+    return pykolm.random_packing(20, 0.5, seed=0)
+
+
+# ------------------------------------------------------------------ flows
+
+@pytest.mark.parametrize("mode,exc", [(0, ValueError), (-1, ValueError), (1.5, TypeError),
+                                      (True, TypeError), ("2", TypeError), (None, TypeError)])
+def test_kolmogorov_bad_mode(mode, exc):
+    with pytest.raises(exc, match=named("mode", mode)):
+        pykolm.KolmogorovFlow(0.01, mode)
+
+
+@pytest.mark.parametrize("amp,exc", [(-0.01, ValueError), (-1, ValueError), (np.nan, ValueError),
+                                     (np.inf, ValueError), (True, TypeError), ("0.1", TypeError)])
+def test_kolmogorov_bad_amplitude(amp, exc):
+    with pytest.raises(exc, match=named("amplitude", amp)):
+        pykolm.KolmogorovFlow(amp, 1)
+
+
+@pytest.mark.parametrize("rate,exc", [(-1e-3, ValueError), (-1, ValueError), (np.nan, ValueError),
+                                      (np.inf, ValueError), (False, TypeError), ("1e-3", TypeError)])
+def test_shear_bad_rate(rate, exc):
+    with pytest.raises(exc, match=named("rate", rate)):
+        pykolm.SimpleShear(rate)
+
+
+def test_good_flows_and_fields():
+    L = 12.0
+    y = np.linspace(0, L, 7, endpoint=False)
+    k = pykolm.KolmogorovFlow(0.2, np.int64(3))
+    assert k.mode == 3 and isinstance(k.mode, int)
+    np.testing.assert_allclose(k.velocity(y, L), 0.2 * np.sin(2 * np.pi * 3 * y / L),
+                               rtol=0, atol=1e-14)
+    assert k.wavenumber(L) == pytest.approx(2 * np.pi * 3 / L, rel=1e-15)
+    assert pykolm.KolmogorovFlow(0, 1).amplitude == 0.0
+    s = pykolm.SimpleShear(0.01)
+    np.testing.assert_allclose(s.velocity(y, L), 0.01 * y, rtol=1e-15)
+    assert pykolm.SimpleShear(0).rate == 0.0
+    np.testing.assert_array_equal(pykolm.NoFlow().velocity(y, L), 0 * y)
+
+
+# ------------------------------------------------------------- Simulation
+
+@pytest.mark.parametrize("dt,exc", [(0.0, ValueError), (-0.1, ValueError), (0, ValueError),
+                                    (np.nan, ValueError), (np.inf, ValueError),
+                                    ("0.1", TypeError), (None, TypeError)])
+def test_simulation_bad_dt(state, dt, exc):
+    with pytest.raises(exc, match=named("dt", dt)):
+        pykolm.Simulation(state, pykolm.NoFlow(), dt=dt)
+
+
+@pytest.mark.parametrize("flow", ["shear", 0.01, pykolm.KolmogorovFlow, object(),
+                                  lambda y: y])
+def test_simulation_bad_flow(state, flow):
+    with pytest.raises(TypeError, match=r"(?s)flow=.* is invalid: expected NoFlow, KolmogorovFlow or SimpleShear"):
+        pykolm.Simulation(state, flow)
+
+
+def test_simulation_bad_state():
+    with pytest.raises(TypeError, match=r"(?s)state=.* is invalid: expected a pykolm.State"):
+        pykolm.Simulation(np.zeros((4, 2)), pykolm.NoFlow())
+
+
+@pytest.mark.parametrize("name,value,exc", [("skin", 0.0, ValueError), ("skin", -0.3, ValueError),
+                                            ("skin", np.nan, ValueError),
+                                            ("max_step", 0.0, ValueError),
+                                            ("max_step", -1.0, ValueError),
+                                            ("max_step", "1", TypeError)])
+def test_simulation_bad_options(state, name, value, exc):
+    with pytest.raises(exc, match=named(name, value)):
+        pykolm.Simulation(state, pykolm.NoFlow(), **{name: value})
+
+
+@pytest.mark.parametrize("steps,exc", [(-1, ValueError), (1.5, TypeError), ("10", TypeError),
+                                       (True, TypeError)])
+def test_run_bad_steps(state, steps, exc):
+    sim = pykolm.Simulation(state, pykolm.NoFlow())
+    with pytest.raises(exc, match=named("steps", steps)):
+        sim.run(steps)
+    assert sim.step == 0
+
+
+@pytest.mark.parametrize("every,exc", [(0, ValueError), (-5, ValueError), (2.0, TypeError)])
+def test_run_bad_every(state, every, exc):
+    sim = pykolm.Simulation(state, pykolm.NoFlow())
+    with pytest.raises(exc, match=named("every", every)):
+        sim.run(10, every=every)
+
+
+def test_run_zero_steps_is_a_no_op(state):
+    sim = pykolm.Simulation(state, pykolm.KolmogorovFlow(0.1))
+    sim.run(0)
+    assert sim.step == 0 and sim.time == 0.0
+    np.testing.assert_array_equal(sim.state.positions, state.positions)
+
+
+def test_contact_forces_bad_state():
+    with pytest.raises(TypeError, match=r"(?s)state=.* is invalid"):
+        pykolm.contact_forces([[0.0, 0.0]])
+
+
+@pytest.mark.parametrize("skin", [0.0, -1.0, np.nan])
+def test_contact_forces_bad_skin(state, skin):
+    with pytest.raises(ValueError, match=r"skin=.* is invalid"):
+        pykolm.contact_forces(state, skin=skin)
