@@ -378,3 +378,55 @@ def test_checkpoint_restart_bit_identical(flow, through_file):
         assert other.time == full.time and other.strain == full.strain
     assert resumed.n_rebuilds == full.n_rebuilds
     assert full.n_rebuilds > rebuilds_at_checkpoint   # rebuilds happened after the restart
+
+
+# ------------------------------------------------ energy balance identity
+
+@pytest.mark.parametrize("flow", [pykolm.SimpleShear(0.05), pykolm.KolmogorovFlow(0.1, 2),
+                                  pykolm.NoFlow()], ids=["shear", "kolmogorov", "none"])
+def test_energy_change_of_one_step(flow):
+    """Along an Euler step r(s) = r0 + s dt v0, offset(s) = off0 + s dt gdot L:
+    dU/ds / dt = -F(s).v0 + gdot (L^2 sigma_xy(s) + sum_i F_ix(s) y_i(s))
+    (the Lees-Edwards term from dU/dgamma = L^2 sigma_xy). At s = 0 that is
+    -|F|^2 + gdot L^2 sigma_xy: the power balance of simple shear. The engine's
+    U after one short step must match the trapezoid rule of this rate, O(dt^2):
+    ties the forces, the stress sign and the dynamics together."""
+    base = pykolm.random_packing(300, 0.9, seed=13)
+    st = pykolm.fire_minimize(pykolm.State(base.positions, base.radii, base.L, 0.2 * base.L),
+                              max_steps=40).state
+    L = st.L
+    rate = flow.rate if isinstance(flow, pykolm.SimpleShear) else 0.0
+    dt = 1e-4   # short enough that no contact opens or closes within the step
+    f0, u0, _, s0 = all_pairs(st.positions, st.radii, L, st.shear_offset)
+    v0 = f0.copy()
+    v0[:, 0] += ux_of(flow, L)(st.positions[:, 1])
+    p1 = st.positions + dt * v0                       # unwrapped end of the step
+    off1 = st.shear_offset + dt * rate * L
+    f1, _, _, s1 = all_pairs(p1, st.radii, L, off1)
+    g0 = -np.sum(f0 * v0) + rate * (L ** 2 * s0[0, 1] + np.sum(f0[:, 0] * st.positions[:, 1]))
+    g1 = -np.sum(f1 * v0) + rate * (L ** 2 * s1[0, 1] + np.sum(f1[:, 0] * p1[:, 1]))
+    if rate:
+        assert g0 == pytest.approx(-np.sum(f0 ** 2) + rate * L ** 2 * s0[0, 1], rel=1e-12)
+    sim = pykolm.Simulation(st, flow, dt=dt).run(1)
+    u1 = sim.contacts().energy
+    assert (u1 - u0) / dt == pytest.approx(0.5 * (g0 + g1), rel=1e-8)
+    # a wrong sign of the shear term would be far outside that tolerance
+    if rate:
+        assert abs(rate * L ** 2 * s0[0, 1]) > 1e-3 * abs(g0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("flow", [pykolm.KolmogorovFlow(0.05, 2), pykolm.SimpleShear(0.01)],
+                         ids=["kolmogorov", "shear"])
+def test_no_missed_contacts_long_run(flow):
+    """As the 10^4-step check, 10^5 steps of N = 1000 near jamming."""
+    st = pykolm.random_packing(1000, 0.85, seed=16)
+    sim = pykolm.Simulation(st, flow, dt=0.1)
+    for chunk in range(10):
+        sim.run(10_000)
+        now = sim.state
+        c = sim.contacts()
+        f, u, nc, s = all_pairs(now.positions, now.radii, now.L, now.shear_offset)
+        assert c.n_contacts == nc, f"chunk {chunk}"
+        assert_close_rel(c.forces, f, 1e-12, f"forces, chunk {chunk}")
+        assert_close_rel(c.stress, s, 1e-12, f"stress, chunk {chunk}")
