@@ -50,7 +50,8 @@ fused_step(const pk_particles *p, const double *restrict xref,
                  : FLOW == PK_FLOW_SHEAR ? rate * yi : 0.0;
         double vx = u + fx, vy = fy;
         if (STORE_V) { vxo[i] = vx; vyo[i] = vy; }
-        double s2 = dt * dt * (vx * vx + vy * vy);
+        /* only the non-affine part F/eta can carry a disk through a contact */
+        double s2 = dt * dt * (fx * fx + fy * fy);
         if (!(s2 <= step2)) step2 = s2;
         double xo = xi + dt * vx, yo = yi + dt * vy;
         pk_wrap(&xo, &yo, L, off_next);

@@ -17,6 +17,8 @@ def diameters(ratio=1.4):
 
 def box_length(N, phi, ratio=1.4):
     """L from phi = pi (dL^2 + dS^2) N / (8 L^2) for a 50:50 mixture."""
+    N = _validate.positive_int("N", N)
+    phi = _validate.real("phi", phi, low=0.0, high=1.0, low_open=True, high_open=True)
     dl, ds = diameters(ratio)
     return float(np.sqrt(np.pi * (dl ** 2 + ds ** 2) * N / (8.0 * phi)))
 
