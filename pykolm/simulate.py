@@ -17,9 +17,10 @@ class Simulation:
     """Overdamped disks driven by `flow` (NoFlow, KolmogorovFlow, SimpleShear).
 
     dt: time step in t0 (> 0; 0.1 is the usual choice below jamming).
-    skin: Verlet skin in d0. max_step: largest displacement of a disk in one
-    step before the run stops as unstable (default: the smallest radius, a
-    step that could carry a disk through a contact).
+    skin: Verlet skin in d0. max_step: largest non-affine displacement
+    dt |F_i|/eta of a disk in one step before the run stops as unstable
+    (default: the smallest radius, a step that could carry a disk through a
+    contact; advection by u is exact and never limited).
 
     Attributes: state (a State in user order), time (t0), step, strain
     (gdot t under shear, A t / d0 under Kolmogorov flow, 0 otherwise),
@@ -90,7 +91,7 @@ class Simulation:
         self._stepped = self._stepped or done > 0
         if status == _core.PK_STATUS_STEP_TOO_LARGE or status == _core.PK_STATUS_NONFINITE:
             what = ("a non-finite position or force" if status == _core.PK_STATUS_NONFINITE
-                    else f"a disk moved {worst:.3g} d0 in one step (limit max_step={self.max_step:.3g})")
+                    else f"contact forces moved a disk {worst:.3g} d0 in one step (limit max_step={self.max_step:.3g})")
             raise _core.StepTooLargeError(
                 f"unstable integration at step {self.step}: {what}; dt={self.dt!r} is too "
                 "large for this configuration: reduce dt (or relax with fire_minimize first)")
