@@ -11,6 +11,10 @@ def make_engine(state, skin=DEFAULT_SKIN):
     """A core Engine holding a copy of `state` (storage order = user order)."""
     if not isinstance(state, State):
         raise TypeError(f"state={state!r} is invalid: expected a pykolm.State")
+    if state.N and not state.L > 4 * state.radii.max():
+        raise _core.BoxTooSmallError(
+            f"box too small: L must exceed 2 * (largest Ri + Rj) for the minimum-image convention "
+            f"(L={state.L:.6g}, 2 * (largest Ri + Rj) = {4 * state.radii.max():.6g}); use more disks or a lower phi")
     return _core.Engine(state.positions, state.radii, state.L, state.shear_offset, skin)
 
 

@@ -36,12 +36,23 @@ class Simulation:
         self.dt = _validate.real("dt", dt, low=0.0, low_open=True)
         self.skin = _validate.real("skin", skin, low=0.0, low_open=True)
         self._engine = make_engine(state, self.skin)
+        advection = self._max_flow_speed(state.L) * self.dt
+        if advection > state.L / 4:
+            raise ValueError(f"dt={self.dt!r} is invalid for this flow: the flow carries a disk "
+                             f"{advection:.3g} d0 per step, more than L/4 = {state.L / 4:.3g}")
         default_step = float(np.min(state.radii)) if state.N else 1.0
         self.max_step = (default_step if max_step is None
                          else _validate.real("max_step", max_step, low=0.0, low_open=True))
         self.step = 0
         self.n_rebuilds = 0
         self._stepped = False
+
+    def _max_flow_speed(self, L):
+        if isinstance(self.flow, KolmogorovFlow):
+            return self.flow.amplitude
+        if isinstance(self.flow, SimpleShear):
+            return self.flow.rate * L
+        return 0.0
 
     @property
     def time(self):
