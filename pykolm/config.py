@@ -28,7 +28,8 @@ class KolmogorovConfig:
     about 1% of the run); n_blocks: blocks of the window for standard errors
     and the steady-state check (even, >= 2); fire_ftol: FIRE max-force
     tolerance; threads: OpenMP threads (None: OMP_NUM_THREADS or all cores);
-    skin: Verlet skin in d0.
+    skin: Verlet skin in d0; derivative: how shear_rate = dv_x/dy is taken,
+    'spectral' (FFT, the profile is periodic) or 'central' (finite differences).
     """
 
     N: int = 4096
@@ -47,6 +48,7 @@ class KolmogorovConfig:
     fire_ftol: float = 1e-12
     threads: int | None = None
     skin: float = 0.3
+    derivative: str = "spectral"
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -152,6 +154,10 @@ def _check(key, value):
     if key == "output":
         if not isinstance(value, str) or not value:
             raise ConfigError(f"output={value!r}: expected a non-empty directory path string")
+        return value
+    if key == "derivative":
+        if value not in ("spectral", "central"):
+            raise ConfigError(f"derivative={value!r}: expected 'spectral' or 'central'")
         return value
     if key == "window":
         ok = (isinstance(value, (list, tuple)) and len(value) == 2

@@ -154,7 +154,8 @@ class _Run:
 
     def finish(self):
         cfg, L = self.cfg, self.L
-        blocks = [profiles.profiles_from_sums(b, n, L) for b, n in zip(self.block_bins, self.block_samples)]
+        blocks = [profiles.profiles_from_sums(b, n, L, method=cfg.derivative)
+                  for b, n in zip(self.block_bins, self.block_samples)]
         mean, err = profiles.block_statistics(blocks)
         h = L / self.n_bins
         mean["y"] = profiles.bin_centres(L, self.n_bins)

@@ -127,3 +127,14 @@ def test_sigkill_then_resume_gives_the_uninterrupted_result(tmp_path):
     resumed = pykolm.run_kolmogorov(cfg, output=out, resume=True, progress=False)
     assert np.array_equal(resumed.final_state.positions, whole.final_state.positions)
     assert np.array_equal(resumed.profiles["v_x"], whole.profiles["v_x"])
+
+
+def test_central_derivative_option(tmp_path):
+    cfg = dict(N=64, phi=0.5, amplitude=0.05, mode=1, window=[0.5, 1.0], n_blocks=2, threads=1,
+               derivative="central")
+    result = pykolm.run_kolmogorov(cfg, output=tmp_path, progress=False)
+    v, L = result.profiles["v_x"], result.metadata["L"]
+    expected = (np.roll(v, -1) - np.roll(v, 1)) / (2 * L / len(v))
+    assert np.allclose(result.profiles["shear_rate"], expected, rtol=0, atol=1e-15)
+    with pytest.raises(pykolm.ConfigError, match="derivative='fft'"):
+        pykolm.KolmogorovConfig(derivative="fft")
