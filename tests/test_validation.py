@@ -120,3 +120,11 @@ def test_contact_forces_bad_state():
 def test_contact_forces_bad_skin(state, skin):
     with pytest.raises(ValueError, match=r"skin=.* is invalid"):
         pykolm.contact_forces(state, skin=skin)
+
+
+def test_dt_whose_advection_exceeds_a_quarter_box_is_refused():
+    state = pykolm.random_packing(100, 0.5, seed=0)
+    with pytest.raises(ValueError, match=r"dt=100\.0 is invalid for this flow"):
+        pykolm.Simulation(state, pykolm.SimpleShear(0.1), dt=100.0)
+    with pytest.raises(ValueError, match=r"dt=1000\.0 is invalid for this flow"):
+        pykolm.Simulation(state, pykolm.KolmogorovFlow(0.01 * state.L, 1), dt=1000.0)
