@@ -66,29 +66,21 @@ def have_openmp():
 
 
 cdef pk_fire_params fire_params_from(dict params):
-    cdef pk_fire_params prm = pk_fire_default_params()
-    prm.ftol = params["ftol"]
-    prm.max_steps = params["max_steps"]
-    prm.dt_init = params["dt_init"]
-    prm.dt_max = params["dt_max"]
-    prm.dt_min = params["dt_min"]
-    prm.n_min = params["n_min"]
-    prm.f_inc = params["f_inc"]
-    prm.f_dec = params["f_dec"]
-    prm.alpha0 = params["alpha0"]
-    prm.f_alpha = params["f_alpha"]
-    prm.n_negative_max = params["n_negative_max"]
-    prm.initial_delay = params["initial_delay"]
+    # Cython converts a dict with exactly the struct's field names
+    cdef pk_fire_params prm = {k: params[k] for k in FIRE_PARAM_NAMES}
     return prm
+
+
+FIRE_PARAM_NAMES = ("ftol", "max_steps", "dt_init", "dt_max", "dt_min", "n_min", "f_inc",
+                    "f_dec", "alpha0", "f_alpha", "n_negative_max", "initial_delay")
 
 
 def fire_default_params():
     """The C core's FIRE defaults as a dict."""
     cdef pk_fire_params p = pk_fire_default_params()
-    return dict(ftol=p.ftol, max_steps=p.max_steps, dt_init=p.dt_init,
-                dt_max=p.dt_max, dt_min=p.dt_min, n_min=p.n_min, f_inc=p.f_inc,
-                f_dec=p.f_dec, alpha0=p.alpha0, f_alpha=p.f_alpha,
-                n_negative_max=p.n_negative_max, initial_delay=bool(p.initial_delay))
+    d = dict(p)
+    d["initial_delay"] = bool(d["initial_delay"])
+    return d
 
 
 cdef class Engine:
