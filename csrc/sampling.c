@@ -151,7 +151,7 @@ int pk_sampler_accumulate(void *ctx, const pk_particles *p, const pk_box *box,
     const int32_t *start = pk_nlist_start(nl), *nbr = pk_nlist_neighbors(nl);
     const double L = box->L, inv_L = 1.0 / L, h = s->h, inv_h = 1.0 / h;
 
-    #pragma omp parallel for schedule(dynamic, 1)
+    #pragma omp parallel for schedule(dynamic, 1) if(nchunk > 1)
     for (size_t c = 0; c < nchunk; c++) {
         double *acc = s->chunk_acc + c * stride, *g = acc + nb * PK_BIN_NQ;
         size_t end = (c + 1) * SAMPLE_CHUNK < n ? (c + 1) * SAMPLE_CHUNK : n;
