@@ -43,6 +43,10 @@ def main(argv=None) -> int:
     ap.add_argument("--fire-threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--fire-repeats", type=int, default=3)
     ap.add_argument("--fire-seed", type=int, default=7)
+    ap.add_argument("--tile-from", type=int, nargs="*", default=[],
+                    help="for N = k^2 * B use a k x k tiling of the bench_throughput configuration "
+                         "of size B (FIRE 1e-12 + --tile-warm steps) instead of a new FIRE run")
+    ap.add_argument("--tile-warm", type=int, default=3000)
     ap.add_argument("--skip-scaling", action="store_true")
     ap.add_argument("--skip-fire", action="store_true")
     ap.add_argument("--no-cache", action="store_true")
@@ -65,8 +69,17 @@ def main(argv=None) -> int:
             f"n={a.mode}, dt={a.dt}, warm-up {a.warm}, timed {a.steps} steps, {a.repeats} repeats")
         rows = []
         for n in a.n:
-            cfg = bu.warm_config(n, a.phi, a.seed, a.amplitude, a.mode, a.dt, a.warm,
-                                 ftol=a.ftol, cache=not a.no_cache, log=log)
+            cfg = None
+            for b in a.tile_from:  # k x k tilings of a throughput configuration
+                k = int(round((n / b) ** 0.5))
+                if n >= b and k * k * b == n:
+                    base = bu.warm_config(b, a.phi, a.seed, a.amplitude, a.mode, a.dt,
+                                          a.tile_warm, ftol=1e-12, log=log)
+                    cfg = base if k == 1 else bu.tiled_config(base, k, log=log)
+                    break
+            if cfg is None:
+                cfg = bu.warm_config(n, a.phi, a.seed, a.amplitude, a.mode, a.dt, a.warm,
+                                     ftol=a.ftol, cache=not a.no_cache, log=log)
             rs = []
             for _ in range(a.repeats):
                 q = bu.wait_quiet(a.max_wait, log=log) if a.max_wait > 0 else {}

@@ -184,6 +184,24 @@ def warm_config(n: int, phi: float, seed: int, amplitude: float, mode: int, dt: 
     return path
 
 
+def tiled_config(base: Path, k: int, log=print) -> Path:
+    """A k x k tiling of a cached configuration (a relaxed / warmed periodic state stays
+    one when tiled): N = k^2 N_base in a box k L. Cached next to the base."""
+    import pykolm
+    path = base.with_name(base.stem + f"_tiled{k}x{k}.pkl")
+    if path.exists():
+        log(f"  using cached configuration {path.name}")
+        return path
+    c = load_state(base)
+    pos, rad, L = c["positions"], c["radii"], c["L"]
+    shifts = np.array([(i, j) for j in range(k) for i in range(k)], dtype=np.float64) * L
+    tpos = (pos[None, :, :] + shifts[:, None, :]).reshape(-1, 2)
+    st = pykolm.State(tpos, np.tile(rad, k * k), k * L)
+    save_state(path, st, tiled_from=base.name, k=k)
+    log(f"  N={len(tpos)}: {k}x{k} tiling of {base.name}")
+    return path
+
+
 def write_json(name: str, obj) -> Path:
     out = WORK / "results"
     out.mkdir(parents=True, exist_ok=True)
