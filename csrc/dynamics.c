@@ -18,50 +18,179 @@ double pk_flow_ux(const pk_flow *flow, double y)
 
 typedef struct step_out {
     double disp2;  /* max squared displacement since the list was built */
-    double step2;  /* max squared displacement in this step (NaN-propagating) */
+    double step2;  /* max squared displacement in this step (NaN if any is NaN) */
 } step_out;
 
-/* One fused force + Euler step. FLOW and STORE_V are compile-time constants
- * at each call site, so the compiler emits a specialised loop for each. */
-static inline __attribute__((always_inline)) step_out
-fused_step(const pk_particles *p, const double *restrict xref,
-           const double *restrict yref, const int32_t *restrict start,
-           const int32_t *restrict nbr, double *restrict xn, double *restrict yn,
-           double *restrict vxo, double *restrict vyo, double L, double off,
-           double off_next, double dt, const pk_flow *flow, const int FLOW,
-           const int STORE_V)
+#define PK_BLOCK 256
+#define PK_PAIRS 128
+
+/* Forces of the half-list pairs e0 .. e1: fx[e] = f_x of the owner, fx[nh+e]
+ * its exact negation (what the partner's row sums). */
+static inline __attribute__((always_inline)) void
+pair_pass(size_t e0, size_t e1, const pk_half *h, const double *restrict x,
+          const double *restrict y, double L, double inv_L, double off)
 {
-    const double *restrict x = p->x, *restrict y = p->y, *restrict rad = p->radius;
-    const double inv_L = 1.0 / L, A = flow->amplitude, q = flow->q, rate = flow->rate;
-    const size_t n = p->n;
-    double disp2 = 0.0, step2 = 0.0;
-    #pragma omp parallel for schedule(static) reduction(max:disp2, step2)
-    for (size_t i = 0; i < n; i++) {
-        const double xi = x[i], yi = y[i], ri = rad[i];
-        double fx = 0.0, fy = 0.0;
-        for (int32_t k = start[i]; k < start[i + 1]; k++) {
-            const int32_t j = nbr[k];
-            double dx, dy, fr;
-            pk_pair(xi, yi, ri, x[j], y[j], rad[j], L, inv_L, off, &dx, &dy, &fr);
-            fx += fr * dx;
-            fy += fr * dy;
+    const int32_t *restrict ui = h->ui, *restrict uj = h->uj;
+    const double *restrict usig = h->usig;
+    double *restrict fx = h->fx, *restrict fy = h->fy;
+    double *restrict fxn = h->fx + h->nh, *restrict fyn = h->fy + h->nh;
+    double tdx[PK_PAIRS], tdy[PK_PAIRS];
+    for (size_t c0 = e0; c0 < e1; c0 += PK_PAIRS) {
+        const size_t m = e1 - c0 < PK_PAIRS ? e1 - c0 : PK_PAIRS;
+        /* gathers (scalar), then the arithmetic on contiguous data (SIMD) */
+        for (size_t k = 0; k < m; k++) {
+            const int32_t i = ui[c0 + k], j = uj[c0 + k];
+            tdx[k] = x[i] - x[j];
+            tdy[k] = y[i] - y[j];
         }
-        double u = FLOW == PK_FLOW_KOLMOGOROV ? A * pk_sin(q * yi)
-                 : FLOW == PK_FLOW_SHEAR ? rate * yi : 0.0;
-        double vx = u + fx, vy = fy;
+        for (size_t k = 0; k < m; k++) {
+            double dx, dy, fr;
+            /* (Ri + Rj) + 0 == Ri + Rj and d - 0 == d: the same bits as pk_pair
+             * on the positions and radii */
+            pk_pair(tdx[k], tdy[k], usig[c0 + k], 0.0, 0.0, 0.0, L, inv_L, off,
+                    &dx, &dy, &fr);
+            const double a = fr * dx, b = fr * dy;
+            fx[c0 + k] = a;
+            fxn[c0 + k] = -a;
+            fy[c0 + k] = b;
+            fyn[c0 + k] = -b;
+        }
+    }
+}
+
+/* The Euler update of disks b0 .. b1 (kept out of the OpenMP region so that
+ * gcc vectorises it); s2b, d2b get each disk's squared step and squared
+ * displacement since the list build. */
+static inline __attribute__((always_inline)) void
+update_block(size_t b0, size_t b1, const double *restrict x, const double *restrict y,
+             const double *restrict xref, const double *restrict yref,
+             const double *restrict sfx, const double *restrict sfy,
+             double *restrict xn, double *restrict yn, double *restrict vxo,
+             double *restrict vyo, double *restrict s2b, double *restrict d2b,
+             double L, double off_next, double dt, double A, double q, double rate,
+             const int FLOW, const int STORE_V)
+{
+    const double inv_L = 1.0 / L;
+    for (size_t i = b0; i < b1; i++) {
+        const double xi = x[i], yi = y[i];
+        const double u = FLOW == PK_FLOW_KOLMOGOROV ? A * pk_sin(q * yi)
+                       : FLOW == PK_FLOW_SHEAR ? rate * yi : 0.0;
+        const double vx = u + sfx[i - b0], vy = sfy[i - b0];
         if (STORE_V) { vxo[i] = vx; vyo[i] = vy; }
-        double s2 = dt * dt * (vx * vx + vy * vy);
-        if (!(s2 <= step2)) step2 = s2;
+        s2b[i - b0] = dt * dt * (vx * vx + vy * vy);
         double xo = xi + dt * vx, yo = yi + dt * vy;
-        pk_wrap(&xo, &yo, L, off_next);
+        /* pk_wrap, branch-free */
+        const int m1 = yo < 0.0;
+        yo = m1 ? yo + L : yo;
+        xo = m1 ? xo + off_next : xo;
+        const int m2 = yo >= L;
+        yo = m2 ? yo - L : yo;
+        xo = m2 ? xo - off_next : xo;
+        xo = xo < 0.0 ? xo + L : xo;
+        xo = xo < 0.0 ? xo + L : xo;
+        xo = xo >= L ? xo - L : xo;
+        xo = xo >= L ? xo - L : xo;
         xn[i] = xo;
         yn[i] = yo;
         double ddx = xo - xref[i], ddy = yo - yref[i];
         pk_min_image(&ddx, &ddy, L, inv_L, off_next);
-        double d2 = ddx * ddx + ddy * ddy;
-        if (d2 > disp2) disp2 = d2;
+        d2b[i - b0] = ddx * ddx + ddy * ddy;
     }
-    step_out out = { disp2, step2 };
+}
+
+#define UPDATE_ARGS size_t b0, size_t b1, const double *restrict x,                 \
+    const double *restrict y, const double *restrict xref, const double *restrict yref, \
+    const double *restrict sfx, const double *restrict sfy, double *restrict xn,    \
+    double *restrict yn, double *restrict vxo, double *restrict vyo,                \
+    double *restrict s2b, double *restrict d2b, double L, double off_next, double dt, \
+    double A, double q, double rate
+#define DEFINE_UPDATE(F, S)                                                          \
+    static __attribute__((noinline)) void update_##F##_##S(UPDATE_ARGS)             \
+    {                                                                                \
+        update_block(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo, s2b, d2b, \
+                     L, off_next, dt, A, q, rate, F, S);                             \
+    }
+DEFINE_UPDATE(0, 0) DEFINE_UPDATE(0, 1) DEFINE_UPDATE(1, 0)
+DEFINE_UPDATE(1, 1) DEFINE_UPDATE(2, 0) DEFINE_UPDATE(2, 1)
+#define UPDATE(F, S) (F == 1 ? (S ? update_1_1 : update_1_0)                         \
+                    : F == 2 ? (S ? update_2_1 : update_2_0)                         \
+                             : (S ? update_0_1 : update_0_0))
+
+/* One fused force + Euler step. FLOW and STORE_V are compile-time constants
+ * at each call site, so the compiler emits a specialised loop for each.
+ *
+ * Each thread takes a contiguous range [s, e) of disks. Pairs are computed
+ * once (by the owner, the smaller storage index) into h->fx/fy; each disk's
+ * force is then the sum of its row's slots in the list (tag) order, which
+ * gives exactly the bits of the full-list sum. Within a range the work goes
+ * block by block (pairs owned by the block, then the block's sums and
+ * updates: its rows only need pairs owned by this or earlier blocks), so the
+ * pair forces are still in cache when summed. Pairs owned by disks of the
+ * range's tail that reach beyond e are computed first, before a barrier,
+ * so that the next range can read them. */
+static inline __attribute__((always_inline)) step_out
+fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
+           const double *restrict yref, const int32_t *restrict start,
+           double *restrict xn, double *restrict yn,
+           double *restrict vxo, double *restrict vyo, double L, double off,
+           double off_next, double dt, const pk_flow *flow, const int FLOW,
+           const int STORE_V)
+{
+    const double *restrict x = p->x, *restrict y = p->y;
+    const double inv_L = 1.0 / L, A = flow->amplitude, q = flow->q, rate = flow->rate;
+    const size_t n = p->n;
+    const int32_t *restrict ustart = h->ustart, *restrict pmax = h->pmax;
+    const int32_t *restrict slot = h->slot;
+    const double *restrict hfx = h->fx, *restrict hfy = h->fy;
+    double disp2 = 0.0, step2 = 0.0;
+    int nan = 0;
+    #pragma omp parallel reduction(max:disp2, step2) reduction(|:nan)
+    {
+#ifdef _OPENMP
+        const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
+#else
+        const size_t nt = 1, t = 0;
+#endif
+        const size_t s = n * t / nt, e = n * (t + 1) / nt;
+        /* tail: first disk of [s, e) whose prefix of rows reaches e or beyond */
+        size_t lo = s, hi = e;
+        while (lo < hi) {
+            size_t mid = lo + (hi - lo) / 2;
+            if ((size_t)pmax[mid] >= e) hi = mid; else lo = mid + 1;
+        }
+        const size_t tail = lo;
+        if (nt > 1) {
+            pair_pass((size_t)ustart[tail], (size_t)ustart[e], h, x, y, L, inv_L, off);
+            #pragma omp barrier
+        }
+        double sfx[PK_BLOCK], sfy[PK_BLOCK];
+        for (size_t b0 = s; b0 < e; b0 += PK_BLOCK) {
+            const size_t b1 = b0 + PK_BLOCK < e ? b0 + PK_BLOCK : e;
+            const size_t pe = b1 < tail ? b1 : tail;
+            if (b0 < pe)
+                pair_pass((size_t)ustart[b0], (size_t)ustart[pe], h, x, y, L, inv_L, off);
+            for (size_t i = b0; i < b1; i++) {
+                double fx = 0.0, fy = 0.0;
+                for (int32_t k = start[i]; k < start[i + 1]; k++) {
+                    const int32_t sl = slot[k];
+                    fx += hfx[sl];
+                    fy += hfy[sl];
+                }
+                sfx[i - b0] = fx;
+                sfy[i - b0] = fy;
+            }
+            double s2b[PK_BLOCK], d2b[PK_BLOCK];
+            UPDATE(FLOW, STORE_V)(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo,
+                                  s2b, d2b, L, off_next, dt, A, q, rate);
+            /* the maxima (gcc does not vectorise IEEE max reductions) */
+            for (size_t k = 0; k < b1 - b0; k++) {
+                const double s2 = s2b[k], d2 = d2b[k];
+                if (!(s2 <= step2)) { nan |= s2 != s2; step2 = s2 != s2 ? step2 : s2; }
+                if (d2 > disp2) disp2 = d2;
+            }
+        }
+    }
+    step_out out = { disp2, nan ? NAN : step2 };
     return out;
 }
 
@@ -70,8 +199,9 @@ static step_out dispatch(const pk_particles *p, const pk_nlist *nl, double *xref
                          double L, double off, double off_next, double dt,
                          const pk_flow *flow, int store_v)
 {
-    const int32_t *start = pk_nlist_start(nl), *nbr = pk_nlist_neighbors(nl);
-#define CALL(F, S) fused_step(p, xref, yref, start, nbr, xn, yn, vx, vy, L, off, \
+    const int32_t *start = pk_nlist_start(nl);
+    const pk_half *h = pk_nlist_half_(nl);
+#define CALL(F, S) fused_step(p, h, xref, yref, start, xn, yn, vx, vy, L, off, \
                               off_next, dt, flow, F, S)
     switch (flow->kind) {
     case PK_FLOW_KOLMOGOROV:

@@ -26,6 +26,11 @@ struct pk_nlist {
     size_t scratch_cap;
     int32_t *cell_of, *order, *inverse;
     double *scratch;
+    /* half list (neighbors.h, pk_half) */
+    pk_half half;
+    int32_t *h_ustart, *h_ui, *h_uj, *h_slot, *h_pmax;
+    double *h_usig, *h_fx, *h_fy;
+    size_t h_cap, h_ncap, h_kcap;
 };
 
 pk_nlist *pk_nlist_create(double skin)
@@ -42,6 +47,8 @@ void pk_nlist_destroy(pk_nlist *nl)
     free(nl->start); free(nl->nbr); free(nl->xref); free(nl->yref);
     free(nl->cell_start); free(nl->cell_of); free(nl->order);
     free(nl->inverse); free(nl->scratch);
+    free(nl->h_ustart); free(nl->h_ui); free(nl->h_uj); free(nl->h_slot);
+    free(nl->h_pmax); free(nl->h_usig); free(nl->h_fx); free(nl->h_fy);
     free(nl);
 }
 
@@ -249,6 +256,91 @@ static int fill_list(pk_nlist *nl, const pk_particles *p, const pk_box *box,
     return PK_OK;
 }
 
+static int grow(void **q, size_t count, size_t size)
+{
+    void *r = realloc(*q, (count > 0 ? count : 1) * size);
+    if (!r) return PK_ERR_ALLOC;
+    *q = r;
+    return PK_OK;
+}
+
+/* Derive the half list (pk_half) from the full list. */
+static int build_half(pk_nlist *nl, const pk_particles *p)
+{
+    size_t n = p->n, total = (size_t)nl->start[n];
+    const int32_t *start = nl->start, *nbr = nl->nbr;
+    if (n + 1 > nl->h_ncap) {
+        if (grow((void **)&nl->h_ustart, n + 1, sizeof(int32_t))
+            || grow((void **)&nl->h_pmax, n + 1, sizeof(int32_t)))
+            return PK_ERR_ALLOC;
+        nl->h_ncap = n + 1;
+    }
+    if (total > nl->h_kcap || !nl->h_slot) {
+        size_t cap = total + total / 4 + 16;
+        if (grow((void **)&nl->h_slot, cap, sizeof(int32_t))) return PK_ERR_ALLOC;
+        nl->h_kcap = cap;
+    }
+    int32_t *ustart = nl->h_ustart, *pmax = nl->h_pmax;
+    ustart[0] = 0;
+    #pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < n; i++) {
+        int32_t c = 0, m = (int32_t)i;
+        for (int32_t k = start[i]; k < start[i + 1]; k++) {
+            c += nbr[k] > (int32_t)i;
+            if (nbr[k] > m) m = nbr[k];
+        }
+        ustart[i + 1] = c;
+        pmax[i] = m;
+    }
+    for (size_t i = 0; i < n; i++) {
+        ustart[i + 1] += ustart[i];
+        if (i > 0 && pmax[i - 1] > pmax[i]) pmax[i] = pmax[i - 1];
+    }
+    size_t nh = (size_t)ustart[n];
+    if (nh > nl->h_cap || !nl->h_ui) {
+        size_t cap = nh + nh / 4 + 16;
+        if (grow((void **)&nl->h_ui, cap, sizeof(int32_t))
+            || grow((void **)&nl->h_uj, cap, sizeof(int32_t))
+            || grow((void **)&nl->h_usig, cap, sizeof(double))
+            || grow((void **)&nl->h_fx, 2 * cap, sizeof(double))
+            || grow((void **)&nl->h_fy, 2 * cap, sizeof(double)))
+            return PK_ERR_ALLOC;
+        nl->h_cap = cap;
+    }
+    int32_t *ui = nl->h_ui, *uj = nl->h_uj, *slot = nl->h_slot;
+    double *usig = nl->h_usig;
+    const double *rad = p->radius;
+    int asym = 0;
+    #pragma omp parallel for schedule(static) reduction(|:asym)
+    for (size_t i = 0; i < n; i++) {
+        int32_t e = ustart[i];
+        for (int32_t k = start[i]; k < start[i + 1]; k++) {
+            int32_t j = nbr[k];
+            if (j > (int32_t)i) {
+                ui[e] = (int32_t)i;
+                uj[e] = j;
+                usig[e] = rad[i] + rad[j];
+                slot[k] = e++;
+            } else {
+                /* the pair is owned by j: its index among j's owned pairs */
+                int32_t ej = ustart[j], kk = start[j];
+                for (; kk < start[j + 1] && nbr[kk] != (int32_t)i; kk++)
+                    ej += nbr[kk] > j;
+                if (kk == start[j + 1]) asym = 1; /* cannot happen: the list is symmetric */
+                slot[k] = (int32_t)nh + ej;
+            }
+        }
+    }
+    if (asym) return PK_ERR_ARG;
+    nl->half.nh = nh;
+    nl->half.ustart = ustart; nl->half.ui = ui; nl->half.uj = uj;
+    nl->half.slot = slot; nl->half.pmax = pmax; nl->half.usig = usig;
+    nl->half.fx = nl->h_fx; nl->half.fy = nl->h_fy;
+    return PK_OK;
+}
+
+const pk_half *pk_nlist_half_(const pk_nlist *nl) { return &nl->half; }
+
 /* Build from the reference positions (xs, ys) with Lees-Edwards offset
  * offset_ref; NULL xs means the current positions, which are then reordered
  * along the cells when 'reorder' is set. */
@@ -270,6 +362,7 @@ static int build(pk_nlist *nl, pk_particles *p, const pk_box *box,
     memcpy(nl->yref, ys, p->n * sizeof(double));
     pk_box ref_box = { box->L, offset_ref };
     if ((st = fill_list(nl, p, &ref_box, nl->xref, nl->yref, rmax))) return st;
+    if ((st = build_half(nl, p))) return st;
     nl->offset_ref = offset_ref;
     nl->L_ref = box->L;
     nl->n = p->n;

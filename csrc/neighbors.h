@@ -55,6 +55,23 @@ double *pk_nlist_xref_(pk_nlist *nl);
 double *pk_nlist_yref_(pk_nlist *nl);
 double pk_nlist_offset_ref_(const pk_nlist *nl);
 
+/* Core-internal: the half list derived from the full list at every build.
+ * Pair e is owned by the disk with the smaller storage index (ui[e] < uj[e]);
+ * the pairs owned by disk i are ustart[i] .. ustart[i+1], in row order. For
+ * full-list entry k of row i, slot[k] is e when i owns the pair and nh + e
+ * when its partner does, so with fx[e] = f and fx[nh + e] = -f (the exact
+ * negation of the force seen from the other side, since the minimum image
+ * is exactly antisymmetric) summing fx[slot[k]] along row i reproduces the
+ * full-list sum bit for bit. pmax[i] = max over i' <= i of max(i', partners
+ * of i'). fx, fy: scratch of 2 nh each for the kernels. */
+typedef struct pk_half {
+    size_t nh;
+    const int32_t *ustart, *ui, *uj, *slot, *pmax;
+    const double *usig;
+    double *fx, *fy;
+} pk_half;
+const pk_half *pk_nlist_half_(const pk_nlist *nl);
+
 /* Checkpoint support: the reference positions and offset of the last build.
  * pk_nlist_restore rebuilds the list from saved reference positions without
  * reordering, so a restarted run rebuilds at the same steps as the original.
