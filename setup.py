@@ -36,7 +36,10 @@ def compiler_accepts(compiler, flags):
 class BuildExt(build_ext):
     def build_extensions(self):
         cc = list(self.compiler.compiler_so[:1]) if hasattr(self.compiler, "compiler_so") else ["cc"]
-        compile_args = ["-std=c99", "-O3", "-fno-math-errno", "-fno-trapping-math"]
+        # -ffp-contract=off: the AVX2 clones of the hot loops (csrc/pair.h,
+        # PK_SIMD_CLONES) must give the same bits as the baseline code
+        compile_args = ["-std=c99", "-O3", "-fno-math-errno", "-fno-trapping-math",
+                        "-ffp-contract=off"]
         link_args = []
         if os.environ.get("PYKOLM_OPENMP", "1") != "0":
             if compiler_accepts(cc, ["-fopenmp"]):

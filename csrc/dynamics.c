@@ -6,6 +6,13 @@
 #include "pair.h"
 #include "parallel.h"
 #include "status.h"
+#ifdef PK_TIMING
+#include <x86intrin.h>
+unsigned long long pk_tm[4];
+#define TM(k) pk_tm[k] += __rdtsc() - t0_, t0_ = __rdtsc()
+#else
+#define TM(k)
+#endif
 
 double pk_flow_ux(const pk_flow *flow, double y)
 {
@@ -71,9 +78,14 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
              const int FLOW, const int STORE_V)
 {
     const double inv_L = 1.0 / L;
+    /* the sine in a loop of its own: its long dependency chain then overlaps
+     * across disks instead of stalling the update */
+    double ub[PK_BLOCK];
+    if (FLOW == PK_FLOW_KOLMOGOROV)
+        for (size_t i = b0; i < b1; i++) ub[i - b0] = A * pk_sin(q * y[i]);
     for (size_t i = b0; i < b1; i++) {
         const double xi = x[i], yi = y[i];
-        const double u = FLOW == PK_FLOW_KOLMOGOROV ? A * pk_sin(q * yi)
+        const double u = FLOW == PK_FLOW_KOLMOGOROV ? ub[i - b0]
                        : FLOW == PK_FLOW_SHEAR ? rate * yi : 0.0;
         const double vx = u + sfx[i - b0], vy = sfy[i - b0];
         if (STORE_V) { vxo[i] = vx; vyo[i] = vy; }
@@ -105,7 +117,7 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
     double *restrict s2b, double *restrict d2b, double L, double off_next, double dt, \
     double A, double q, double rate
 #define DEFINE_UPDATE(F, S)                                                          \
-    static __attribute__((noinline)) void update_##F##_##S(UPDATE_ARGS)             \
+    static PK_SIMD_CLONES __attribute__((noinline)) void update_##F##_##S(UPDATE_ARGS)             \
     {                                                                                \
         update_block(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo, s2b, d2b, \
                      L, off_next, dt, A, q, rate, F, S);                             \
@@ -115,6 +127,37 @@ DEFINE_UPDATE(1, 1) DEFINE_UPDATE(2, 0) DEFINE_UPDATE(2, 1)
 #define UPDATE(F, S) (F == 1 ? (S ? update_1_1 : update_1_0)                         \
                     : F == 2 ? (S ? update_2_1 : update_2_0)                         \
                              : (S ? update_0_1 : update_0_0))
+
+/* Pair forces owned by disks b0 .. pe, then the force sums of disks b0 .. b1
+ * into sfx, sfy. */
+static PK_SIMD_CLONES __attribute__((noinline)) void
+block_forces(size_t b0, size_t pe, size_t b1, const pk_half *h,
+             const int32_t *restrict start, const double *restrict x,
+             const double *restrict y, double L, double inv_L, double off,
+             double *restrict sfx, double *restrict sfy)
+{
+    const int32_t *restrict ustart = h->ustart, *restrict slot = h->slot;
+    const double *restrict hfx = h->fx, *restrict hfy = h->fy;
+    if (b0 < pe)
+        pair_pass((size_t)ustart[b0], (size_t)ustart[pe], h, x, y, L, inv_L, off);
+    for (size_t i = b0; i < b1; i++) {
+        double fx = 0.0, fy = 0.0;
+        for (int32_t k = start[i]; k < start[i + 1]; k++) {
+            const int32_t sl = slot[k];
+            fx += hfx[sl];
+            fy += hfy[sl];
+        }
+        sfx[i - b0] = fx;
+        sfy[i - b0] = fy;
+    }
+}
+
+static PK_SIMD_CLONES __attribute__((noinline)) void
+pairs_only(size_t e0, size_t e1, const pk_half *h, const double *restrict x,
+           const double *restrict y, double L, double inv_L, double off)
+{
+    pair_pass(e0, e1, h, x, y, L, inv_L, off);
+}
 
 /* One fused force + Euler step. FLOW and STORE_V are compile-time constants
  * at each call site, so the compiler emits a specialised loop for each.
@@ -140,8 +183,6 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
     const double inv_L = 1.0 / L, A = flow->amplitude, q = flow->q, rate = flow->rate;
     const size_t n = p->n;
     const int32_t *restrict ustart = h->ustart, *restrict pmax = h->pmax;
-    const int32_t *restrict slot = h->slot;
-    const double *restrict hfx = h->fx, *restrict hfy = h->fy;
     double disp2 = 0.0, step2 = 0.0;
     int nan = 0;
     #pragma omp parallel reduction(max:disp2, step2) reduction(|:nan)
@@ -160,34 +201,29 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
         }
         const size_t tail = lo;
         if (nt > 1) {
-            pair_pass((size_t)ustart[tail], (size_t)ustart[e], h, x, y, L, inv_L, off);
+            pairs_only((size_t)ustart[tail], (size_t)ustart[e], h, x, y, L, inv_L, off);
             #pragma omp barrier
         }
         double sfx[PK_BLOCK], sfy[PK_BLOCK];
         for (size_t b0 = s; b0 < e; b0 += PK_BLOCK) {
             const size_t b1 = b0 + PK_BLOCK < e ? b0 + PK_BLOCK : e;
             const size_t pe = b1 < tail ? b1 : tail;
-            if (b0 < pe)
-                pair_pass((size_t)ustart[b0], (size_t)ustart[pe], h, x, y, L, inv_L, off);
-            for (size_t i = b0; i < b1; i++) {
-                double fx = 0.0, fy = 0.0;
-                for (int32_t k = start[i]; k < start[i + 1]; k++) {
-                    const int32_t sl = slot[k];
-                    fx += hfx[sl];
-                    fy += hfy[sl];
-                }
-                sfx[i - b0] = fx;
-                sfy[i - b0] = fy;
-            }
+#ifdef PK_TIMING
+            unsigned long long t0_ = __rdtsc();
+#endif
+            block_forces(b0, pe, b1, h, start, x, y, L, inv_L, off, sfx, sfy);
+            TM(1);
             double s2b[PK_BLOCK], d2b[PK_BLOCK];
             UPDATE(FLOW, STORE_V)(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo,
                                   s2b, d2b, L, off_next, dt, A, q, rate);
+            TM(2);
             /* the maxima (gcc does not vectorise IEEE max reductions) */
             for (size_t k = 0; k < b1 - b0; k++) {
                 const double s2 = s2b[k], d2 = d2b[k];
                 if (!(s2 <= step2)) { nan |= s2 != s2; step2 = s2 != s2 ? step2 : s2; }
                 if (d2 > disp2) disp2 = d2;
             }
+            TM(3);
         }
     }
     step_out out = { disp2, nan ? NAN : step2 };
