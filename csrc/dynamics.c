@@ -159,6 +159,43 @@ pairs_only(size_t e0, size_t e1, const pk_half *h, const double *restrict x,
     pair_pass(e0, e1, h, x, y, L, inv_L, off);
 }
 
+int pk_half_forces_(const pk_particles *p, const pk_box *box, const pk_nlist *nl,
+                    double *fx, double *fy)
+{
+    const size_t n = p->n;
+    if (n == 0) return PK_OK;
+    const pk_half *h = pk_nlist_half_(nl);
+    const int32_t *start = pk_nlist_start(nl);
+    const int32_t *ustart = h->ustart, *pmax = h->pmax;
+    const double *x = p->x, *y = p->y;
+    const double L = box->L, inv_L = 1.0 / L, off = box->offset;
+    #pragma omp parallel
+    {
+#ifdef _OPENMP
+        const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
+#else
+        const size_t nt = 1, t = 0;
+#endif
+        const size_t s = n * t / nt, e = n * (t + 1) / nt;
+        size_t lo = s, hi = e;
+        while (lo < hi) {
+            size_t mid = lo + (hi - lo) / 2;
+            if ((size_t)pmax[mid] >= e) hi = mid; else lo = mid + 1;
+        }
+        const size_t tail = lo;
+        if (nt > 1) {
+            pairs_only((size_t)ustart[tail], (size_t)ustart[e], h, x, y, L, inv_L, off);
+            #pragma omp barrier
+        }
+        for (size_t b0 = s; b0 < e; b0 += PK_BLOCK) {
+            const size_t b1 = b0 + PK_BLOCK < e ? b0 + PK_BLOCK : e;
+            const size_t pe = b1 < tail ? b1 : tail;
+            block_forces(b0, pe, b1, h, start, x, y, L, inv_L, off, fx + b0, fy + b0);
+        }
+    }
+    return PK_OK;
+}
+
 /* One fused force + Euler step. FLOW and STORE_V are compile-time constants
  * at each call site, so the compiler emits a specialised loop for each.
  *

@@ -1,8 +1,12 @@
 /* fire.c - see fire.h. */
+#include <float.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "contacts.h"
+#include "dynamics.h"
+#include "pair.h"
 #include "fire.h"
 #include "parallel.h"
 #include "status.h"
@@ -51,6 +55,99 @@ static void powers(size_t n, const double *vx, const double *vy, const double *f
     out[3] = fmax2;
 }
 
+/* v += dt F and, per chunk, sum |v|^2 (the same chunks and order as powers). */
+static double kick(size_t n, double dt, double *restrict vx, double *restrict vy,
+                   const double *restrict fx, const double *restrict fy,
+                   double *restrict partial)
+{
+    size_t nchunk = pk_n_chunks(n);
+    #pragma omp parallel for schedule(static)
+    for (size_t c = 0; c < nchunk; c++) {
+        double d = 0.0;
+        size_t end = (c + 1) * PK_CHUNK < n ? (c + 1) * PK_CHUNK : n;
+        for (size_t i = c * PK_CHUNK; i < end; i++) {
+            const double a = vx[i] + dt * fx[i], b = vy[i] + dt * fy[i];
+            vx[i] = a;
+            vy[i] = b;
+            d += a * a + b * b;
+        }
+        partial[c] = d;
+    }
+    double out = 0.0;
+    for (size_t c = 0; c < nchunk; c++) out += partial[c];
+    return out;
+}
+
+/* FIRE mixing and the position update, wrapped; returns the largest squared
+ * displacement since the list build (NaN if any is NaN), as
+ * pk_nlist_max_displacement2 would. */
+static PK_SIMD_CLONES __attribute__((noinline)) double
+mix_move_range(size_t i0, size_t i1, double alpha, double mix, double dt, double L,
+               double off, double *restrict x, double *restrict y,
+               double *restrict vx, double *restrict vy, const double *restrict fx,
+               const double *restrict fy, const double *restrict xref,
+               const double *restrict yref)
+{
+    const double inv_L = 1.0 / L;
+    double d2b[256], m = 0.0;
+    int nan = 0;
+    for (size_t b0 = i0; b0 < i1; b0 += 256) {
+        const size_t b1 = b0 + 256 < i1 ? b0 + 256 : i1;
+        for (size_t i = b0; i < b1; i++) {
+            const double a = (1.0 - alpha) * vx[i] + mix * fx[i];
+            const double b = (1.0 - alpha) * vy[i] + mix * fy[i];
+            vx[i] = a;
+            vy[i] = b;
+            double xo = x[i] + dt * a, yo = y[i] + dt * b;
+            /* pk_wrap, branch-free */
+            const int m1 = yo < 0.0;
+            yo = m1 ? yo + L : yo;
+            xo = m1 ? xo + off : xo;
+            const int m2 = yo >= L;
+            yo = m2 ? yo - L : yo;
+            xo = m2 ? xo - off : xo;
+            xo = xo < 0.0 ? xo + L : xo;
+            xo = xo < 0.0 ? xo + L : xo;
+            xo = xo >= L ? xo - L : xo;
+            xo = xo >= L ? xo - L : xo;
+            x[i] = xo;
+            y[i] = yo;
+            double dx = xo - xref[i], dy = yo - yref[i];
+            pk_min_image(&dx, &dy, L, inv_L, off);
+            d2b[i - b0] = dx * dx + dy * dy;
+        }
+        for (size_t k = 0; k < b1 - b0; k++) {
+            const double d2 = d2b[k];
+            nan |= d2 != d2;
+            if (d2 > m) m = d2;
+        }
+    }
+    return nan ? NAN : m;
+}
+
+static double mix_move(pk_particles *p, const pk_box *box, pk_nlist *nl, double alpha,
+                       double mix, double dt, double *vx, double *vy,
+                       const double *fx, const double *fy)
+{
+    const size_t n = p->n;
+    const double *xref = pk_nlist_xref_(nl), *yref = pk_nlist_yref_(nl);
+    double m = 0.0;
+    int nan = 0;
+    #pragma omp parallel reduction(max:m) reduction(|:nan)
+    {
+#ifdef _OPENMP
+        const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
+#else
+        const size_t nt = 1, t = 0;
+#endif
+        double r = mix_move_range(n * t / nt, n * (t + 1) / nt, alpha, mix, dt, box->L,
+                                  box->offset, p->x, p->y, vx, vy, fx, fy, xref, yref);
+        nan |= r != r;
+        if (r > m) m = r;
+    }
+    return nan ? NAN : m;
+}
+
 int pk_fire_minimize(pk_particles *p, const pk_box *box, pk_nlist *nl,
                      const pk_fire_params *prm, double *work, pk_fire_report *rep)
 {
@@ -76,6 +173,7 @@ int pk_fire_minimize(pk_particles *p, const pk_box *box, pk_nlist *nl,
     for (long step = 0;; step++) {
         double pw[4];
         powers(n, vx, vy, fx, fy, pw, partial);
+        if (!(pw[1] <= DBL_MAX) || !(pw[3] <= DBL_MAX)) { st = PK_ERR_NONFINITE; goto done; }
         rep->max_force = sqrt(pw[3]);
         if (rep->max_force < prm->ftol) { rep->converged = 1; break; }
         if (step >= prm->max_steps) break;
@@ -102,27 +200,20 @@ int pk_fire_minimize(pk_particles *p, const pk_box *box, pk_nlist *nl,
             }
         }
         /* semi-implicit Euler with FIRE mixing; |v| after the kick */
-        #pragma omp parallel for schedule(static)
-        for (size_t i = 0; i < n; i++) {
-            vx[i] += dt * fx[i];
-            vy[i] += dt * fy[i];
+        const double v2 = kick(n, dt, vx, vy, fx, fy, partial);
+        double mix = pw[1] > 0.0 ? alpha * sqrt(v2 / pw[1]) : 0.0;
+        /* the move also finds the largest displacement since the list build;
+         * rebuild exactly when pk_nlist_update would */
+        const double d2 = mix_move(p, box, nl, alpha, mix, dt, vx, vy, fx, fy);
+        if (!(d2 == d2) || 2.0 * sqrt(d2) >= pk_nlist_skin(nl)) {
+            if ((st = pk_nlist_build(nl, p, box, extra, 4))) goto done;
+            rep->rebuilds++;
         }
-        double kicked[4];
-        powers(n, vx, vy, fx, fy, kicked, partial);
-        double mix = pw[1] > 0.0 ? alpha * sqrt(kicked[2] / pw[1]) : 0.0;
-        #pragma omp parallel for schedule(static)
-        for (size_t i = 0; i < n; i++) {
-            vx[i] = (1.0 - alpha) * vx[i] + mix * fx[i];
-            vy[i] = (1.0 - alpha) * vy[i] + mix * fy[i];
-            p->x[i] += dt * vx[i];
-            p->y[i] += dt * vy[i];
-            pk_wrap(&p->x[i], &p->y[i], L, box->offset);
-        }
-        if ((st = pk_nlist_update(nl, p, box, extra, 4, &rebuilt))) goto done;
-        rep->rebuilds += rebuilt;
-        if ((st = pk_contact_forces(p, box, nl, fx, fy, &obs))) goto done;
+        if ((st = pk_half_forces_(p, box, nl, fx, fy))) goto done;
         rep->steps = step + 1;
     }
+    /* the energy (and the same forces again) at the returned state */
+    if ((st = pk_contact_forces(p, box, nl, fx, fy, &obs))) goto done;
     rep->energy = obs.energy;
 done:
     free(partial);
