@@ -80,6 +80,7 @@ static int check_particles(const pk_particles *p, const pk_box *box, double *max
 {
     double rmax = 0.0;
     int finite = 1;
+    #pragma omp parallel for schedule(static) reduction(max:rmax) reduction(&:finite)
     for (size_t i = 0; i < p->n; i++) {
         if (!isfinite(p->x[i]) || !isfinite(p->y[i])) finite = 0;
         if (p->radius[i] > rmax) rmax = p->radius[i];
@@ -160,6 +161,7 @@ static void reorder_along_cells(pk_nlist *nl, pk_particles *p, double **extra,
     for (int e = 0; e < n_extra; e++) arrays[na++] = extra[e];
     for (int a = 0; a < na; a++) {
         double *v = arrays[a];
+        #pragma omp parallel for schedule(static)
         for (size_t k = 0; k < n; k++) nl->scratch[k] = v[nl->order[k]];
         memcpy(v, nl->scratch, n * sizeof *v);
     }
@@ -179,18 +181,18 @@ static inline int within(const pk_particles *p, const pk_box *box, double inv_L,
     return dx * dx + dy * dy < s * s;
 }
 
-/* Candidates of disk i from positions (xs, ys); write them to out when out is
- * non-NULL. Returns the count. */
+/* Candidates of disk i from positions (xs, ys); the first cap of them are
+ * written to out. Returns the count. */
 static size_t scan(const pk_nlist *nl, const pk_particles *p, const pk_box *box,
                    const double *xs, const double *ys, double max_radius,
-                   size_t i, int32_t *out)
+                   size_t i, int32_t *out, size_t cap)
 {
     double L = box->L, inv_L = 1.0 / L, skin = nl->skin;
     size_t count = 0;
     if (nl->ncx == 0) {
         for (size_t j = 0; j < p->n; j++) {
             if (j != i && within(p, box, inv_L, skin, i, j, xs, ys)) {
-                if (out) out[count] = (int32_t)j;
+                if (count < cap) out[count] = (int32_t)j;
                 count++;
             }
         }
@@ -210,7 +212,7 @@ static size_t scan(const pk_nlist *nl, const pk_particles *p, const pk_box *box,
             for (int32_t k = nl->cell_start[cell]; k < nl->cell_start[cell + 1]; k++) {
                 int32_t j = nl->order[k];
                 if ((size_t)j != i && within(p, box, inv_L, skin, i, (size_t)j, xs, ys)) {
-                    if (out) out[count] = j;
+                    if (count < cap) out[count] = j;
                     count++;
                 }
             }
@@ -219,41 +221,79 @@ static size_t scan(const pk_nlist *nl, const pk_particles *p, const pk_box *box,
     return count;
 }
 
+/* One scan per disk: each thread collects the rows of its contiguous range of
+ * disks in a buffer of its own, then copies them into place. */
 static int fill_list(pk_nlist *nl, const pk_particles *p, const pk_box *box,
                      const double *xs, const double *ys, double max_radius)
 {
     size_t n = p->n;
+    int err = PK_OK;
     nl->start[0] = 0;
-    #pragma omp parallel for schedule(static)
-    for (size_t i = 0; i < n; i++)
-        nl->start[i + 1] = (int32_t)scan(nl, p, box, xs, ys, max_radius, i, NULL);
-    size_t total = 0;
-    for (size_t i = 0; i < n; i++) {
-        total += (size_t)nl->start[i + 1];
-        if (total > (size_t)INT32_MAX) return PK_ERR_TOO_MANY_PAIRS;
-        nl->start[i + 1] = (int32_t)total;
-    }
-    if (total > nl->nbr_cap || !nl->nbr) {
-        size_t cap = total + total / 4 + 16;
-        int32_t *q = realloc(nl->nbr, cap * sizeof *q);
-        if (!q) return PK_ERR_ALLOC;
-        nl->nbr = q;
-        nl->nbr_cap = cap;
-    }
-    const int32_t *tag = p->tag;
-    #pragma omp parallel for schedule(static)
-    for (size_t i = 0; i < n; i++) {
-        int32_t *row = nl->nbr + nl->start[i];
-        size_t m = scan(nl, p, box, xs, ys, max_radius, i, row);
-        /* insertion sort by tag: rows are short */
-        for (size_t a = 1; a < m; a++) {
-            int32_t v = row[a];
-            size_t b = a;
-            while (b > 0 && tag[row[b - 1]] > tag[v]) { row[b] = row[b - 1]; b--; }
-            row[b] = v;
+    #pragma omp parallel
+    {
+#ifdef _OPENMP
+        const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
+#else
+        const size_t nt = 1, t = 0;
+#endif
+        const size_t s = n * t / nt, e = n * (t + 1) / nt;
+        size_t cap = (e - s) * 12 + 64, len = 0;
+        int32_t *buf = malloc(cap * sizeof *buf);
+        int my_err = buf ? PK_OK : PK_ERR_ALLOC;
+        for (size_t i = s; i < e && !my_err; i++) {
+            size_t m = scan(nl, p, box, xs, ys, max_radius, i, buf + len, cap - len);
+            if (m > cap - len) {
+                size_t ncap = 2 * (len + m) + 64;
+                int32_t *q = realloc(buf, ncap * sizeof *q);
+                if (!q) { my_err = PK_ERR_ALLOC; break; }
+                buf = q;
+                cap = ncap;
+                m = scan(nl, p, box, xs, ys, max_radius, i, buf + len, cap - len);
+            }
+            nl->start[i + 1] = (int32_t)(m < (size_t)INT32_MAX ? m : (size_t)INT32_MAX);
+            len += m;
+            if (len > (size_t)INT32_MAX) my_err = PK_ERR_TOO_MANY_PAIRS;
         }
+        if (my_err) {
+            #pragma omp critical
+            err = my_err;
+        }
+        #pragma omp barrier
+        #pragma omp single
+        {
+            if (!err) {
+                size_t total = 0;
+                for (size_t i = 0; i < n; i++) {
+                    total += (size_t)nl->start[i + 1];
+                    if (total > (size_t)INT32_MAX) { err = PK_ERR_TOO_MANY_PAIRS; break; }
+                    nl->start[i + 1] = (int32_t)total;
+                }
+                if (!err && (total > nl->nbr_cap || !nl->nbr)) {
+                    size_t ncap = total + total / 4 + 16;
+                    int32_t *q = realloc(nl->nbr, ncap * sizeof *q);
+                    if (!q) err = PK_ERR_ALLOC;
+                    else { nl->nbr = q; nl->nbr_cap = ncap; }
+                }
+            }
+        }
+        if (!err) {
+            memcpy(nl->nbr + nl->start[s], buf, len * sizeof *buf);
+            const int32_t *tag = p->tag;
+            for (size_t i = s; i < e; i++) {
+                int32_t *row = nl->nbr + nl->start[i];
+                size_t m = (size_t)(nl->start[i + 1] - nl->start[i]);
+                /* insertion sort by tag: rows are short */
+                for (size_t a = 1; a < m; a++) {
+                    int32_t v = row[a];
+                    size_t b = a;
+                    while (b > 0 && tag[row[b - 1]] > tag[v]) { row[b] = row[b - 1]; b--; }
+                    row[b] = v;
+                }
+            }
+        }
+        free(buf);
     }
-    return PK_OK;
+    return err;
 }
 
 static int grow(void **q, size_t count, size_t size)
