@@ -28,7 +28,7 @@ typedef struct step_out {
     double step2;  /* max squared displacement in this step (NaN if any is NaN) */
 } step_out;
 
-#define PK_BLOCK 256
+#define PK_BLOCK PK_HALF_BLOCK
 #define PK_PAIRS 128
 
 /* Forces of the half-list pairs e0 .. e1: fx[e] = f_x of the owner, fx[nh+e]
@@ -137,10 +137,13 @@ block_forces(size_t b0, size_t pe, size_t b1, const pk_half *h,
              double *restrict sfx, double *restrict sfy)
 {
     const int32_t *restrict ustart = h->ustart, *restrict slot = h->slot;
+    const int32_t *restrict rperm = h->rperm;
     const double *restrict hfx = h->fx, *restrict hfy = h->fy;
     if (b0 < pe)
         pair_pass((size_t)ustart[b0], (size_t)ustart[pe], h, x, y, L, inv_L, off);
-    for (size_t i = b0; i < b1; i++) {
+    /* b0 is a multiple of PK_BLOCK: rows in order of length (pk_half) */
+    for (size_t r = b0; r < b1; r++) {
+        const size_t i = (size_t)rperm[r];
         double fx = 0.0, fy = 0.0;
         for (int32_t k = start[i]; k < start[i + 1]; k++) {
             const int32_t sl = slot[k];
@@ -176,8 +179,10 @@ int pk_half_forces_(const pk_particles *p, const pk_box *box, const pk_nlist *nl
 #else
         const size_t nt = 1, t = 0;
 #endif
-        const size_t s = n * t / nt, e = n * (t + 1) / nt;
-        size_t lo = s, hi = e;
+        const size_t nb = (n + PK_BLOCK - 1) / PK_BLOCK;
+        const size_t s = nb * t / nt * PK_BLOCK, e0 = nb * (t + 1) / nt * PK_BLOCK;
+        const size_t e = e0 < n ? e0 : n;
+        size_t lo = s < e ? s : e, hi = e;
         while (lo < hi) {
             size_t mid = lo + (hi - lo) / 2;
             if ((size_t)pmax[mid] >= e) hi = mid; else lo = mid + 1;
@@ -229,9 +234,12 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
 #else
         const size_t nt = 1, t = 0;
 #endif
-        const size_t s = n * t / nt, e = n * (t + 1) / nt;
+        /* ranges of whole blocks (pk_half's rperm is per block) */
+        const size_t nb = (n + PK_BLOCK - 1) / PK_BLOCK;
+        const size_t s = nb * t / nt * PK_BLOCK, e0 = nb * (t + 1) / nt * PK_BLOCK;
+        const size_t e = e0 < n ? e0 : n;
         /* tail: first disk of [s, e) whose prefix of rows reaches e or beyond */
-        size_t lo = s, hi = e;
+        size_t lo = s < e ? s : e, hi = e;
         while (lo < hi) {
             size_t mid = lo + (hi - lo) / 2;
             if ((size_t)pmax[mid] >= e) hi = mid; else lo = mid + 1;

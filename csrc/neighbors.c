@@ -28,7 +28,7 @@ struct pk_nlist {
     double *scratch;
     /* half list (neighbors.h, pk_half) */
     pk_half half;
-    int32_t *h_ustart, *h_ui, *h_uj, *h_slot, *h_pmax;
+    int32_t *h_ustart, *h_ui, *h_uj, *h_slot, *h_pmax, *h_rperm;
     double *h_usig, *h_fx, *h_fy;
     size_t h_cap, h_ncap, h_kcap;
 };
@@ -48,7 +48,7 @@ void pk_nlist_destroy(pk_nlist *nl)
     free(nl->cell_start); free(nl->cell_of); free(nl->order);
     free(nl->inverse); free(nl->scratch);
     free(nl->h_ustart); free(nl->h_ui); free(nl->h_uj); free(nl->h_slot);
-    free(nl->h_pmax); free(nl->h_usig); free(nl->h_fx); free(nl->h_fy);
+    free(nl->h_pmax); free(nl->h_rperm); free(nl->h_usig); free(nl->h_fx); free(nl->h_fy);
     free(nl);
 }
 
@@ -311,7 +311,8 @@ static int build_half(pk_nlist *nl, const pk_particles *p)
     const int32_t *start = nl->start, *nbr = nl->nbr;
     if (n + 1 > nl->h_ncap) {
         if (grow((void **)&nl->h_ustart, n + 1, sizeof(int32_t))
-            || grow((void **)&nl->h_pmax, n + 1, sizeof(int32_t)))
+            || grow((void **)&nl->h_pmax, n + 1, sizeof(int32_t))
+            || grow((void **)&nl->h_rperm, n + 1, sizeof(int32_t)))
             return PK_ERR_ALLOC;
         nl->h_ncap = n + 1;
     }
@@ -372,6 +373,23 @@ static int build_half(pk_nlist *nl, const pk_particles *p)
         }
     }
     if (asym) return PK_ERR_ARG;
+    int32_t *rperm = nl->h_rperm;
+    #pragma omp parallel for schedule(static)
+    for (size_t b0 = 0; b0 < n; b0 += PK_HALF_BLOCK) {
+        size_t b1 = b0 + PK_HALF_BLOCK < n ? b0 + PK_HALF_BLOCK : n;
+        /* counting sort by row length, lengths >= 31 in one class */
+        int32_t count[33] = {0};
+        for (size_t i = b0; i < b1; i++) {
+            int32_t len = start[i + 1] - start[i];
+            count[(len < 31 ? len : 31) + 1]++;
+        }
+        for (int c = 0; c < 32; c++) count[c + 1] += count[c];
+        for (size_t i = b0; i < b1; i++) {
+            int32_t len = start[i + 1] - start[i];
+            rperm[b0 + (size_t)count[len < 31 ? len : 31]++] = (int32_t)i;
+        }
+    }
+    nl->half.rperm = rperm;
     nl->half.nh = nh;
     nl->half.ustart = ustart; nl->half.ui = ui; nl->half.uj = uj;
     nl->half.slot = slot; nl->half.pmax = pmax; nl->half.usig = usig;

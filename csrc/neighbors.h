@@ -63,10 +63,14 @@ double pk_nlist_offset_ref_(const pk_nlist *nl);
  * negation of the force seen from the other side, since the minimum image
  * is exactly antisymmetric) summing fx[slot[k]] along row i reproduces the
  * full-list sum bit for bit. pmax[i] = max over i' <= i of max(i', partners
- * of i'). fx, fy: scratch of 2 nh each for the kernels. */
+ * of i'); rperm: below. fx, fy: scratch of 2 nh each for the kernels. */
+#define PK_HALF_BLOCK 256
 typedef struct pk_half {
     size_t nh;
     const int32_t *ustart, *ui, *uj, *slot, *pmax;
+    /* the disks of each block of PK_HALF_BLOCK (i / PK_HALF_BLOCK) sorted by
+     * row length: summing rows in this order keeps loop exits predictable */
+    const int32_t *rperm;
     const double *usig;
     double *fx, *fy;
 } pk_half;

@@ -28,14 +28,13 @@ static inline double pk_pair(double xi, double yi, double ri, double xj,
     *dy = yi - yj;
     pk_min_image(dx, dy, L, inv_L, offset);
     /* branch-free: whether a listed pair touches is unpredictable, and a
-     * mispredicted branch costs more than the sqrt and division. Written as
-     * selects on doubles so that the loops calling it vectorise; the value
-     * is that of touching * (overlap / (r + (1 - touching))), bit for bit
-     * (including the sign of a zero). */
+     * mispredicted branch costs more than the sqrt and division. touching is
+     * a select on doubles (not an int conversion) so that the loops calling
+     * this vectorise with one division per pair. */
     double r = sqrt(*dx * *dx + *dy * *dy);
     double overlap = (ri + rj) - r;
-    double q = overlap / ((overlap > 0.0) & (r > 0.0) ? r : r + 1.0);
-    *fr = (overlap > 0.0) & (r > 0.0) ? q : 0.0 * q;
+    double touching = (overlap > 0.0) & (r > 0.0) ? 1.0 : 0.0;
+    *fr = touching * (overlap / (r + (1.0 - touching)));
     return overlap;
 }
 
