@@ -66,7 +66,7 @@ pair_pass(size_t e0, size_t e1, const pk_half *h, const double *restrict x,
 }
 
 /* The Euler update of disks b0 .. b1 (kept out of the OpenMP region so that
- * gcc vectorises it); s2b, d2b get each disk's squared step and squared
+ * gcc vectorises it); s2b, d2b get each disk's squared non-affine step and squared
  * displacement since the list build. */
 static inline __attribute__((always_inline)) void
 update_block(size_t b0, size_t b1, const double *restrict x, const double *restrict y,
@@ -89,7 +89,9 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
                        : FLOW == PK_FLOW_SHEAR ? rate * yi : 0.0;
         const double vx = u + sfx[i - b0], vy = sfy[i - b0];
         if (STORE_V) { vxo[i] = vx; vyo[i] = vy; }
-        s2b[i - b0] = dt * dt * (vx * vx + vy * vy);
+        /* only the non-affine part F/eta can carry a disk through a contact */
+        const double fx = sfx[i - b0], fy = sfy[i - b0];
+        s2b[i - b0] = dt * dt * (fx * fx + fy * fy);
         double xo = xi + dt * vx, yo = yi + dt * vy;
         /* pk_wrap, branch-free */
         const int m1 = yo < 0.0;

@@ -66,29 +66,21 @@ def have_openmp():
 
 
 cdef pk_fire_params fire_params_from(dict params):
-    cdef pk_fire_params prm = pk_fire_default_params()
-    prm.ftol = params["ftol"]
-    prm.max_steps = params["max_steps"]
-    prm.dt_init = params["dt_init"]
-    prm.dt_max = params["dt_max"]
-    prm.dt_min = params["dt_min"]
-    prm.n_min = params["n_min"]
-    prm.f_inc = params["f_inc"]
-    prm.f_dec = params["f_dec"]
-    prm.alpha0 = params["alpha0"]
-    prm.f_alpha = params["f_alpha"]
-    prm.n_negative_max = params["n_negative_max"]
-    prm.initial_delay = params["initial_delay"]
+    # Cython converts a dict with exactly the struct's field names
+    cdef pk_fire_params prm = {k: params[k] for k in FIRE_PARAM_NAMES}
     return prm
+
+
+FIRE_PARAM_NAMES = ("ftol", "max_steps", "dt_init", "dt_max", "dt_min", "n_min", "f_inc",
+                    "f_dec", "alpha0", "f_alpha", "n_negative_max", "initial_delay")
 
 
 def fire_default_params():
     """The C core's FIRE defaults as a dict."""
     cdef pk_fire_params p = pk_fire_default_params()
-    return dict(ftol=p.ftol, max_steps=p.max_steps, dt_init=p.dt_init,
-                dt_max=p.dt_max, dt_min=p.dt_min, n_min=p.n_min, f_inc=p.f_inc,
-                f_dec=p.f_dec, alpha0=p.alpha0, f_alpha=p.f_alpha,
-                n_negative_max=p.n_negative_max, initial_delay=bool(p.initial_delay))
+    d = dict(p)
+    d["initial_delay"] = bool(d["initial_delay"])
+    return d
 
 
 cdef class Engine:
@@ -221,7 +213,7 @@ cdef class Engine:
         io.sample = NULL
         io.sample_ctx = NULL
         if sampler is not None:
-            (<Sampler?>sampler).attach(&io)
+            (<BinSampler?>sampler).attach(&io)
         if self.p.n:
             io.xbuf = &xb[0]
             io.ybuf = &yb[0]
@@ -273,10 +265,67 @@ cdef class Engine:
         raise_on_status(st, "the restart")
 
 
-cdef class Sampler:
-    """Base of the samplers the run loop calls (see pykolm._sampling)."""
+cdef class BinSampler:
+    """Accumulators per bin along y (csrc/sampling.h), filled by Engine.run."""
+    cdef pk_sampler *s
+    cdef readonly size_t n_bins
+    cdef readonly double L
+    cdef readonly size_t series_cap
+
+    def __cinit__(self, size_t n_bins, double L, int flow_kind, double amplitude,
+                  double q, double rate, size_t series_cap):
+        cdef pk_flow flow
+        flow.kind = <pk_flow_kind>flow_kind
+        flow.amplitude = amplitude
+        flow.q = q
+        flow.rate = rate
+        self.s = pk_sampler_create(n_bins, L, &flow, series_cap)
+        if self.s is NULL:
+            raise ValueError(f"n_bins={n_bins} and L={L} are invalid: expected n_bins >= 1, L > 0")
+        self.n_bins = n_bins
+        self.L = L
+        self.series_cap = series_cap
+
+    def __dealloc__(self):
+        pk_sampler_destroy(self.s)
+
     cdef void attach(self, pk_run_io *io):
-        pass
+        io.sample = pk_sampler_accumulate
+        io.sample_ctx = self.s
+
+    def set_clock(self, long next_step, long every):
+        pk_sampler_set_clock(self.s, next_step, every)
+
+    def reset(self):
+        pk_sampler_reset(self.s)
+
+    def read(self):
+        """(bins (n_bins, 8) sums, n_samples, series (rows, 6), overflow)."""
+        bins = np.zeros((self.n_bins, PK_BIN_NQ))
+        series = np.zeros((max(self.series_cap, 1), PK_SERIES_NQ))
+        cdef double[:, ::1] bv = bins, sv = series
+        cdef long n_samples = 0
+        cdef size_t rows = 0, overflow = 0
+        pk_sampler_read(self.s, &bv[0, 0], &n_samples, &sv[0, 0], &rows, &overflow)
+        return bins, n_samples, series[:rows].copy(), overflow
+
+    def sample(self, Engine engine):
+        """Add one sample of the engine's current configuration, with the
+        velocities of its last step (engine.vx, engine.vy)."""
+        engine.update_list()
+        engine.bind()
+        cdef double[::1] vx = engine.vx, vy = engine.vy
+        cdef int st
+        if engine.p.n == 0:
+            return
+        with nogil:
+            st = pk_sampler_accumulate(self.s, &engine.p, &engine.box, engine.nl,
+                                       &vx[0], &vy[0])
+        raise_on_status(st, "the sampler")
+
+
+BIN_COLUMNS = ("count", "vx", "u", "area", "sxx", "sxy", "syy", "mop")
+SERIES_COLUMNS = ("step", "sigma_xx", "sigma_xy", "sigma_yy", "energy", "n_contacts")
 
 PK_STATUS_STEP_TOO_LARGE = PK_ERR_STEP_TOO_LARGE
 PK_STATUS_NONFINITE = PK_ERR_NONFINITE

@@ -17,9 +17,10 @@ class Simulation:
     """Overdamped disks driven by `flow` (NoFlow, KolmogorovFlow, SimpleShear).
 
     dt: time step in t0 (> 0; 0.1 is the usual choice below jamming).
-    skin: Verlet skin in d0. max_step: largest displacement of a disk in one
-    step before the run stops as unstable (default: the smallest radius, a
-    step that could carry a disk through a contact).
+    skin: Verlet skin in d0. max_step: largest non-affine displacement
+    dt |F_i|/eta of a disk in one step before the run stops as unstable
+    (default: the smallest radius, a step that could carry a disk through a
+    contact; advection by u is exact and never limited).
 
     Attributes: state (a State in user order), time (t0), step, strain
     (gdot t under shear, A t / d0 under Kolmogorov flow, 0 otherwise),
@@ -35,12 +36,23 @@ class Simulation:
         self.dt = _validate.real("dt", dt, low=0.0, low_open=True)
         self.skin = _validate.real("skin", skin, low=0.0, low_open=True)
         self._engine = make_engine(state, self.skin)
+        advection = self._max_flow_speed(state.L) * self.dt
+        if advection > state.L / 4:
+            raise ValueError(f"dt={self.dt!r} is invalid for this flow: the flow carries a disk "
+                             f"{advection:.3g} d0 per step, more than L/4 = {state.L / 4:.3g}")
         default_step = float(np.min(state.radii)) if state.N else 1.0
         self.max_step = (default_step if max_step is None
                          else _validate.real("max_step", max_step, low=0.0, low_open=True))
         self.step = 0
         self.n_rebuilds = 0
         self._stepped = False
+
+    def _max_flow_speed(self, L):
+        if isinstance(self.flow, KolmogorovFlow):
+            return self.flow.amplitude
+        if isinstance(self.flow, SimpleShear):
+            return self.flow.rate * L
+        return 0.0
 
     @property
     def time(self):
@@ -90,7 +102,7 @@ class Simulation:
         self._stepped = self._stepped or done > 0
         if status == _core.PK_STATUS_STEP_TOO_LARGE or status == _core.PK_STATUS_NONFINITE:
             what = ("a non-finite position or force" if status == _core.PK_STATUS_NONFINITE
-                    else f"a disk moved {worst:.3g} d0 in one step (limit max_step={self.max_step:.3g})")
+                    else f"contact forces moved a disk {worst:.3g} d0 in one step (limit max_step={self.max_step:.3g})")
             raise _core.StepTooLargeError(
                 f"unstable integration at step {self.step}: {what}; dt={self.dt!r} is too "
                 "large for this configuration: reduce dt (or relax with fire_minimize first)")
