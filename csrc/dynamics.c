@@ -29,7 +29,6 @@ typedef struct step_out {
 } step_out;
 
 #define PK_BLOCK PK_HALF_BLOCK
-#define PK_PAIRS 128
 
 /* Forces of the half-list pairs e0 .. e1: fx[e] = f_x of the owner, fx[nh+e]
  * its exact negation (what the partner's row sums). */
@@ -41,27 +40,18 @@ pair_pass(size_t e0, size_t e1, const pk_half *h, const double *restrict x,
     const double *restrict usig = h->usig;
     double *restrict fx = h->fx, *restrict fy = h->fy;
     double *restrict fxn = h->fx + h->nh, *restrict fyn = h->fy + h->nh;
-    double tdx[PK_PAIRS], tdy[PK_PAIRS];
-    for (size_t c0 = e0; c0 < e1; c0 += PK_PAIRS) {
-        const size_t m = e1 - c0 < PK_PAIRS ? e1 - c0 : PK_PAIRS;
-        /* gathers (scalar), then the arithmetic on contiguous data (SIMD) */
-        for (size_t k = 0; k < m; k++) {
-            const int32_t i = ui[c0 + k], j = uj[c0 + k];
-            tdx[k] = x[i] - x[j];
-            tdy[k] = y[i] - y[j];
-        }
-        for (size_t k = 0; k < m; k++) {
-            double dx, dy, fr;
-            /* (Ri + Rj) + 0 == Ri + Rj and d - 0 == d: the same bits as pk_pair
-             * on the positions and radii */
-            pk_pair(tdx[k], tdy[k], usig[c0 + k], 0.0, 0.0, 0.0, L, inv_L, off,
-                    &dx, &dy, &fr);
-            const double a = fr * dx, b = fr * dy;
-            fx[c0 + k] = a;
-            fxn[c0 + k] = -a;
-            fy[c0 + k] = b;
-            fyn[c0 + k] = -b;
-        }
+    /* one loop: gcc vectorises it, gathering x[j], y[j] element by element
+     * (faster on this Zen machine than a separate gather loop);
+     * (Ri + Rj) + 0 == Ri + Rj, so these are pk_pair's bits on the radii */
+    for (size_t e = e0; e < e1; e++) {
+        const int32_t i = ui[e], j = uj[e];
+        double dx, dy, fr;
+        pk_pair(x[i], y[i], usig[e], x[j], y[j], 0.0, L, inv_L, off, &dx, &dy, &fr);
+        const double a = fr * dx, b = fr * dy;
+        fx[e] = a;
+        fxn[e] = -a;
+        fy[e] = b;
+        fyn[e] = -b;
     }
 }
 
