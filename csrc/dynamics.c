@@ -6,6 +6,13 @@
 #include "pair.h"
 #include "parallel.h"
 #include "status.h"
+#ifdef PK_TIMING
+#include <x86intrin.h>
+unsigned long long pk_tm[4];
+#define TM(k) pk_tm[k] += __rdtsc() - t0_, t0_ = __rdtsc()
+#else
+#define TM(k)
+#endif
 
 double pk_flow_ux(const pk_flow *flow, double y)
 {
@@ -18,51 +25,245 @@ double pk_flow_ux(const pk_flow *flow, double y)
 
 typedef struct step_out {
     double disp2;  /* max squared displacement since the list was built */
-    double step2;  /* max squared displacement in this step (NaN-propagating) */
+    double step2;  /* max squared displacement in this step (NaN if any is NaN) */
 } step_out;
 
-/* One fused force + Euler step. FLOW and STORE_V are compile-time constants
- * at each call site, so the compiler emits a specialised loop for each. */
-static inline __attribute__((always_inline)) step_out
-fused_step(const pk_particles *p, const double *restrict xref,
-           const double *restrict yref, const int32_t *restrict start,
-           const int32_t *restrict nbr, double *restrict xn, double *restrict yn,
-           double *restrict vxo, double *restrict vyo, double L, double off,
-           double off_next, double dt, const pk_flow *flow, const int FLOW,
-           const int STORE_V)
+#define PK_BLOCK PK_HALF_BLOCK
+
+/* Forces of the half-list pairs e0 .. e1: fx[e] = f_x of the owner, fx[nh+e]
+ * its exact negation (what the partner's row sums). */
+static inline __attribute__((always_inline)) void
+pair_pass(size_t e0, size_t e1, const pk_half *h, const double *restrict x,
+          const double *restrict y, double L, double inv_L, double off)
 {
-    const double *restrict x = p->x, *restrict y = p->y, *restrict rad = p->radius;
-    const double inv_L = 1.0 / L, A = flow->amplitude, q = flow->q, rate = flow->rate;
-    const size_t n = p->n;
-    double disp2 = 0.0, step2 = 0.0;
-    #pragma omp parallel for schedule(static) reduction(max:disp2, step2)
-    for (size_t i = 0; i < n; i++) {
-        const double xi = x[i], yi = y[i], ri = rad[i];
-        double fx = 0.0, fy = 0.0;
-        for (int32_t k = start[i]; k < start[i + 1]; k++) {
-            const int32_t j = nbr[k];
-            double dx, dy, fr;
-            pk_pair(xi, yi, ri, x[j], y[j], rad[j], L, inv_L, off, &dx, &dy, &fr);
-            fx += fr * dx;
-            fy += fr * dy;
-        }
-        double u = FLOW == PK_FLOW_KOLMOGOROV ? A * pk_sin(q * yi)
-                 : FLOW == PK_FLOW_SHEAR ? rate * yi : 0.0;
-        double vx = u + fx, vy = fy;
+    const int32_t *restrict ui = h->ui, *restrict uj = h->uj;
+    const double *restrict usig = h->usig;
+    double *restrict fx = h->fx, *restrict fy = h->fy;
+    double *restrict fxn = h->fx + h->nh, *restrict fyn = h->fy + h->nh;
+    /* one loop: gcc vectorises it, gathering x[j], y[j] element by element
+     * (faster on this Zen machine than a separate gather loop);
+     * (Ri + Rj) + 0 == Ri + Rj, so these are pk_pair's bits on the radii */
+    for (size_t e = e0; e < e1; e++) {
+        const int32_t i = ui[e], j = uj[e];
+        double dx, dy, fr;
+        pk_pair(x[i], y[i], usig[e], x[j], y[j], 0.0, L, inv_L, off, &dx, &dy, &fr);
+        const double a = fr * dx, b = fr * dy;
+        fx[e] = a;
+        fxn[e] = -a;
+        fy[e] = b;
+        fyn[e] = -b;
+    }
+}
+
+/* The Euler update of disks b0 .. b1 (kept out of the OpenMP region so that
+ * gcc vectorises it); s2b, d2b get each disk's squared non-affine step and squared
+ * displacement since the list build. */
+static inline __attribute__((always_inline)) void
+update_block(size_t b0, size_t b1, const double *restrict x, const double *restrict y,
+             const double *restrict xref, const double *restrict yref,
+             const double *restrict sfx, const double *restrict sfy,
+             double *restrict xn, double *restrict yn, double *restrict vxo,
+             double *restrict vyo, double *restrict s2b, double *restrict d2b,
+             double L, double off_next, double dt, double A, double q, double rate,
+             const int FLOW, const int STORE_V)
+{
+    const double inv_L = 1.0 / L;
+    /* the sine in a loop of its own: its long dependency chain then overlaps
+     * across disks instead of stalling the update */
+    double ub[PK_BLOCK];
+    if (FLOW == PK_FLOW_KOLMOGOROV)
+        for (size_t i = b0; i < b1; i++) ub[i - b0] = A * pk_sin(q * y[i]);
+    for (size_t i = b0; i < b1; i++) {
+        const double xi = x[i], yi = y[i];
+        const double u = FLOW == PK_FLOW_KOLMOGOROV ? ub[i - b0]
+                       : FLOW == PK_FLOW_SHEAR ? rate * yi : 0.0;
+        const double vx = u + sfx[i - b0], vy = sfy[i - b0];
         if (STORE_V) { vxo[i] = vx; vyo[i] = vy; }
         /* only the non-affine part F/eta can carry a disk through a contact */
-        double s2 = dt * dt * (fx * fx + fy * fy);
-        if (!(s2 <= step2)) step2 = s2;
+        const double fx = sfx[i - b0], fy = sfy[i - b0];
+        s2b[i - b0] = dt * dt * (fx * fx + fy * fy);
         double xo = xi + dt * vx, yo = yi + dt * vy;
-        pk_wrap(&xo, &yo, L, off_next);
+        /* pk_wrap, branch-free */
+        const int m1 = yo < 0.0;
+        yo = m1 ? yo + L : yo;
+        xo = m1 ? xo + off_next : xo;
+        const int m2 = yo >= L;
+        yo = m2 ? yo - L : yo;
+        xo = m2 ? xo - off_next : xo;
+        xo = xo < 0.0 ? xo + L : xo;
+        xo = xo < 0.0 ? xo + L : xo;
+        xo = xo >= L ? xo - L : xo;
+        xo = xo >= L ? xo - L : xo;
         xn[i] = xo;
         yn[i] = yo;
         double ddx = xo - xref[i], ddy = yo - yref[i];
         pk_min_image(&ddx, &ddy, L, inv_L, off_next);
-        double d2 = ddx * ddx + ddy * ddy;
-        if (d2 > disp2) disp2 = d2;
+        d2b[i - b0] = ddx * ddx + ddy * ddy;
     }
-    step_out out = { disp2, step2 };
+}
+
+#define UPDATE_ARGS size_t b0, size_t b1, const double *restrict x,                 \
+    const double *restrict y, const double *restrict xref, const double *restrict yref, \
+    const double *restrict sfx, const double *restrict sfy, double *restrict xn,    \
+    double *restrict yn, double *restrict vxo, double *restrict vyo,                \
+    double *restrict s2b, double *restrict d2b, double L, double off_next, double dt, \
+    double A, double q, double rate
+#define DEFINE_UPDATE(F, S)                                                          \
+    static PK_SIMD_CLONES __attribute__((noinline)) void update_##F##_##S(UPDATE_ARGS)             \
+    {                                                                                \
+        update_block(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo, s2b, d2b, \
+                     L, off_next, dt, A, q, rate, F, S);                             \
+    }
+DEFINE_UPDATE(0, 0) DEFINE_UPDATE(0, 1) DEFINE_UPDATE(1, 0)
+DEFINE_UPDATE(1, 1) DEFINE_UPDATE(2, 0) DEFINE_UPDATE(2, 1)
+#define UPDATE(F, S) (F == 1 ? (S ? update_1_1 : update_1_0)                         \
+                    : F == 2 ? (S ? update_2_1 : update_2_0)                         \
+                             : (S ? update_0_1 : update_0_0))
+
+/* Pair forces owned by disks b0 .. pe, then the force sums of disks b0 .. b1
+ * into sfx, sfy. */
+static PK_SIMD_CLONES __attribute__((noinline)) void
+block_forces(size_t b0, size_t pe, size_t b1, const pk_half *h,
+             const int32_t *restrict start, const double *restrict x,
+             const double *restrict y, double L, double inv_L, double off,
+             double *restrict sfx, double *restrict sfy)
+{
+    const int32_t *restrict ustart = h->ustart, *restrict slot = h->slot;
+    const int32_t *restrict rperm = h->rperm;
+    const double *restrict hfx = h->fx, *restrict hfy = h->fy;
+    if (b0 < pe)
+        pair_pass((size_t)ustart[b0], (size_t)ustart[pe], h, x, y, L, inv_L, off);
+    /* b0 is a multiple of PK_BLOCK: rows in order of length (pk_half) */
+    for (size_t r = b0; r < b1; r++) {
+        const size_t i = (size_t)rperm[r];
+        double fx = 0.0, fy = 0.0;
+        for (int32_t k = start[i]; k < start[i + 1]; k++) {
+            const int32_t sl = slot[k];
+            fx += hfx[sl];
+            fy += hfy[sl];
+        }
+        sfx[i - b0] = fx;
+        sfy[i - b0] = fy;
+    }
+}
+
+static PK_SIMD_CLONES __attribute__((noinline)) void
+pairs_only(size_t e0, size_t e1, const pk_half *h, const double *restrict x,
+           const double *restrict y, double L, double inv_L, double off)
+{
+    pair_pass(e0, e1, h, x, y, L, inv_L, off);
+}
+
+int pk_half_forces_(const pk_particles *p, const pk_box *box, const pk_nlist *nl,
+                    double *fx, double *fy)
+{
+    const size_t n = p->n;
+    if (n == 0) return PK_OK;
+    const pk_half *h = pk_nlist_half_(nl);
+    const int32_t *start = pk_nlist_start(nl);
+    const int32_t *ustart = h->ustart, *pmax = h->pmax;
+    const double *x = p->x, *y = p->y;
+    const double L = box->L, inv_L = 1.0 / L, off = box->offset;
+    #pragma omp parallel
+    {
+#ifdef _OPENMP
+        const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
+#else
+        const size_t nt = 1, t = 0;
+#endif
+        const size_t nb = (n + PK_BLOCK - 1) / PK_BLOCK;
+        const size_t s = nb * t / nt * PK_BLOCK, e0 = nb * (t + 1) / nt * PK_BLOCK;
+        const size_t e = e0 < n ? e0 : n;
+        size_t lo = s < e ? s : e, hi = e;
+        while (lo < hi) {
+            size_t mid = lo + (hi - lo) / 2;
+            if ((size_t)pmax[mid] >= e) hi = mid; else lo = mid + 1;
+        }
+        const size_t tail = lo;
+        if (nt > 1) {
+            pairs_only((size_t)ustart[tail], (size_t)ustart[e], h, x, y, L, inv_L, off);
+            #pragma omp barrier
+        }
+        for (size_t b0 = s; b0 < e; b0 += PK_BLOCK) {
+            const size_t b1 = b0 + PK_BLOCK < e ? b0 + PK_BLOCK : e;
+            const size_t pe = b1 < tail ? b1 : tail;
+            block_forces(b0, pe, b1, h, start, x, y, L, inv_L, off, fx + b0, fy + b0);
+        }
+    }
+    return PK_OK;
+}
+
+/* One fused force + Euler step. FLOW and STORE_V are compile-time constants
+ * at each call site, so the compiler emits a specialised loop for each.
+ *
+ * Each thread takes a contiguous range [s, e) of disks. Pairs are computed
+ * once (by the owner, the smaller storage index) into h->fx/fy; each disk's
+ * force is then the sum of its row's slots in the list (tag) order, which
+ * gives exactly the bits of the full-list sum. Within a range the work goes
+ * block by block (pairs owned by the block, then the block's sums and
+ * updates: its rows only need pairs owned by this or earlier blocks), so the
+ * pair forces are still in cache when summed. Pairs owned by disks of the
+ * range's tail that reach beyond e are computed first, before a barrier,
+ * so that the next range can read them. */
+static inline __attribute__((always_inline)) step_out
+fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
+           const double *restrict yref, const int32_t *restrict start,
+           double *restrict xn, double *restrict yn,
+           double *restrict vxo, double *restrict vyo, double L, double off,
+           double off_next, double dt, const pk_flow *flow, const int FLOW,
+           const int STORE_V)
+{
+    const double *restrict x = p->x, *restrict y = p->y;
+    const double inv_L = 1.0 / L, A = flow->amplitude, q = flow->q, rate = flow->rate;
+    const size_t n = p->n;
+    const int32_t *restrict ustart = h->ustart, *restrict pmax = h->pmax;
+    double disp2 = 0.0, step2 = 0.0;
+    int nan = 0;
+    #pragma omp parallel reduction(max:disp2, step2) reduction(|:nan)
+    {
+#ifdef _OPENMP
+        const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
+#else
+        const size_t nt = 1, t = 0;
+#endif
+        /* ranges of whole blocks (pk_half's rperm is per block) */
+        const size_t nb = (n + PK_BLOCK - 1) / PK_BLOCK;
+        const size_t s = nb * t / nt * PK_BLOCK, e0 = nb * (t + 1) / nt * PK_BLOCK;
+        const size_t e = e0 < n ? e0 : n;
+        /* tail: first disk of [s, e) whose prefix of rows reaches e or beyond */
+        size_t lo = s < e ? s : e, hi = e;
+        while (lo < hi) {
+            size_t mid = lo + (hi - lo) / 2;
+            if ((size_t)pmax[mid] >= e) hi = mid; else lo = mid + 1;
+        }
+        const size_t tail = lo;
+        if (nt > 1) {
+            pairs_only((size_t)ustart[tail], (size_t)ustart[e], h, x, y, L, inv_L, off);
+            #pragma omp barrier
+        }
+        double sfx[PK_BLOCK], sfy[PK_BLOCK];
+        for (size_t b0 = s; b0 < e; b0 += PK_BLOCK) {
+            const size_t b1 = b0 + PK_BLOCK < e ? b0 + PK_BLOCK : e;
+            const size_t pe = b1 < tail ? b1 : tail;
+#ifdef PK_TIMING
+            unsigned long long t0_ = __rdtsc();
+#endif
+            block_forces(b0, pe, b1, h, start, x, y, L, inv_L, off, sfx, sfy);
+            TM(1);
+            double s2b[PK_BLOCK], d2b[PK_BLOCK];
+            UPDATE(FLOW, STORE_V)(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo,
+                                  s2b, d2b, L, off_next, dt, A, q, rate);
+            TM(2);
+            /* the maxima (gcc does not vectorise IEEE max reductions) */
+            for (size_t k = 0; k < b1 - b0; k++) {
+                const double s2 = s2b[k], d2 = d2b[k];
+                if (!(s2 <= step2)) { nan |= s2 != s2; step2 = s2 != s2 ? step2 : s2; }
+                if (d2 > disp2) disp2 = d2;
+            }
+            TM(3);
+        }
+    }
+    step_out out = { disp2, nan ? NAN : step2 };
     return out;
 }
 
@@ -71,8 +272,9 @@ static step_out dispatch(const pk_particles *p, const pk_nlist *nl, double *xref
                          double L, double off, double off_next, double dt,
                          const pk_flow *flow, int store_v)
 {
-    const int32_t *start = pk_nlist_start(nl), *nbr = pk_nlist_neighbors(nl);
-#define CALL(F, S) fused_step(p, xref, yref, start, nbr, xn, yn, vx, vy, L, off, \
+    const int32_t *start = pk_nlist_start(nl);
+    const pk_half *h = pk_nlist_half_(nl);
+#define CALL(F, S) fused_step(p, h, xref, yref, start, xn, yn, vx, vy, L, off, \
                               off_next, dt, flow, F, S)
     switch (flow->kind) {
     case PK_FLOW_KOLMOGOROV:

@@ -26,6 +26,11 @@ struct pk_nlist {
     size_t scratch_cap;
     int32_t *cell_of, *order, *inverse;
     double *scratch;
+    /* half list (neighbors.h, pk_half) */
+    pk_half half;
+    int32_t *h_ustart, *h_ui, *h_uj, *h_slot, *h_pmax, *h_rperm;
+    double *h_usig, *h_fx, *h_fy;
+    size_t h_cap, h_ncap, h_kcap;
 };
 
 pk_nlist *pk_nlist_create(double skin)
@@ -42,6 +47,8 @@ void pk_nlist_destroy(pk_nlist *nl)
     free(nl->start); free(nl->nbr); free(nl->xref); free(nl->yref);
     free(nl->cell_start); free(nl->cell_of); free(nl->order);
     free(nl->inverse); free(nl->scratch);
+    free(nl->h_ustart); free(nl->h_ui); free(nl->h_uj); free(nl->h_slot);
+    free(nl->h_pmax); free(nl->h_rperm); free(nl->h_usig); free(nl->h_fx); free(nl->h_fy);
     free(nl);
 }
 
@@ -73,6 +80,7 @@ static int check_particles(const pk_particles *p, const pk_box *box, double *max
 {
     double rmax = 0.0;
     int finite = 1;
+    #pragma omp parallel for schedule(static) reduction(max:rmax) reduction(&:finite)
     for (size_t i = 0; i < p->n; i++) {
         if (!isfinite(p->x[i]) || !isfinite(p->y[i])) finite = 0;
         if (p->radius[i] > rmax) rmax = p->radius[i];
@@ -153,6 +161,7 @@ static void reorder_along_cells(pk_nlist *nl, pk_particles *p, double **extra,
     for (int e = 0; e < n_extra; e++) arrays[na++] = extra[e];
     for (int a = 0; a < na; a++) {
         double *v = arrays[a];
+        #pragma omp parallel for schedule(static)
         for (size_t k = 0; k < n; k++) nl->scratch[k] = v[nl->order[k]];
         memcpy(v, nl->scratch, n * sizeof *v);
     }
@@ -172,18 +181,18 @@ static inline int within(const pk_particles *p, const pk_box *box, double inv_L,
     return dx * dx + dy * dy < s * s;
 }
 
-/* Candidates of disk i from positions (xs, ys); write them to out when out is
- * non-NULL. Returns the count. */
+/* Candidates of disk i from positions (xs, ys); the first cap of them are
+ * written to out. Returns the count. */
 static size_t scan(const pk_nlist *nl, const pk_particles *p, const pk_box *box,
                    const double *xs, const double *ys, double max_radius,
-                   size_t i, int32_t *out)
+                   size_t i, int32_t *out, size_t cap)
 {
     double L = box->L, inv_L = 1.0 / L, skin = nl->skin;
     size_t count = 0;
     if (nl->ncx == 0) {
         for (size_t j = 0; j < p->n; j++) {
             if (j != i && within(p, box, inv_L, skin, i, j, xs, ys)) {
-                if (out) out[count] = (int32_t)j;
+                if (count < cap) out[count] = (int32_t)j;
                 count++;
             }
         }
@@ -203,7 +212,7 @@ static size_t scan(const pk_nlist *nl, const pk_particles *p, const pk_box *box,
             for (int32_t k = nl->cell_start[cell]; k < nl->cell_start[cell + 1]; k++) {
                 int32_t j = nl->order[k];
                 if ((size_t)j != i && within(p, box, inv_L, skin, i, (size_t)j, xs, ys)) {
-                    if (out) out[count] = j;
+                    if (count < cap) out[count] = j;
                     count++;
                 }
             }
@@ -212,42 +221,183 @@ static size_t scan(const pk_nlist *nl, const pk_particles *p, const pk_box *box,
     return count;
 }
 
+/* One scan per disk: each thread collects the rows of its contiguous range of
+ * disks in a buffer of its own, then copies them into place. */
 static int fill_list(pk_nlist *nl, const pk_particles *p, const pk_box *box,
                      const double *xs, const double *ys, double max_radius)
 {
     size_t n = p->n;
+    int err = PK_OK;
     nl->start[0] = 0;
-    #pragma omp parallel for schedule(static)
-    for (size_t i = 0; i < n; i++)
-        nl->start[i + 1] = (int32_t)scan(nl, p, box, xs, ys, max_radius, i, NULL);
-    size_t total = 0;
-    for (size_t i = 0; i < n; i++) {
-        total += (size_t)nl->start[i + 1];
-        if (total > (size_t)INT32_MAX) return PK_ERR_TOO_MANY_PAIRS;
-        nl->start[i + 1] = (int32_t)total;
-    }
-    if (total > nl->nbr_cap || !nl->nbr) {
-        size_t cap = total + total / 4 + 16;
-        int32_t *q = realloc(nl->nbr, cap * sizeof *q);
-        if (!q) return PK_ERR_ALLOC;
-        nl->nbr = q;
-        nl->nbr_cap = cap;
-    }
-    const int32_t *tag = p->tag;
-    #pragma omp parallel for schedule(static)
-    for (size_t i = 0; i < n; i++) {
-        int32_t *row = nl->nbr + nl->start[i];
-        size_t m = scan(nl, p, box, xs, ys, max_radius, i, row);
-        /* insertion sort by tag: rows are short */
-        for (size_t a = 1; a < m; a++) {
-            int32_t v = row[a];
-            size_t b = a;
-            while (b > 0 && tag[row[b - 1]] > tag[v]) { row[b] = row[b - 1]; b--; }
-            row[b] = v;
+    #pragma omp parallel
+    {
+#ifdef _OPENMP
+        const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
+#else
+        const size_t nt = 1, t = 0;
+#endif
+        const size_t s = n * t / nt, e = n * (t + 1) / nt;
+        size_t cap = (e - s) * 12 + 64, len = 0;
+        int32_t *buf = malloc(cap * sizeof *buf);
+        int my_err = buf ? PK_OK : PK_ERR_ALLOC;
+        for (size_t i = s; i < e && !my_err; i++) {
+            size_t m = scan(nl, p, box, xs, ys, max_radius, i, buf + len, cap - len);
+            if (m > cap - len) {
+                size_t ncap = 2 * (len + m) + 64;
+                int32_t *q = realloc(buf, ncap * sizeof *q);
+                if (!q) { my_err = PK_ERR_ALLOC; break; }
+                buf = q;
+                cap = ncap;
+                m = scan(nl, p, box, xs, ys, max_radius, i, buf + len, cap - len);
+            }
+            nl->start[i + 1] = (int32_t)(m < (size_t)INT32_MAX ? m : (size_t)INT32_MAX);
+            len += m;
+            if (len > (size_t)INT32_MAX) my_err = PK_ERR_TOO_MANY_PAIRS;
         }
+        if (my_err) {
+            #pragma omp critical
+            err = my_err;
+        }
+        #pragma omp barrier
+        #pragma omp single
+        {
+            if (!err) {
+                size_t total = 0;
+                for (size_t i = 0; i < n; i++) {
+                    total += (size_t)nl->start[i + 1];
+                    if (total > (size_t)INT32_MAX) { err = PK_ERR_TOO_MANY_PAIRS; break; }
+                    nl->start[i + 1] = (int32_t)total;
+                }
+                if (!err && (total > nl->nbr_cap || !nl->nbr)) {
+                    size_t ncap = total + total / 4 + 16;
+                    int32_t *q = realloc(nl->nbr, ncap * sizeof *q);
+                    if (!q) err = PK_ERR_ALLOC;
+                    else { nl->nbr = q; nl->nbr_cap = ncap; }
+                }
+            }
+        }
+        if (!err) {
+            memcpy(nl->nbr + nl->start[s], buf, len * sizeof *buf);
+            const int32_t *tag = p->tag;
+            for (size_t i = s; i < e; i++) {
+                int32_t *row = nl->nbr + nl->start[i];
+                size_t m = (size_t)(nl->start[i + 1] - nl->start[i]);
+                /* insertion sort by tag: rows are short */
+                for (size_t a = 1; a < m; a++) {
+                    int32_t v = row[a];
+                    size_t b = a;
+                    while (b > 0 && tag[row[b - 1]] > tag[v]) { row[b] = row[b - 1]; b--; }
+                    row[b] = v;
+                }
+            }
+        }
+        free(buf);
     }
+    return err;
+}
+
+static int grow(void **q, size_t count, size_t size)
+{
+    void *r = realloc(*q, (count > 0 ? count : 1) * size);
+    if (!r) return PK_ERR_ALLOC;
+    *q = r;
     return PK_OK;
 }
+
+/* Derive the half list (pk_half) from the full list. */
+static int build_half(pk_nlist *nl, const pk_particles *p)
+{
+    size_t n = p->n, total = (size_t)nl->start[n];
+    const int32_t *start = nl->start, *nbr = nl->nbr;
+    if (n + 1 > nl->h_ncap) {
+        if (grow((void **)&nl->h_ustart, n + 1, sizeof(int32_t))
+            || grow((void **)&nl->h_pmax, n + 1, sizeof(int32_t))
+            || grow((void **)&nl->h_rperm, n + 1, sizeof(int32_t)))
+            return PK_ERR_ALLOC;
+        nl->h_ncap = n + 1;
+    }
+    if (total > nl->h_kcap || !nl->h_slot) {
+        size_t cap = total + total / 4 + 16;
+        if (grow((void **)&nl->h_slot, cap, sizeof(int32_t))) return PK_ERR_ALLOC;
+        nl->h_kcap = cap;
+    }
+    int32_t *ustart = nl->h_ustart, *pmax = nl->h_pmax;
+    ustart[0] = 0;
+    #pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < n; i++) {
+        int32_t c = 0, m = (int32_t)i;
+        for (int32_t k = start[i]; k < start[i + 1]; k++) {
+            c += nbr[k] > (int32_t)i;
+            if (nbr[k] > m) m = nbr[k];
+        }
+        ustart[i + 1] = c;
+        pmax[i] = m;
+    }
+    for (size_t i = 0; i < n; i++) {
+        ustart[i + 1] += ustart[i];
+        if (i > 0 && pmax[i - 1] > pmax[i]) pmax[i] = pmax[i - 1];
+    }
+    size_t nh = (size_t)ustart[n];
+    if (nh > nl->h_cap || !nl->h_ui) {
+        size_t cap = nh + nh / 4 + 16;
+        if (grow((void **)&nl->h_ui, cap, sizeof(int32_t))
+            || grow((void **)&nl->h_uj, cap, sizeof(int32_t))
+            || grow((void **)&nl->h_usig, cap, sizeof(double))
+            || grow((void **)&nl->h_fx, 2 * cap, sizeof(double))
+            || grow((void **)&nl->h_fy, 2 * cap, sizeof(double)))
+            return PK_ERR_ALLOC;
+        nl->h_cap = cap;
+    }
+    int32_t *ui = nl->h_ui, *uj = nl->h_uj, *slot = nl->h_slot;
+    double *usig = nl->h_usig;
+    const double *rad = p->radius;
+    int asym = 0;
+    #pragma omp parallel for schedule(static) reduction(|:asym)
+    for (size_t i = 0; i < n; i++) {
+        int32_t e = ustart[i];
+        for (int32_t k = start[i]; k < start[i + 1]; k++) {
+            int32_t j = nbr[k];
+            if (j > (int32_t)i) {
+                ui[e] = (int32_t)i;
+                uj[e] = j;
+                usig[e] = rad[i] + rad[j];
+                slot[k] = e++;
+            } else {
+                /* the pair is owned by j: its index among j's owned pairs */
+                int32_t ej = ustart[j], kk = start[j];
+                for (; kk < start[j + 1] && nbr[kk] != (int32_t)i; kk++)
+                    ej += nbr[kk] > j;
+                if (kk == start[j + 1]) asym = 1; /* cannot happen: the list is symmetric */
+                slot[k] = (int32_t)nh + ej;
+            }
+        }
+    }
+    if (asym) return PK_ERR_ARG;
+    int32_t *rperm = nl->h_rperm;
+    #pragma omp parallel for schedule(static)
+    for (size_t b0 = 0; b0 < n; b0 += PK_HALF_BLOCK) {
+        size_t b1 = b0 + PK_HALF_BLOCK < n ? b0 + PK_HALF_BLOCK : n;
+        /* counting sort by row length, lengths >= 31 in one class */
+        int32_t count[33] = {0};
+        for (size_t i = b0; i < b1; i++) {
+            int32_t len = start[i + 1] - start[i];
+            count[(len < 31 ? len : 31) + 1]++;
+        }
+        for (int c = 0; c < 32; c++) count[c + 1] += count[c];
+        for (size_t i = b0; i < b1; i++) {
+            int32_t len = start[i + 1] - start[i];
+            rperm[b0 + (size_t)count[len < 31 ? len : 31]++] = (int32_t)i;
+        }
+    }
+    nl->half.rperm = rperm;
+    nl->half.nh = nh;
+    nl->half.ustart = ustart; nl->half.ui = ui; nl->half.uj = uj;
+    nl->half.slot = slot; nl->half.pmax = pmax; nl->half.usig = usig;
+    nl->half.fx = nl->h_fx; nl->half.fy = nl->h_fy;
+    return PK_OK;
+}
+
+const pk_half *pk_nlist_half_(const pk_nlist *nl) { return &nl->half; }
 
 /* Build from the reference positions (xs, ys) with Lees-Edwards offset
  * offset_ref; NULL xs means the current positions, which are then reordered
@@ -273,6 +423,7 @@ static int build(pk_nlist *nl, pk_particles *p, const pk_box *box,
     }
     pk_box ref_box = { box->L, offset_ref };
     if ((st = fill_list(nl, p, &ref_box, nl->xref, nl->yref, rmax))) return st;
+    if ((st = build_half(nl, p))) return st;
     nl->offset_ref = offset_ref;
     nl->L_ref = box->L;
     nl->n = p->n;
