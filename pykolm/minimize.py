@@ -24,14 +24,16 @@ class FireResult:
     energy: float
 
 
-def fire_minimize(state, *, ftol=1e-12, max_steps=1_000_000, dt_init=0.1, dt_max=1.0,
+def fire_minimize(state, *, ftol=1e-12, max_steps=1_000_000, dt_init=0.1, dt_max=0.5,
                   dt_min=2e-3, n_min=5, f_inc=1.1, f_dec=0.5, alpha0=0.1, f_alpha=0.99,
                   n_negative_max=2000, initial_delay=True, skin=DEFAULT_SKIN):
     """Relax `state` with FIRE 2.0 (Guenole et al. 2020; semi-implicit Euler,
     unit masses) until the largest per-disk force is below ftol.
 
-    Parameters (defaults: Bitzek et al. 2006): dt_init, dt_max, dt_min (time
-    steps in t0); n_min (N_delay: steps with P = F.v > 0 before dt grows and
+    Parameters (mixing and step factors from Bitzek et al. 2006; dt_max = 0.5
+    because steps near 1 sit at the stability edge of this model and make FIRE
+    reset often: 6-15x more steps to 1e-12 at phi 0.82-0.90): dt_init, dt_max,
+    dt_min (time steps in t0); n_min (N_delay: steps with P = F.v > 0 before dt grows and
     alpha shrinks); f_inc, f_dec (dt factors); alpha0, f_alpha (velocity
     mixing); n_negative_max (give up after that many consecutive P <= 0);
     initial_delay (no dt decrease during the first n_min steps).
