@@ -14,7 +14,6 @@ enum { G_SXX, G_SXY, G_SYY, G_ENERGY, G_CONTACTS, G_NQ };
 struct pk_sampler {
     size_t n_bins;
     double L, h;
-    pk_flow flow;
     double *bins;          /* n_bins * PK_BIN_NQ */
     long n_samples;
     double *series;        /* series_cap * PK_SERIES_NQ */
@@ -24,16 +23,14 @@ struct pk_sampler {
     size_t chunk_cap;
 };
 
-pk_sampler *pk_sampler_create(size_t n_bins, double L, const pk_flow *flow,
-                              size_t series_cap)
+pk_sampler *pk_sampler_create(size_t n_bins, double L, size_t series_cap)
 {
-    if (n_bins < 1 || !(L > 0.0) || !isfinite(L) || !flow) return NULL;
+    if (n_bins < 1 || !(L > 0.0) || !isfinite(L)) return NULL;
     pk_sampler *s = calloc(1, sizeof *s);
     if (!s) return NULL;
     s->n_bins = n_bins;
     s->L = L;
     s->h = L / (double)n_bins;
-    s->flow = *flow;
     s->series_cap = series_cap;
     s->every = 1;
     s->bins = calloc(n_bins * PK_BIN_NQ, sizeof *s->bins);
@@ -72,39 +69,46 @@ void pk_sampler_read(const pk_sampler *s, double *bins, long *n_samples,
     if (overflow) *overflow = s->overflow;
 }
 
+/* Bin of index k in -nb <= k < 2 nb (positions are within L of the box). */
 static inline size_t wrap_bin(long k, size_t nb)
 {
-    long m = k % (long)nb;
-    return (size_t)(m < 0 ? m + (long)nb : m);
+    long n = (long)nb;
+    return (size_t)(k < 0 ? k + n : k >= n ? k - n : k);
 }
 
+/* floor(v / h) for v > -2^30 h without a libm call (no SSE4.1 rounding in
+ * the baseline build): truncation of a shifted positive value. */
 static inline long floor_index(double v, double inv_h)
 {
-    double f = floor(v * inv_h);
-    return (long)f;
+    const double shift = 1073741824.0; /* 2^30 */
+    return (long)(v * inv_h + shift) - (long)shift;
 }
 
-/* Disk area below height t above its centre, radius R. */
+/* Disk area below height t above its centre (|t| < R), per R^2. */
 static inline double area_below(double t, double R)
 {
     double tau = t / R;
-    if (tau <= -1.0) return 0.0;
-    if (tau >= 1.0) return PK_PI * R * R;
-    return R * R * (asin(tau) + tau * sqrt(1.0 - tau * tau) + 0.5 * PK_PI);
+    return asin(tau) + tau * sqrt(1.0 - tau * tau) + 0.5 * PK_PI;
 }
 
+/* Count and velocity of the disk's bin; its area split at the bin edges
+ * that cut it (one asin per edge, typically one or two). */
 static void add_disk(double *acc, size_t nb, double h, double inv_h, double y,
-                     double R, double vx, double u)
+                     double R, double vx)
 {
-    size_t b = wrap_bin(floor_index(y, inv_h), nb);
-    acc[b * PK_BIN_NQ + PK_BIN_COUNT] += 1.0;
-    acc[b * PK_BIN_NQ + PK_BIN_VX] += vx;
-    acc[b * PK_BIN_NQ + PK_BIN_U] += u;
+    long kc = floor_index(y, inv_h);
+    double *a = acc + wrap_bin(kc, nb) * PK_BIN_NQ;
+    a[PK_BIN_COUNT] += 1.0;
+    a[PK_BIN_VX] += vx;
     long k0 = floor_index(y - R, inv_h), k1 = floor_index(y + R, inv_h);
-    for (long k = k0; k <= k1; k++) {
-        double a = area_below(k * h + h - y, R) - area_below(k * h - y, R);
-        acc[wrap_bin(k, nb) * PK_BIN_NQ + PK_BIN_AREA] += a;
+    double below = 0.0, full = PK_PI; /* cumulative area / R^2 */
+    for (long k = k0; k < k1; k++) {
+        double t = (double)(k + 1) * h - y;
+        double cum = t <= -R ? 0.0 : t >= R ? full : area_below(t, R);
+        acc[wrap_bin(k, nb) * PK_BIN_NQ + PK_BIN_AREA] += (cum - below) * R * R;
+        below = cum;
     }
+    acc[wrap_bin(k1, nb) * PK_BIN_NQ + PK_BIN_AREA] += (full - below) * R * R;
 }
 
 /* Pair contributions: yi is the centre of i, dy = yi - yj' (image of j). */
@@ -148,7 +152,9 @@ int pk_sampler_accumulate(void *ctx, const pk_particles *p, const pk_box *box,
         s->chunk_cap = nchunk * stride;
     }
     memset(s->chunk_acc, 0, nchunk * stride * sizeof *s->chunk_acc);
-    const int32_t *start = pk_nlist_start(nl), *nbr = pk_nlist_neighbors(nl);
+    /* each pair once: the half list, pairs owned by the smaller storage index */
+    const pk_half *half = pk_nlist_half_(nl);
+    const int32_t *ustart = half->ustart, *uj = half->uj;
     const double L = box->L, inv_L = 1.0 / L, h = s->h, inv_h = 1.0 / h;
 
     #pragma omp parallel for schedule(dynamic, 1) if(nchunk > 1)
@@ -156,16 +162,17 @@ int pk_sampler_accumulate(void *ctx, const pk_particles *p, const pk_box *box,
         double *acc = s->chunk_acc + c * stride, *g = acc + nb * PK_BIN_NQ;
         size_t end = (c + 1) * SAMPLE_CHUNK < n ? (c + 1) * SAMPLE_CHUNK : n;
         for (size_t i = c * SAMPLE_CHUNK; i < end; i++) {
-            add_disk(acc, nb, h, inv_h, p->y[i], p->radius[i], vx[i],
-                     pk_flow_ux(&s->flow, p->y[i]));
-            for (int32_t k = start[i]; k < start[i + 1]; k++) {
-                int32_t j = nbr[k];
-                if (p->tag[j] < p->tag[i]) continue; /* each pair once */
+            add_disk(acc, nb, h, inv_h, p->y[i], p->radius[i], vx[i]);
+            for (int32_t e = ustart[i]; e < ustart[i + 1]; e++) {
+                int32_t j = uj[e];
                 double dx, dy, fr;
                 double ov = pk_pair(p->x[i], p->y[i], p->radius[i], p->x[j], p->y[j],
                                     p->radius[j], L, inv_L, box->offset, &dx, &dy, &fr);
                 if (fr == 0.0) continue;
                 add_pair(acc, nb, h, inv_h, p->y[i], dx, dy, fr);
+                /* net contact force of each bin's disks: F_x = eta (v_x - u) */
+                acc[wrap_bin(floor_index(p->y[i], inv_h), nb) * PK_BIN_NQ + PK_BIN_FX] += fr * dx;
+                acc[wrap_bin(floor_index(p->y[j], inv_h), nb) * PK_BIN_NQ + PK_BIN_FX] -= fr * dx;
                 g[G_SXX] += fr * dx * dx;
                 g[G_SXY] -= fr * dx * dy;
                 g[G_SYY] += fr * dy * dy;

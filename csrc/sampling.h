@@ -3,7 +3,8 @@
  * The box is cut into n_bins slabs of width h = L / n_bins along y; bin k is
  * [k h, (k+1) h). Every sample adds, per bin:
  *   COUNT  number of disk centres in the bin
- *   VX     sum of v_x of those disks          U   sum of u_x(y_i) of those disks
+ *   VX     sum of v_x of those disks
+ *   FX     sum of their contact forces F_x = eta (v_x - u(y_i)): the drag
  *   AREA   disk area inside the bin (exact circular segments; a disk spans
  *          several bins and wraps around y = 0 / L)
  *   SXX, SXY, SYY  virial stress times the bin area L h (DESIGN.md signs):
@@ -14,8 +15,8 @@
  *          = -sum over pairs whose segment crosses the plane of f_ij,x sgn(y_ij)
  * and the global observables of the sample to a time series.
  *
- * Exact identity for one configuration: MOP[k+1] - MOP[k] = sum over disks in
- * bin k of F_ix = sum (v_x - u) (eta = 1): the slab momentum balance.
+ * Exact identity for one configuration: MOP[k+1] - MOP[k] = FX[k], the
+ * slab momentum balance (FX and MOP come from the same pair forces).
  * Sums are taken in fixed chunks of disks, so results do not depend on the
  * thread count.
  */
@@ -28,7 +29,7 @@
 #include "particles.h"
 
 enum pk_bin_quantity {
-    PK_BIN_COUNT, PK_BIN_VX, PK_BIN_U, PK_BIN_AREA,
+    PK_BIN_COUNT, PK_BIN_VX, PK_BIN_FX, PK_BIN_AREA,
     PK_BIN_SXX, PK_BIN_SXY, PK_BIN_SYY, PK_BIN_MOP,
     PK_BIN_NQ
 };
@@ -40,11 +41,9 @@ enum pk_series_quantity {
 
 typedef struct pk_sampler pk_sampler;
 
-/* n_bins >= 1; L > 0; flow gives u for the U column (copied);
- * series_cap >= 0 rows of PK_SERIES_NQ values. NULL on bad input or
- * allocation failure. */
-pk_sampler *pk_sampler_create(size_t n_bins, double L, const pk_flow *flow,
-                              size_t series_cap);
+/* n_bins >= 1; L > 0; series_cap >= 0 rows of PK_SERIES_NQ values. NULL
+ * on bad input or allocation failure. */
+pk_sampler *pk_sampler_create(size_t n_bins, double L, size_t series_cap);
 void pk_sampler_destroy(pk_sampler *s);
 
 /* A pk_sample_fn (ctx is the pk_sampler). Uses p's positions, the list (valid

@@ -122,7 +122,7 @@ cdef extern from "sampling.h" nogil:
     enum pk_bin_quantity:
         PK_BIN_COUNT
         PK_BIN_VX
-        PK_BIN_U
+        PK_BIN_FX
         PK_BIN_AREA
         PK_BIN_SXX
         PK_BIN_SXY
@@ -133,8 +133,7 @@ cdef extern from "sampling.h" nogil:
         PK_SERIES_NQ
     ctypedef struct pk_sampler:
         pass
-    pk_sampler *pk_sampler_create(size_t n_bins, double L, const pk_flow *flow,
-                                  size_t series_cap)
+    pk_sampler *pk_sampler_create(size_t n_bins, double L, size_t series_cap)
     void pk_sampler_destroy(pk_sampler *s)
     int pk_sampler_accumulate(void *ctx, const pk_particles *p, const pk_box *box,
                               const pk_nlist *nl, const double *vx, const double *vy)

@@ -272,14 +272,8 @@ cdef class BinSampler:
     cdef readonly double L
     cdef readonly size_t series_cap
 
-    def __cinit__(self, size_t n_bins, double L, int flow_kind, double amplitude,
-                  double q, double rate, size_t series_cap):
-        cdef pk_flow flow
-        flow.kind = <pk_flow_kind>flow_kind
-        flow.amplitude = amplitude
-        flow.q = q
-        flow.rate = rate
-        self.s = pk_sampler_create(n_bins, L, &flow, series_cap)
+    def __cinit__(self, size_t n_bins, double L, size_t series_cap):
+        self.s = pk_sampler_create(n_bins, L, series_cap)
         if self.s is NULL:
             raise ValueError(f"n_bins={n_bins} and L={L} are invalid: expected n_bins >= 1, L > 0")
         self.n_bins = n_bins
@@ -324,7 +318,7 @@ cdef class BinSampler:
         raise_on_status(st, "the sampler")
 
 
-BIN_COLUMNS = ("count", "vx", "u", "area", "sxx", "sxy", "syy", "mop")
+BIN_COLUMNS = ("count", "vx", "fx", "area", "sxx", "sxy", "syy", "mop")
 SERIES_COLUMNS = ("step", "sigma_xx", "sigma_xy", "sigma_yy", "energy", "n_contacts")
 
 PK_STATUS_STEP_TOO_LARGE = PK_ERR_STEP_TOO_LARGE

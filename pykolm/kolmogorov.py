@@ -128,8 +128,7 @@ class _Run:
             for target in self.boundaries():
                 t0 = time.perf_counter()
                 steps = target - self.sim.step
-                sampler = _core.BinSampler(self.n_bins, self.L, *self.flow.core_args(self.L),
-                                           steps // every + 2)
+                sampler = _core.BinSampler(self.n_bins, self.L, steps // every + 2)
                 first = -(-self.sim.step // every) * every
                 sampler.set_clock(first, every)
                 self.sim.run(steps, sampler=sampler, every=every)

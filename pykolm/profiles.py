@@ -45,7 +45,7 @@ def profiles_from_sums(bins, n_samples, L, *, method="spectral"):
     count = bins[:, COL["count"]]
     with np.errstate(invalid="ignore", divide="ignore"):
         v_x = bins[:, COL["vx"]] / count
-        u = bins[:, COL["u"]] / count
+        u = (bins[:, COL["vx"]] - bins[:, COL["fx"]]) / count
     out = dict(
         v_x=v_x,
         u=u,
@@ -55,7 +55,7 @@ def profiles_from_sums(bins, n_samples, L, *, method="spectral"):
         phi=bins[:, COL["area"]] / slab,
         number_density=count / slab,
         # eta n (v_x - u): the drag force density on the disks of the bin
-        drag=(bins[:, COL["vx"]] - bins[:, COL["u"]]) / slab,
+        drag=bins[:, COL["fx"]] / slab,
         # method of planes at the lower bin edges y = k h
         sigma_xy_mop=bins[:, COL["mop"]] / (L * n_samples),
     )

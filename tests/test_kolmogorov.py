@@ -62,13 +62,19 @@ def test_dilute_profile_equals_the_imposed_flow(tmp_path):
     cfg = dict(N=64, phi=0.02, amplitude=0.05, mode=1, window=[0.5, 1.0], n_blocks=2,
                bin_width=2.0, threads=1)
     result = pykolm.run_kolmogorov(cfg, output=tmp_path, progress=False)
-    v, u = result.profiles["v_x"], result.profiles["u"]
-    ok = np.isfinite(v)  # bins that held a disk
-    assert np.count_nonzero(ok) > len(v) // 2
-    assert np.abs(v[ok] - u[ok]).max() < 1e-15
-    # and u is the imposed A sin(q y) averaged over the disks' heights: close to it at the bin centre
-    q = result.metadata["q_n"]
-    assert np.abs(u[ok] - 0.05 * np.sin(q * result.profiles["y"][ok])).max() < 0.05 * q * 1.0
+    # no contacts: heights never change, so each bin's mean velocity is the mean of
+    # A sin(q y_i) over its disks, computed here from the final positions
+    assert np.all(result.series["n_contacts"] == 0)
+    y = result.final_state.positions[:, 1]
+    L, n_bins = result.metadata["L"], result.metadata["n_bins"]
+    b = np.floor(y / (L / n_bins)).astype(int)
+    count = np.bincount(b, minlength=n_bins)
+    expected = np.bincount(b, weights=0.05 * np.sin(2 * np.pi * y / L), minlength=n_bins)
+    ok = count > 0
+    assert np.count_nonzero(ok) > n_bins // 2
+    v = result.profiles["v_x"]
+    assert np.allclose(v[ok], expected[ok] / count[ok], rtol=0, atol=1e-15)
+    assert np.all(np.isnan(v[~ok]))
 
 
 def test_existing_output_is_refused(tiny_result):

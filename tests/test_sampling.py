@@ -14,7 +14,7 @@ def sampled(state, flow, n_bins):
     fx, fy, obs = e.forces()
     e.vx[:] = flow.velocity(e.y, e.L) + fx
     e.vy[:] = fy
-    sampler = _core.BinSampler(n_bins, e.L, *flow.core_args(e.L), 4)
+    sampler = _core.BinSampler(n_bins, e.L, 4)
     sampler.sample(e)
     bins, n_samples, series, overflow = sampler.read()
     return bins, series, obs, e
@@ -43,10 +43,21 @@ def test_method_of_planes_momentum_balance_is_exact(dense, n_bins):
     """L (sigma_mop(top) - sigma_mop(bottom)) = sum over the slab of F_x = v_x - u."""
     flow = pykolm.KolmogorovFlow(0.1, 3)
     bins, _, _, _ = sampled(dense, flow, n_bins)
-    drag = bins[:, COL["vx"]] - bins[:, COL["u"]]
+    drag = bins[:, COL["fx"]]
     jump = np.roll(bins[:, COL["mop"]], -1) - bins[:, COL["mop"]]
     assert np.abs(jump - drag).max() < 1e-12 * np.abs(drag).max()
     assert np.abs(drag).max() > 1e-3  # the identity is not trivially 0 = 0
+
+
+def test_drag_column_is_v_minus_u_of_the_bins_disks(dense):
+    """FX (from pair forces) equals sum (v_x - u(y_i)) over the bin's disks,
+    computed here independently from the velocities and the imposed flow."""
+    flow = pykolm.KolmogorovFlow(0.1, 2)
+    n_bins = 17
+    bins, _, _, e = sampled(dense, flow, n_bins)
+    b = np.floor(e.y / (e.L / n_bins)).astype(int)
+    expected = np.bincount(b, weights=e.vx - flow.velocity(e.y, e.L), minlength=n_bins)
+    assert np.allclose(bins[:, COL["fx"]], expected, rtol=0, atol=1e-12 * np.abs(expected).max())
 
 
 def test_area_and_counts_against_brute_force(dense):
