@@ -27,7 +27,7 @@ int pk_contact_forces(const pk_particles *p, const pk_box *box, const pk_nlist *
     if (!partial) return PK_ERR_ALLOC;
     double fmax2 = 0.0;
 
-    #pragma omp parallel for schedule(static) reduction(max:fmax2)
+    #pragma omp parallel for schedule(static) reduction(max:fmax2) if(n >= PK_PARALLEL_MIN)
     for (size_t c = 0; c < nchunk; c++) {
         double acc[OBS_COUNT] = {0};
         size_t end = (c + 1) * PK_CHUNK < n ? (c + 1) * PK_CHUNK : n;

@@ -164,7 +164,7 @@ int pk_half_forces_(const pk_particles *p, const pk_box *box, const pk_nlist *nl
     const int32_t *ustart = h->ustart, *pmax = h->pmax;
     const double *x = p->x, *y = p->y;
     const double L = box->L, inv_L = 1.0 / L, off = box->offset;
-    #pragma omp parallel
+    #pragma omp parallel if(n >= PK_PARALLEL_MIN)
     {
 #ifdef _OPENMP
         const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
@@ -219,7 +219,7 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
     const int32_t *restrict ustart = h->ustart, *restrict pmax = h->pmax;
     double disp2 = 0.0, step2 = 0.0;
     int nan = 0;
-    #pragma omp parallel reduction(max:disp2, step2) reduction(|:nan)
+    #pragma omp parallel reduction(max:disp2, step2) reduction(|:nan) if(n >= PK_PARALLEL_MIN)
     {
 #ifdef _OPENMP
         const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();

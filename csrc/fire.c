@@ -40,7 +40,7 @@ static void powers(size_t n, const double *vx, const double *vy, const double *f
 {
     size_t nchunk = pk_n_chunks(n);
     double fmax2 = 0.0;
-    #pragma omp parallel for schedule(static) reduction(max:fmax2)
+    #pragma omp parallel for schedule(static) reduction(max:fmax2) if(n >= PK_PARALLEL_MIN)
     for (size_t c = 0; c < nchunk; c++) {
         double a = 0.0, b = 0.0, d = 0.0;
         size_t end = (c + 1) * PK_CHUNK < n ? (c + 1) * PK_CHUNK : n;
@@ -65,7 +65,7 @@ static double kick(size_t n, double dt, double *restrict vx, double *restrict vy
                    double *restrict partial)
 {
     size_t nchunk = pk_n_chunks(n);
-    #pragma omp parallel for schedule(static)
+    #pragma omp parallel for schedule(static) if(n >= PK_PARALLEL_MIN)
     for (size_t c = 0; c < nchunk; c++) {
         double d = 0.0;
         size_t end = (c + 1) * PK_CHUNK < n ? (c + 1) * PK_CHUNK : n;
@@ -137,7 +137,7 @@ static double mix_move(pk_particles *p, const pk_box *box, pk_nlist *nl, double 
     const double *xref = pk_nlist_xref_(nl), *yref = pk_nlist_yref_(nl);
     double m = 0.0;
     int nan = 0;
-    #pragma omp parallel reduction(max:m) reduction(|:nan)
+    #pragma omp parallel reduction(max:m) reduction(|:nan) if(n >= PK_PARALLEL_MIN)
     {
 #ifdef _OPENMP
         const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();

@@ -14,6 +14,11 @@
 
 #define PK_CHUNK 1024
 
+/* Smaller systems run their loops on one thread: a fork/join costs more than
+ * the work, and on a machine whose cores are shared a descheduled thread
+ * would stall every step. Results do not depend on it (see above). */
+#define PK_PARALLEL_MIN 4096
+
 static inline size_t pk_n_chunks(size_t n) { return (n + PK_CHUNK - 1) / PK_CHUNK; }
 
 /* Set / get the number of OpenMP threads used by the core (1 without OpenMP). */

@@ -1,6 +1,8 @@
 """Thread-count independence: 1 vs 2 OpenMP threads (pykolm.set_num_threads).
 Each disk's force is summed in a fixed (tag) order and reductions go by fixed
-chunks, so single evaluations agree to 1e-12 and whole runs bit for bit."""
+chunks, so single evaluations agree to 1e-12 and whole runs bit for bit.
+Systems are above the core's serial threshold (PK_PARALLEL_MIN = 4096 disks)
+so the parallel code paths really run."""
 import numpy as np
 import pytest
 
@@ -37,8 +39,7 @@ def test_bad_thread_count(bad, restore_threads):
 
 @pytest.mark.parametrize("offset_frac", [0.0, 0.3])
 def test_single_evaluation_agrees(offset_frac, restore_threads):
-    # > 2 chunks of 1024 disks, so the chunked reductions really are split
-    base = pykolm.random_packing(2100, 0.9, seed=1)
+    base = pykolm.random_packing(5000, 0.9, seed=1)
     st = pykolm.State(base.positions, base.radii, base.L, offset_frac * base.L)
     c1 = with_threads(1, lambda: pykolm.contact_forces(st))
     c2 = with_threads(2, lambda: pykolm.contact_forces(st))
@@ -57,7 +58,7 @@ def test_single_evaluation_agrees(offset_frac, restore_threads):
 @pytest.mark.parametrize("flow", [pykolm.KolmogorovFlow(0.05, 1), pykolm.SimpleShear(0.01)],
                          ids=["kolmogorov", "shear"])
 def test_whole_run_bit_identical(flow, restore_threads):
-    st = pykolm.random_packing(2000, 0.84, seed=2)
+    st = pykolm.random_packing(5000, 0.84, seed=2)
 
     def run():
         sim = pykolm.Simulation(st, flow, dt=0.1)
@@ -77,7 +78,7 @@ def test_whole_run_bit_identical(flow, restore_threads):
 
 def test_fire_bit_identical_across_threads(restore_threads):
     """FIRE's reductions (F.v, |F|^2, |v|^2) also go by fixed chunks."""
-    st = pykolm.random_packing(2500, 0.86, seed=3)
+    st = pykolm.random_packing(5000, 0.86, seed=3)
     a = with_threads(1, lambda: pykolm.fire_minimize(st, max_steps=300))
     b = with_threads(2, lambda: pykolm.fire_minimize(st, max_steps=300))
     assert a.steps == b.steps
