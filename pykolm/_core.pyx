@@ -26,11 +26,12 @@ class BoxTooSmallError(ValueError):
     """The box cannot hold the minimum-image convention for these disks."""
 
 
-def raise_on_status(int status, str context=""):
-    """Map a C status code to a Python exception (the only place that does)."""
+def raise_on_status(int status, str context="", str detail=""):
+    """Map a C status code to a Python exception (the only place that does);
+    `detail` (what happened, what to change) is appended to the message."""
     if status == PK_OK:
         return
-    where = f" in {context}" if context else ""
+    where = (f" in {context}" if context else "") + (f": {detail}" if detail else "")
     if status == PK_ERR_ALLOC:
         raise MemoryError(f"pykolm core{where}: out of memory")
     if status == PK_ERR_ARG:
@@ -321,5 +322,3 @@ cdef class BinSampler:
 BIN_COLUMNS = ("count", "vx", "fx", "area", "sxx", "sxy", "syy", "mop")
 SERIES_COLUMNS = ("step", "sigma_xx", "sigma_xy", "sigma_yy", "energy", "n_contacts")
 
-PK_STATUS_STEP_TOO_LARGE = PK_ERR_STEP_TOO_LARGE
-PK_STATUS_NONFINITE = PK_ERR_NONFINITE

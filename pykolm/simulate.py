@@ -100,13 +100,11 @@ class Simulation:
         self.step += done
         self.n_rebuilds += rebuilds
         self._stepped = self._stepped or done > 0
-        if status == _core.PK_STATUS_STEP_TOO_LARGE or status == _core.PK_STATUS_NONFINITE:
-            what = ("a non-finite position or force" if status == _core.PK_STATUS_NONFINITE
-                    else f"contact forces moved a disk {worst:.3g} d0 in one step (limit max_step={self.max_step:.3g})")
-            raise _core.StepTooLargeError(
-                f"unstable integration at step {self.step}: {what}; dt={self.dt!r} is too "
-                "large for this configuration: reduce dt (or relax with fire_minimize first)")
-        _core.raise_on_status(status, "Simulation.run")
+        _core.raise_on_status(
+            status, f"Simulation.run at step {self.step}",
+            f"contact forces moved a disk {worst:.3g} d0 in one step (limit max_step="
+            f"{self.max_step:.3g}); dt={self.dt!r} is too large for this configuration: "
+            "reduce dt (or relax with fire_minimize first)")
         return self
 
     def checkpoint(self):
