@@ -41,17 +41,24 @@ static inline void pk_min_image(double *dx, double *dy, double L, double inv_L,
 }
 
 /* Wrap a position back into the box after a displacement of less than L.
- * Crossing the top or bottom edge shifts x by the Lees-Edwards offset. */
+ * Crossing the top or bottom edge shifts x by the Lees-Edwards offset; x may
+ * then be up to 1.5 L out. Selects, not branches, so update loops vectorise;
+ * the order matters for -tiny + L == L, which the second x test maps to 0. */
 static inline void pk_wrap(double *x, double *y, double L, double offset)
 {
-    if (*y < 0.0) { *y += L; *x += offset; }
-    if (*y >= L) { *y -= L; *x -= offset; }
-    /* x may be up to 1.5 L out after the offset shift; the order matters for
-     * -tiny + L == L, which the second test maps to 0. */
-    if (*x < 0.0) *x += L;
-    if (*x < 0.0) *x += L;
-    if (*x >= L) *x -= L;
-    if (*x >= L) *x -= L;
+    double xo = *x, yo = *y;
+    const int below = yo < 0.0;
+    yo = below ? yo + L : yo;
+    xo = below ? xo + offset : xo;
+    const int above = yo >= L;
+    yo = above ? yo - L : yo;
+    xo = above ? xo - offset : xo;
+    xo = xo < 0.0 ? xo + L : xo;
+    xo = xo < 0.0 ? xo + L : xo;
+    xo = xo >= L ? xo - L : xo;
+    xo = xo >= L ? xo - L : xo;
+    *x = xo;
+    *y = yo;
 }
 
 #endif

@@ -83,17 +83,7 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
         const double fx = sfx[i - b0], fy = sfy[i - b0];
         s2b[i - b0] = dt * dt * (fx * fx + fy * fy);
         double xo = xi + dt * vx, yo = yi + dt * vy;
-        /* pk_wrap, branch-free */
-        const int m1 = yo < 0.0;
-        yo = m1 ? yo + L : yo;
-        xo = m1 ? xo + off_next : xo;
-        const int m2 = yo >= L;
-        yo = m2 ? yo - L : yo;
-        xo = m2 ? xo - off_next : xo;
-        xo = xo < 0.0 ? xo + L : xo;
-        xo = xo < 0.0 ? xo + L : xo;
-        xo = xo >= L ? xo - L : xo;
-        xo = xo >= L ? xo - L : xo;
+        pk_wrap(&xo, &yo, L, off_next);
         xn[i] = xo;
         yn[i] = yo;
         double ddx = xo - xref[i], ddy = yo - yref[i];
@@ -154,6 +144,36 @@ pairs_only(size_t e0, size_t e1, const pk_half *h, const double *restrict x,
     pair_pass(e0, e1, h, x, y, L, inv_L, off);
 }
 
+/* Inside a parallel region: this thread's range [s, e) of whole blocks
+ * (pk_half's rperm is per block) and its tail, the first disk whose prefix
+ * of rows reaches e or beyond. The pairs owned by the tail are computed
+ * before a barrier, as the next range's rows read them. */
+static inline void thread_range(size_t n, const pk_half *h, const double *x,
+                                const double *y, double L, double inv_L, double off,
+                                size_t *s_out, size_t *e_out, size_t *tail_out)
+{
+#ifdef _OPENMP
+    const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
+#else
+    const size_t nt = 1, t = 0;
+#endif
+    const size_t nb = (n + PK_BLOCK - 1) / PK_BLOCK;
+    const size_t s = nb * t / nt * PK_BLOCK, e0 = nb * (t + 1) / nt * PK_BLOCK;
+    const size_t e = e0 < n ? e0 : n;
+    size_t lo = s < e ? s : e, hi = e;
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        if ((size_t)h->pmax[mid] >= e) hi = mid; else lo = mid + 1;
+    }
+    if (nt > 1) {
+        pairs_only((size_t)h->ustart[lo], (size_t)h->ustart[e], h, x, y, L, inv_L, off);
+        #pragma omp barrier
+    }
+    *s_out = s;
+    *e_out = e;
+    *tail_out = lo;
+}
+
 int pk_half_forces_(const pk_particles *p, const pk_box *box, const pk_nlist *nl,
                     double *fx, double *fy)
 {
@@ -161,29 +181,12 @@ int pk_half_forces_(const pk_particles *p, const pk_box *box, const pk_nlist *nl
     if (n == 0) return PK_OK;
     const pk_half *h = pk_nlist_half_(nl);
     const int32_t *start = pk_nlist_start(nl);
-    const int32_t *ustart = h->ustart, *pmax = h->pmax;
     const double *x = p->x, *y = p->y;
     const double L = box->L, inv_L = 1.0 / L, off = box->offset;
     #pragma omp parallel if(n >= PK_PARALLEL_MIN)
     {
-#ifdef _OPENMP
-        const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
-#else
-        const size_t nt = 1, t = 0;
-#endif
-        const size_t nb = (n + PK_BLOCK - 1) / PK_BLOCK;
-        const size_t s = nb * t / nt * PK_BLOCK, e0 = nb * (t + 1) / nt * PK_BLOCK;
-        const size_t e = e0 < n ? e0 : n;
-        size_t lo = s < e ? s : e, hi = e;
-        while (lo < hi) {
-            size_t mid = lo + (hi - lo) / 2;
-            if ((size_t)pmax[mid] >= e) hi = mid; else lo = mid + 1;
-        }
-        const size_t tail = lo;
-        if (nt > 1) {
-            pairs_only((size_t)ustart[tail], (size_t)ustart[e], h, x, y, L, inv_L, off);
-            #pragma omp barrier
-        }
+        size_t s, e, tail;
+        thread_range(n, h, x, y, L, inv_L, off, &s, &e, &tail);
         for (size_t b0 = s; b0 < e; b0 += PK_BLOCK) {
             const size_t b1 = b0 + PK_BLOCK < e ? b0 + PK_BLOCK : e;
             const size_t pe = b1 < tail ? b1 : tail;
@@ -216,31 +219,12 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
     const double *restrict x = p->x, *restrict y = p->y;
     const double inv_L = 1.0 / L, A = flow->amplitude, q = flow->q, rate = flow->rate;
     const size_t n = p->n;
-    const int32_t *restrict ustart = h->ustart, *restrict pmax = h->pmax;
     double disp2 = 0.0, step2 = 0.0;
     int nan = 0;
     #pragma omp parallel reduction(max:disp2, step2) reduction(|:nan) if(n >= PK_PARALLEL_MIN)
     {
-#ifdef _OPENMP
-        const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
-#else
-        const size_t nt = 1, t = 0;
-#endif
-        /* ranges of whole blocks (pk_half's rperm is per block) */
-        const size_t nb = (n + PK_BLOCK - 1) / PK_BLOCK;
-        const size_t s = nb * t / nt * PK_BLOCK, e0 = nb * (t + 1) / nt * PK_BLOCK;
-        const size_t e = e0 < n ? e0 : n;
-        /* tail: first disk of [s, e) whose prefix of rows reaches e or beyond */
-        size_t lo = s < e ? s : e, hi = e;
-        while (lo < hi) {
-            size_t mid = lo + (hi - lo) / 2;
-            if ((size_t)pmax[mid] >= e) hi = mid; else lo = mid + 1;
-        }
-        const size_t tail = lo;
-        if (nt > 1) {
-            pairs_only((size_t)ustart[tail], (size_t)ustart[e], h, x, y, L, inv_L, off);
-            #pragma omp barrier
-        }
+        size_t s, e, tail;
+        thread_range(n, h, x, y, L, inv_L, off, &s, &e, &tail);
         double sfx[PK_BLOCK], sfy[PK_BLOCK];
         for (size_t b0 = s; b0 < e; b0 += PK_BLOCK) {
             const size_t b1 = b0 + PK_BLOCK < e ? b0 + PK_BLOCK : e;

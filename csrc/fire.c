@@ -103,17 +103,7 @@ mix_move_range(size_t i0, size_t i1, double alpha, double mix, double dt, double
             vx[i] = a;
             vy[i] = b;
             double xo = x[i] + dt * a, yo = y[i] + dt * b;
-            /* pk_wrap, branch-free */
-            const int m1 = yo < 0.0;
-            yo = m1 ? yo + L : yo;
-            xo = m1 ? xo + off : xo;
-            const int m2 = yo >= L;
-            yo = m2 ? yo - L : yo;
-            xo = m2 ? xo - off : xo;
-            xo = xo < 0.0 ? xo + L : xo;
-            xo = xo < 0.0 ? xo + L : xo;
-            xo = xo >= L ? xo - L : xo;
-            xo = xo >= L ? xo - L : xo;
+            pk_wrap(&xo, &yo, L, off);
             x[i] = xo;
             y[i] = yo;
             double dx = xo - xref[i], dy = yo - yref[i];
