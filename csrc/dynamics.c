@@ -110,10 +110,10 @@ DEFINE_UPDATE(1, 1) DEFINE_UPDATE(2, 0) DEFINE_UPDATE(2, 1)
                     : F == 2 ? (S ? update_2_1 : update_2_0)                         \
                              : (S ? update_0_1 : update_0_0))
 
-/* Pair forces owned by disks b0 .. pe, then the force sums of disks b0 .. b1
+/* Pair forces owned by disks p0 .. pe, then the force sums of disks b0 .. b1
  * into sfx, sfy. */
 static PK_SIMD_CLONES __attribute__((noinline)) void
-block_forces(size_t b0, size_t pe, size_t b1, const pk_half *h,
+block_forces(size_t b0, size_t p0, size_t pe, size_t b1, const pk_half *h,
              const int32_t *restrict start, const double *restrict x,
              const double *restrict y, double L, double inv_L, double off,
              double *restrict sfx, double *restrict sfy)
@@ -121,8 +121,8 @@ block_forces(size_t b0, size_t pe, size_t b1, const pk_half *h,
     const int32_t *restrict ustart = h->ustart, *restrict slot = h->slot;
     const int32_t *restrict rperm = h->rperm;
     const double *restrict hfx = h->fx, *restrict hfy = h->fy;
-    if (b0 < pe)
-        pair_pass((size_t)ustart[b0], (size_t)ustart[pe], h, x, y, L, inv_L, off);
+    if (p0 < pe)
+        pair_pass((size_t)ustart[p0], (size_t)ustart[pe], h, x, y, L, inv_L, off);
     /* b0 is a multiple of PK_BLOCK: rows in order of length (pk_half) */
     for (size_t r = b0; r < b1; r++) {
         const size_t i = (size_t)rperm[r];
@@ -145,12 +145,17 @@ pairs_only(size_t e0, size_t e1, const pk_half *h, const double *restrict x,
 }
 
 /* Inside a parallel region: this thread's range [s, e) of whole blocks
- * (pk_half's rperm is per block) and its tail, the first disk whose prefix
- * of rows reaches e or beyond. The pairs owned by the tail are computed
- * before a barrier, as the next range's rows read them. */
+ * (pk_half's rperm is per block), split as [s, head) [head, tail) [tail, e).
+ * Rows only read pairs owned by their own or earlier disks, so the pairs that
+ * another thread's rows read are those owned here with a partner >= e: the
+ * first disks' (they meet the last disks across the periodic edge; head ends
+ * after the last such disk in the first half of the range) and those of the
+ * tail (from the first disk after head whose running max partner reaches e).
+ * Both are computed before a barrier; the middle's pairs go block by block. */
 static inline void thread_range(size_t n, const pk_half *h, const double *x,
                                 const double *y, double L, double inv_L, double off,
-                                size_t *s_out, size_t *e_out, size_t *tail_out)
+                                size_t *s_out, size_t *e_out, size_t *head_out,
+                                size_t *tail_out)
 {
 #ifdef _OPENMP
     const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
@@ -160,18 +165,25 @@ static inline void thread_range(size_t n, const pk_half *h, const double *x,
     const size_t nb = (n + PK_BLOCK - 1) / PK_BLOCK;
     const size_t s = nb * t / nt * PK_BLOCK, e0 = nb * (t + 1) / nt * PK_BLOCK;
     const size_t e = e0 < n ? e0 : n;
-    size_t lo = s < e ? s : e, hi = e;
-    while (lo < hi) {
-        size_t mid = lo + (hi - lo) / 2;
-        if ((size_t)h->pmax[mid] >= e) hi = mid; else lo = mid + 1;
-    }
+    size_t head = s < e ? s : e, tail = e;
     if (nt > 1) {
-        pairs_only((size_t)h->ustart[lo], (size_t)h->ustart[e], h, x, y, L, inv_L, off);
+        const size_t mid = head + (e - head) / 2;
+        for (size_t i = head; i < mid; i++)
+            if ((size_t)h->pmax[i] >= e) head = i + 1;
+        size_t m = 0;
+        for (size_t i = head; i < e; i++) {
+            if ((size_t)h->pmax[i] > m) m = (size_t)h->pmax[i];
+            if (m >= e) { tail = i; break; }
+        }
+        const size_t s0 = s < e ? s : e;
+        pairs_only((size_t)h->ustart[s0], (size_t)h->ustart[head], h, x, y, L, inv_L, off);
+        pairs_only((size_t)h->ustart[tail], (size_t)h->ustart[e], h, x, y, L, inv_L, off);
         #pragma omp barrier
     }
     *s_out = s;
     *e_out = e;
-    *tail_out = lo;
+    *head_out = head;
+    *tail_out = tail;
 }
 
 int pk_half_forces_(const pk_particles *p, const pk_box *box, const pk_nlist *nl,
@@ -185,12 +197,12 @@ int pk_half_forces_(const pk_particles *p, const pk_box *box, const pk_nlist *nl
     const double L = box->L, inv_L = 1.0 / L, off = box->offset;
     #pragma omp parallel if(n >= PK_PARALLEL_MIN)
     {
-        size_t s, e, tail;
-        thread_range(n, h, x, y, L, inv_L, off, &s, &e, &tail);
+        size_t s, e, head, tail;
+        thread_range(n, h, x, y, L, inv_L, off, &s, &e, &head, &tail);
         for (size_t b0 = s; b0 < e; b0 += PK_BLOCK) {
             const size_t b1 = b0 + PK_BLOCK < e ? b0 + PK_BLOCK : e;
-            const size_t pe = b1 < tail ? b1 : tail;
-            block_forces(b0, pe, b1, h, start, x, y, L, inv_L, off, fx + b0, fy + b0);
+            const size_t p0 = b0 > head ? b0 : head, pe = b1 < tail ? b1 : tail;
+            block_forces(b0, p0, pe, b1, h, start, x, y, L, inv_L, off, fx + b0, fy + b0);
         }
     }
     return PK_OK;
@@ -223,16 +235,16 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
     int nan = 0;
     #pragma omp parallel reduction(max:disp2, step2) reduction(|:nan) if(n >= PK_PARALLEL_MIN)
     {
-        size_t s, e, tail;
-        thread_range(n, h, x, y, L, inv_L, off, &s, &e, &tail);
+        size_t s, e, head, tail;
+        thread_range(n, h, x, y, L, inv_L, off, &s, &e, &head, &tail);
         double sfx[PK_BLOCK], sfy[PK_BLOCK];
         for (size_t b0 = s; b0 < e; b0 += PK_BLOCK) {
             const size_t b1 = b0 + PK_BLOCK < e ? b0 + PK_BLOCK : e;
-            const size_t pe = b1 < tail ? b1 : tail;
+            const size_t p0 = b0 > head ? b0 : head, pe = b1 < tail ? b1 : tail;
 #ifdef PK_TIMING
             unsigned long long t0_ = __rdtsc();
 #endif
-            block_forces(b0, pe, b1, h, start, x, y, L, inv_L, off, sfx, sfy);
+            block_forces(b0, p0, pe, b1, h, start, x, y, L, inv_L, off, sfx, sfy);
             TM(1);
             double s2b[PK_BLOCK], d2b[PK_BLOCK];
             UPDATE(FLOW, STORE_V)(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo,

@@ -333,10 +333,7 @@ static int build_half(pk_nlist *nl, const pk_particles *p)
         ustart[i + 1] = c;
         pmax[i] = m;
     }
-    for (size_t i = 0; i < n; i++) {
-        ustart[i + 1] += ustart[i];
-        if (i > 0 && pmax[i - 1] > pmax[i]) pmax[i] = pmax[i - 1];
-    }
+    for (size_t i = 0; i < n; i++) ustart[i + 1] += ustart[i];
     size_t nh = (size_t)ustart[n];
     if (nh > nl->h_cap || !nl->h_ui) {
         size_t cap = nh + nh / 4 + 16;

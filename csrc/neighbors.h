@@ -62,8 +62,7 @@ double pk_nlist_offset_ref_(const pk_nlist *nl);
  * when its partner does, so with fx[e] = f and fx[nh + e] = -f (the exact
  * negation of the force seen from the other side, since the minimum image
  * is exactly antisymmetric) summing fx[slot[k]] along row i reproduces the
- * full-list sum bit for bit. pmax[i] = max over i' <= i of max(i', partners
- * of i'); rperm: below. fx, fy: scratch of 2 nh each for the kernels. */
+ * full-list sum bit for bit. pmax[i] = max(i, partners of i); rperm: below. fx, fy: scratch of 2 nh each for the kernels. */
 #define PK_HALF_BLOCK 256
 typedef struct pk_half {
     size_t nh;
