@@ -18,7 +18,7 @@ int pk_contact_forces(const pk_particles *p, const pk_box *box, const pk_nlist *
         if (obs) memset(obs, 0, sizeof *obs);
         return PK_OK;
     }
-    if (pk_nlist_size(nl) == 0 && n > 1 && !pk_nlist_start(nl)) return PK_ERR_ARG;
+    if (!pk_nlist_start(nl)) return PK_ERR_ARG; /* the list was never built */
     const int32_t *start = pk_nlist_start(nl), *nbr = pk_nlist_neighbors(nl);
     const double *x = p->x, *y = p->y, *rad = p->radius;
     double L = box->L, inv_L = 1.0 / L, off = box->offset;

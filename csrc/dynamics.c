@@ -6,23 +6,6 @@
 #include "pair.h"
 #include "parallel.h"
 #include "status.h"
-#ifdef PK_TIMING
-#include <x86intrin.h>
-unsigned long long pk_tm[4];
-#define TM(k) pk_tm[k] += __rdtsc() - t0_, t0_ = __rdtsc()
-#else
-#define TM(k)
-#endif
-
-double pk_flow_ux(const pk_flow *flow, double y)
-{
-    switch (flow->kind) {
-    case PK_FLOW_KOLMOGOROV: return flow->amplitude * pk_sin(flow->q * y);
-    case PK_FLOW_SHEAR: return flow->rate * y;
-    default: return 0.0;
-    }
-}
-
 typedef struct step_out {
     double disp2;  /* max squared displacement since the list was built */
     double step2;  /* max squared displacement in this step (NaN if any is NaN) */
@@ -241,22 +224,16 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
         for (size_t b0 = s; b0 < e; b0 += PK_BLOCK) {
             const size_t b1 = b0 + PK_BLOCK < e ? b0 + PK_BLOCK : e;
             const size_t p0 = b0 > head ? b0 : head, pe = b1 < tail ? b1 : tail;
-#ifdef PK_TIMING
-            unsigned long long t0_ = __rdtsc();
-#endif
             block_forces(b0, p0, pe, b1, h, start, x, y, L, inv_L, off, sfx, sfy);
-            TM(1);
             double s2b[PK_BLOCK], d2b[PK_BLOCK];
             UPDATE(FLOW, STORE_V)(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo,
                                   s2b, d2b, L, off_next, dt, A, q, rate);
-            TM(2);
             /* the maxima (gcc does not vectorise IEEE max reductions) */
             for (size_t k = 0; k < b1 - b0; k++) {
                 const double s2 = s2b[k], d2 = d2b[k];
                 if (!(s2 <= step2)) { nan |= s2 != s2; step2 = s2 != s2 ? step2 : s2; }
                 if (d2 > disp2) disp2 = d2;
             }
-            TM(3);
         }
     }
     step_out out = { disp2, nan ? NAN : step2 };

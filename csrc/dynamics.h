@@ -64,7 +64,4 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
 int pk_half_forces_(const pk_particles *p, const pk_box *box, const pk_nlist *nl,
                     double *fx, double *fy);
 
-/* Flow velocity u_x at height y (for tests and the Python layer). */
-double pk_flow_ux(const pk_flow *flow, double y);
-
 #endif

@@ -92,7 +92,6 @@ cdef extern from "dynamics.h" nogil:
         double worst_step
     int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
                           const pk_flow *flow, pk_run_io *io)
-    double pk_flow_ux(const pk_flow *flow, double y)
 
 cdef extern from "fire.h" nogil:
     ctypedef struct pk_fire_params:

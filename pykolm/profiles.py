@@ -10,8 +10,6 @@ import numpy as np
 from ._core import BIN_COLUMNS
 
 COL = {name: k for k, name in enumerate(BIN_COLUMNS)}
-PROFILE_NAMES = ("v_x", "u", "shear_rate", "sigma_xy", "sigma_yy", "sigma_xx", "phi",
-                 "number_density", "drag", "sigma_xy_mop")
 HARMONICS = 3
 
 
