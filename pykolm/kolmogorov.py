@@ -121,14 +121,17 @@ class _Run:
     def execute(self, progress):
         from tqdm.auto import tqdm
         every = self.cfg.sample_every
-        sampler = None
+        targets = self.boundaries()
+        longest = max(np.diff([self.sim.step] + targets), default=0)
+        # one sampler for the run, emptied after each chunk (chunks end on block edges)
+        sampler = _core.BinSampler(self.n_bins, self.L, longest // every + 2)
         bar = tqdm(total=self.end, initial=self.sim.step, disable=not progress, unit="step",
                    unit_scale=True, dynamic_ncols=True, desc="Kolmogorov flow")
         try:
-            for target in self.boundaries():
+            for target in targets:
                 t0 = time.perf_counter()
                 steps = target - self.sim.step
-                sampler = _core.BinSampler(self.n_bins, self.L, steps // every + 2)
+                sampler.reset()
                 first = -(-self.sim.step // every) * every
                 sampler.set_clock(first, every)
                 self.sim.run(steps, sampler=sampler, every=every)

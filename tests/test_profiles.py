@@ -41,6 +41,6 @@ def test_steady_state_check_flags_a_drift():
     y = profiles.bin_centres(L, n)
     q = 2 * np.pi / L
     make = lambda a: dict(sigma_xy=a * np.cos(q * y), v_x=a * np.sin(q * y))
-    assert profiles.steady_state_check([make(1.0 + 0.001 * k % 2) for k in range(6)], L, 1)["steady"]
+    assert profiles.steady_state_check([make(1.0 + 0.001 * (k % 2)) for k in range(6)], L, 1)["steady"]
     drifting = profiles.steady_state_check([make(1.0 + 0.5 * k) for k in range(6)], L, 1)
     assert not drifting["steady"] and "DRIFTING" in drifting["details"]
