@@ -31,11 +31,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--pre", type=int, default=20)
-    ap.add_argument("--warm", type=int, default=3000)
-    ap.add_argument("--phi", type=float, default=0.82)
-    ap.add_argument("--amplitude", type=float, default=1e-3)
-    ap.add_argument("--mode", type=int, default=2)
-    ap.add_argument("--dt", type=float, default=0.1)
+    bu.add_workload_arguments(ap)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--ftol", type=float, default=1e-12, help="FIRE tolerance of the scaling configurations")
     ap.add_argument("--fire-n", type=int, default=131072)
@@ -54,11 +50,7 @@ def main(argv=None) -> int:
                     help="before each measurement wait up to this many s for an idle machine")
     a = ap.parse_args(argv)
 
-    lines = []
-
-    def log(s=""):
-        print(s, flush=True)
-        lines.append(s)
+    log, lines = bu.recorder()
 
     mach = bu.machine_info()
     log(bu.machine_markdown(mach))

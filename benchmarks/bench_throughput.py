@@ -76,11 +76,7 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=3000,
                     help="timed steps per run (several neighbour-list rebuilds: ~1 per 1500 steps)")
     ap.add_argument("--pre", type=int, default=20, help="untimed pykolm steps before timing")
-    ap.add_argument("--warm", type=int, default=3000, help="warm-up steps under the flow")
-    ap.add_argument("--phi", type=float, default=0.82)
-    ap.add_argument("--amplitude", type=float, default=1e-3)
-    ap.add_argument("--mode", type=int, default=2)
-    ap.add_argument("--dt", type=float, default=0.1)
+    bu.add_workload_arguments(ap)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--skin", type=float, default=0.3, help="LAMMPS neighbor skin")
     ap.add_argument("--check-steps", type=int, default=100)
@@ -97,11 +93,7 @@ def main(argv=None) -> int:
                          "(0: don't check)")
     a = ap.parse_args(argv)
 
-    lines = []
-
-    def log(s=""):
-        print(s, flush=True)
-        lines.append(s)
+    log, lines = bu.recorder()
 
     inst = ld.find_lammps()
     mach = bu.machine_info()

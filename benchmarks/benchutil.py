@@ -209,3 +209,23 @@ def write_json(name: str, obj) -> Path:
     p = out / f"{name}-{stamp}.json"
     p.write_text(json.dumps(obj, indent=1, default=float))
     return p
+
+
+def add_workload_arguments(ap) -> None:
+    """The issue-5 workload options shared by the benchmark scripts."""
+    ap.add_argument("--warm", type=int, default=3000, help="warm-up steps under the flow")
+    ap.add_argument("--phi", type=float, default=0.82)
+    ap.add_argument("--amplitude", type=float, default=1e-3)
+    ap.add_argument("--mode", type=int, default=2)
+    ap.add_argument("--dt", type=float, default=0.1)
+
+
+def recorder():
+    """(log, lines): log(s) prints s at once and keeps it in lines for the report."""
+    lines = []
+
+    def log(s=""):
+        print(s, flush=True)
+        lines.append(s)
+
+    return log, lines

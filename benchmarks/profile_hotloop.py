@@ -75,12 +75,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, default=16384)
     ap.add_argument("--steps", type=int, default=3000)
-    ap.add_argument("--warm", type=int, default=3000)
     ap.add_argument("--threads", type=int, default=1)
-    ap.add_argument("--phi", type=float, default=0.82)
-    ap.add_argument("--amplitude", type=float, default=1e-3)
-    ap.add_argument("--mode", type=int, default=2)
-    ap.add_argument("--dt", type=float, default=0.1)
+    bu.add_workload_arguments(ap)
     ap.add_argument("--top", type=int, default=25)
     ap.add_argument("--callgrind", action="store_true")
     ap.add_argument("--callgrind-n", type=int, default=4096)
@@ -88,11 +84,7 @@ def main(argv=None) -> int:
     ap.add_argument("--no-lammps", action="store_true")
     a = ap.parse_args(argv)
 
-    lines = []
-
-    def log(s=""):
-        print(s, flush=True)
-        lines.append(s)
+    log, lines = bu.recorder()
 
     log(bu.machine_markdown(bu.machine_info()))
     use_perf = shutil.which("perf") and not a.callgrind
