@@ -19,7 +19,8 @@ int pk_contact_forces(const pk_particles *p, const pk_box *box, const pk_nlist *
         return PK_OK;
     }
     if (!pk_nlist_start(nl)) return PK_ERR_ARG; /* the list was never built */
-    const int32_t *start = pk_nlist_start(nl), *nbr = pk_nlist_neighbors(nl);
+    const int32_t *start = pk_nlist_start(nl);
+    const pk_half *h = pk_nlist_half_(nl);
     const double *x = p->x, *y = p->y, *rad = p->radius;
     double L = box->L, inv_L = 1.0 / L, off = box->offset;
     size_t nchunk = pk_n_chunks(n);
@@ -34,7 +35,7 @@ int pk_contact_forces(const pk_particles *p, const pk_box *box, const pk_nlist *
         for (size_t i = c * PK_CHUNK; i < end; i++) {
             double sx = 0.0, sy = 0.0;
             for (int32_t k = start[i]; k < start[i + 1]; k++) {
-                int32_t j = nbr[k];
+                int32_t j = pk_half_partner(h, h->slot[k]);
                 double dx, dy, fr;
                 double ov = pk_pair(x[i], y[i], rad[i], x[j], y[j], rad[j],
                                     L, inv_L, off, &dx, &dy, &fr);
@@ -80,11 +81,12 @@ int pk_contact_list(const pk_particles *p, const pk_box *box, const pk_nlist *nl
     if (!p || !box || !nl || !count) return PK_ERR_ARG;
     size_t m = 0;
     if (p->n > 0) {
-        const int32_t *start = pk_nlist_start(nl), *nbr = pk_nlist_neighbors(nl);
+        const int32_t *start = pk_nlist_start(nl);
+        const pk_half *h = pk_nlist_half_(nl);
         double L = box->L, inv_L = 1.0 / L;
         for (size_t i = 0; i < p->n; i++) {
             for (int32_t k = start[i]; k < start[i + 1]; k++) {
-                int32_t j = nbr[k];
+                int32_t j = pk_half_partner(h, h->slot[k]);
                 if (p->tag[j] < p->tag[i]) continue;
                 double dx, dy, fr;
                 double ov = pk_pair(p->x[i], p->y[i], p->radius[i], p->x[j], p->y[j],

@@ -13,16 +13,18 @@ typedef struct step_out {
 
 #define PK_BLOCK PK_HALF_BLOCK
 
-/* Forces of the half-list pairs e0 .. e1: fx[e] = f_x of the owner, fx[nh+e]
- * its exact negation (what the partner's row sums). */
+/* two-lane vectors (GCC/Clang vector extensions; SSE2 registers on x86-64) */
+typedef double pk_v2d __attribute__((vector_size(16)));
+typedef unsigned long long pk_v2u __attribute__((vector_size(16)));
+
+/* Forces of the half-list pairs e0 .. e1 on their owners, into fxy. */
 static inline __attribute__((always_inline)) void
 pair_pass(size_t e0, size_t e1, const pk_half *h, const double *restrict x,
           const double *restrict y, double L, double inv_L, double off)
 {
     const int32_t *restrict ui = h->ui, *restrict uj = h->uj;
     const double *restrict usig = h->usig;
-    double *restrict fx = h->fx, *restrict fy = h->fy;
-    double *restrict fxn = h->fx + h->nh, *restrict fyn = h->fy + h->nh;
+    double *restrict fxy = h->fxy;
     /* one loop: gcc vectorises it, gathering x[j], y[j] element by element
      * (faster on this Zen machine than a separate gather loop);
      * (Ri + Rj) + 0 == Ri + Rj, so these are pk_pair's bits on the radii */
@@ -30,11 +32,8 @@ pair_pass(size_t e0, size_t e1, const pk_half *h, const double *restrict x,
         const int32_t i = ui[e], j = uj[e];
         double dx, dy, fr;
         pk_pair(x[i], y[i], usig[e], x[j], y[j], 0.0, L, inv_L, off, &dx, &dy, &fr);
-        const double a = fr * dx, b = fr * dy;
-        fx[e] = a;
-        fxn[e] = -a;
-        fy[e] = b;
-        fyn[e] = -b;
+        fxy[2 * e] = fr * dx;
+        fxy[2 * e + 1] = fr * dy;
     }
 }
 
@@ -101,22 +100,29 @@ block_forces(size_t b0, size_t p0, size_t pe, size_t b1, const pk_half *h,
              const double *restrict y, double L, double inv_L, double off,
              double *restrict sfx, double *restrict sfy)
 {
-    const int32_t *restrict ustart = h->ustart, *restrict slot = h->slot;
-    const int32_t *restrict rperm = h->rperm;
-    const double *restrict hfx = h->fx, *restrict hfy = h->fy;
+    const int32_t *restrict ustart = h->ustart, *restrict rperm = h->rperm;
+    const uint32_t *restrict slot = h->slot;
+    const char *restrict fxy = (const char *)h->fxy;
+    /* a negated slot flips the sign bits of the owner's force: exactly -f;
+     * sign + 2 * (sl & PK_SLOT_NEGATED) is its mask */
+    static const pk_v2u sign[2] = { { 0, 0 }, { 1ULL << 63, 1ULL << 63 } };
     if (p0 < pe)
         pair_pass((size_t)ustart[p0], (size_t)ustart[pe], h, x, y, L, inv_L, off);
     /* b0 is a multiple of PK_BLOCK: rows in order of length (pk_half) */
     for (size_t r = b0; r < b1; r++) {
         const size_t i = (size_t)rperm[r];
-        double fx = 0.0, fy = 0.0;
+        /* (f_x, f_y) in the two lanes: each lane adds in the scalar order */
+        pk_v2d f = { 0.0, 0.0 };
         for (int32_t k = start[i]; k < start[i + 1]; k++) {
-            const int32_t sl = slot[k];
-            fx += hfx[sl];
-            fy += hfy[sl];
+            const uint32_t sl = slot[k];
+            pk_v2d v;
+            pk_v2u m;
+            memcpy(&v, fxy + (sl & ~15u), sizeof v);
+            memcpy(&m, (const char *)sign + 2 * (sl & PK_SLOT_NEGATED), sizeof m);
+            f += (pk_v2d)((pk_v2u)v ^ m);
         }
-        sfx[i - b0] = fx;
-        sfy[i - b0] = fy;
+        sfx[i - b0] = f[0];
+        sfy[i - b0] = f[1];
     }
 }
 

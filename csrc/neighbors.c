@@ -12,7 +12,7 @@ struct pk_nlist {
     int built;
     long builds;
     int32_t *start;      /* n + 1 */
-    int32_t *nbr;
+    int32_t *nbr;        /* the rows: partners while building, then slots */
     size_t nbr_cap;
     double *xref, *yref; /* positions at the last build */
     double offset_ref;
@@ -28,9 +28,9 @@ struct pk_nlist {
     double *scratch;
     /* half list (neighbors.h, pk_half) */
     pk_half half;
-    int32_t *h_ustart, *h_ui, *h_uj, *h_slot, *h_pmax, *h_rperm;
-    double *h_usig, *h_fx, *h_fy;
-    size_t h_cap, h_ncap, h_kcap;
+    int32_t *h_ustart, *h_ui, *h_uj, *h_pmax, *h_rperm;
+    double *h_usig, *h_fxy;
+    size_t h_cap, h_ncap;
 };
 
 pk_nlist *pk_nlist_create(double skin)
@@ -47,13 +47,12 @@ void pk_nlist_destroy(pk_nlist *nl)
     free(nl->start); free(nl->nbr); free(nl->xref); free(nl->yref);
     free(nl->cell_start); free(nl->cell_of); free(nl->order);
     free(nl->inverse); free(nl->scratch);
-    free(nl->h_ustart); free(nl->h_ui); free(nl->h_uj); free(nl->h_slot);
-    free(nl->h_pmax); free(nl->h_rperm); free(nl->h_usig); free(nl->h_fx); free(nl->h_fy);
+    free(nl->h_ustart); free(nl->h_ui); free(nl->h_uj);
+    free(nl->h_pmax); free(nl->h_rperm); free(nl->h_usig); free(nl->h_fxy);
     free(nl);
 }
 
 const int32_t *pk_nlist_start(const pk_nlist *nl) { return nl->start; }
-const int32_t *pk_nlist_neighbors(const pk_nlist *nl) { return nl->nbr; }
 double pk_nlist_skin(const pk_nlist *nl) { return nl->skin; }
 long pk_nlist_builds(const pk_nlist *nl) { return nl->builds; }
 size_t pk_nlist_size(const pk_nlist *nl) { return nl->built ? (size_t)nl->start[nl->n] : 0; }
@@ -304,22 +303,19 @@ static int grow(void **q, size_t count, size_t size)
     return PK_OK;
 }
 
-/* Derive the half list (pk_half) from the full list. */
+/* Derive the half list (pk_half) from the full list, turning the rows of
+ * partners into rows of slots in place. */
 static int build_half(pk_nlist *nl, const pk_particles *p)
 {
-    size_t n = p->n, total = (size_t)nl->start[n];
-    const int32_t *start = nl->start, *nbr = nl->nbr;
+    size_t n = p->n;
+    const int32_t *start = nl->start;
+    int32_t *nbr = nl->nbr;
     if (n + 1 > nl->h_ncap) {
         if (grow((void **)&nl->h_ustart, n + 1, sizeof(int32_t))
             || grow((void **)&nl->h_pmax, n + 1, sizeof(int32_t))
             || grow((void **)&nl->h_rperm, n + 1, sizeof(int32_t)))
             return PK_ERR_ALLOC;
         nl->h_ncap = n + 1;
-    }
-    if (total > nl->h_kcap || !nl->h_slot) {
-        size_t cap = total + total / 4 + 16;
-        if (grow((void **)&nl->h_slot, cap, sizeof(int32_t))) return PK_ERR_ALLOC;
-        nl->h_kcap = cap;
     }
     int32_t *ustart = nl->h_ustart, *pmax = nl->h_pmax;
     ustart[0] = 0;
@@ -335,21 +331,20 @@ static int build_half(pk_nlist *nl, const pk_particles *p)
     }
     for (size_t i = 0; i < n; i++) ustart[i + 1] += ustart[i];
     size_t nh = (size_t)ustart[n];
+    if (nh > (UINT32_MAX - PK_SLOT_NEGATED) / 16) return PK_ERR_TOO_MANY_PAIRS;
     if (nh > nl->h_cap || !nl->h_ui) {
         size_t cap = nh + nh / 4 + 16;
         if (grow((void **)&nl->h_ui, cap, sizeof(int32_t))
             || grow((void **)&nl->h_uj, cap, sizeof(int32_t))
             || grow((void **)&nl->h_usig, cap, sizeof(double))
-            || grow((void **)&nl->h_fx, 2 * cap, sizeof(double))
-            || grow((void **)&nl->h_fy, 2 * cap, sizeof(double)))
+            || grow((void **)&nl->h_fxy, 2 * cap, sizeof(double)))
             return PK_ERR_ALLOC;
         nl->h_cap = cap;
     }
-    int32_t *ui = nl->h_ui, *uj = nl->h_uj, *slot = nl->h_slot;
+    int32_t *ui = nl->h_ui, *uj = nl->h_uj;
     double *usig = nl->h_usig;
     const double *rad = p->radius;
-    int asym = 0;
-    #pragma omp parallel for schedule(static) reduction(|:asym)
+    #pragma omp parallel for schedule(static)
     for (size_t i = 0; i < n; i++) {
         int32_t e = ustart[i];
         for (int32_t k = start[i]; k < start[i + 1]; k++) {
@@ -358,14 +353,27 @@ static int build_half(pk_nlist *nl, const pk_particles *p)
                 ui[e] = (int32_t)i;
                 uj[e] = j;
                 usig[e] = rad[i] + rad[j];
-                slot[k] = e++;
+                e++;
+            }
+        }
+    }
+    /* a row only reads its own partners and the owned pairs (uj), so each
+     * row can be overwritten with its slots in parallel */
+    uint32_t *slot = (uint32_t *)nbr;
+    int asym = 0;
+    #pragma omp parallel for schedule(static) reduction(|:asym)
+    for (size_t i = 0; i < n; i++) {
+        int32_t e = ustart[i];
+        for (int32_t k = start[i]; k < start[i + 1]; k++) {
+            int32_t j = nbr[k];
+            if (j > (int32_t)i) {
+                slot[k] = 16u * (uint32_t)e++;
             } else {
                 /* the pair is owned by j: its index among j's owned pairs */
-                int32_t ej = ustart[j], kk = start[j];
-                for (; kk < start[j + 1] && nbr[kk] != (int32_t)i; kk++)
-                    ej += nbr[kk] > j;
-                if (kk == start[j + 1]) asym = 1; /* cannot happen: the list is symmetric */
-                slot[k] = (int32_t)nh + ej;
+                int32_t ej = ustart[j];
+                while (ej < ustart[j + 1] && uj[ej] != (int32_t)i) ej++;
+                if (ej == ustart[j + 1]) asym = 1; /* cannot happen: the list is symmetric */
+                slot[k] = 16u * (uint32_t)ej + PK_SLOT_NEGATED;
             }
         }
     }
@@ -390,7 +398,7 @@ static int build_half(pk_nlist *nl, const pk_particles *p)
     nl->half.nh = nh;
     nl->half.ustart = ustart; nl->half.ui = ui; nl->half.uj = uj;
     nl->half.slot = slot; nl->half.pmax = pmax; nl->half.usig = usig;
-    nl->half.fx = nl->h_fx; nl->half.fy = nl->h_fy;
+    nl->half.fxy = nl->h_fxy;
     return PK_OK;
 }
 

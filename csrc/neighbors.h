@@ -41,9 +41,9 @@ int pk_nlist_update(pk_nlist *nl, pk_particles *p, const pk_box *box,
 double pk_nlist_max_displacement2(const pk_nlist *nl, const pk_particles *p,
                                   const pk_box *box);
 
-/* Read access for the force kernels. */
+/* Read access for the force kernels: the row of disk i is
+ * start[i] .. start[i+1] (see pk_half for what each entry holds). */
 const int32_t *pk_nlist_start(const pk_nlist *nl);
-const int32_t *pk_nlist_neighbors(const pk_nlist *nl);
 double pk_nlist_skin(const pk_nlist *nl);
 long pk_nlist_builds(const pk_nlist *nl);
 /* Total stored (directed) pairs. */
@@ -57,22 +57,33 @@ double pk_nlist_offset_ref_(const pk_nlist *nl);
 
 /* Core-internal: the half list derived from the full list at every build.
  * Pair e is owned by the disk with the smaller storage index (ui[e] < uj[e]);
- * the pairs owned by disk i are ustart[i] .. ustart[i+1], in row order. For
- * full-list entry k of row i, slot[k] is e when i owns the pair and nh + e
- * when its partner does, so with fx[e] = f and fx[nh + e] = -f (the exact
- * negation of the force seen from the other side, since the minimum image
- * is exactly antisymmetric) summing fx[slot[k]] along row i reproduces the
- * full-list sum bit for bit. pmax[i] = max(i, partners of i); rperm: below. fx, fy: scratch of 2 nh each for the kernels. */
+ * the pairs owned by disk i are ustart[i] .. ustart[i+1], in row order.
+ * Kernels write the owner's force of pair e to fxy[2e], fxy[2e+1]. The full
+ * list is stored as slots: entry k of row i is the byte offset 16 e of its
+ * pair's force in fxy, plus 8 when the partner owns the pair and row i must
+ * take the force negated (the minimum image is exactly antisymmetric). So
+ * summing the slot forces along row i reproduces the full-list sum bit for
+ * bit; a row's partners are pk_half_partner. pmax[i] = max(i, partners of
+ * i); rperm: below. */
 #define PK_HALF_BLOCK 256
 typedef struct pk_half {
     size_t nh;
-    const int32_t *ustart, *ui, *uj, *slot, *pmax;
+    const int32_t *ustart, *ui, *uj, *pmax;
+    const uint32_t *slot;
     /* the disks of each block of PK_HALF_BLOCK (i / PK_HALF_BLOCK) sorted by
      * row length: summing rows in this order keeps loop exits predictable */
     const int32_t *rperm;
     const double *usig;
-    double *fx, *fy;
+    double *fxy; /* 2 nh: kernel scratch */
 } pk_half;
+
+#define PK_SLOT_NEGATED 8u
+/* The partner of the disk whose row holds slot sl. */
+static inline int32_t pk_half_partner(const pk_half *h, uint32_t sl)
+{
+    return sl & PK_SLOT_NEGATED ? h->ui[sl >> 4] : h->uj[sl >> 4];
+}
+
 const pk_half *pk_nlist_half_(const pk_nlist *nl);
 
 /* Checkpoint support: the reference positions and offset of the last build.

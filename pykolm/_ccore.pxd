@@ -41,7 +41,6 @@ cdef extern from "neighbors.h" nogil:
     double pk_nlist_max_displacement2(const pk_nlist *nl, const pk_particles *p,
                                       const pk_box *box)
     const int32_t *pk_nlist_start(const pk_nlist *nl)
-    const int32_t *pk_nlist_neighbors(const pk_nlist *nl)
     long pk_nlist_builds(const pk_nlist *nl)
     size_t pk_nlist_size(const pk_nlist *nl)
     int pk_nlist_reference(const pk_nlist *nl, double *xref, double *yref,

@@ -2,7 +2,6 @@
 import signal
 import subprocess
 import sys
-import time
 
 import h5py
 import numpy as np
@@ -99,27 +98,22 @@ def test_resume_is_bit_identical(tmp_path):
 
 
 def _run_until_checkpoint(cfg, out, step):
-    """Run in a child process and SIGKILL it once the checkpoint has passed `step`."""
-    code = ("import sys, pykolm, json; pykolm.run_kolmogorov(json.loads(sys.argv[1]), "
-            "output=sys.argv[2], progress=False)")
+    """Run in a child process that SIGKILLs itself right after writing the first
+    checkpoint at or past `step` (deterministic: a kill from outside can come too
+    late on a fast machine, after the run has finished)."""
+    code = ("import json, os, signal, sys\n"
+            "import pykolm, pykolm.kolmogorov as k\n"
+            "write = k.write_checkpoint\n"
+            "def write_then_die(path, data):\n"
+            "    write(path, data)\n"
+            "    if int(data['sim_step']) >= int(sys.argv[3]):\n"
+            "        os.kill(os.getpid(), signal.SIGKILL)\n"
+            "k.write_checkpoint = write_then_die\n"
+            "pykolm.run_kolmogorov(json.loads(sys.argv[1]), output=sys.argv[2], progress=False)\n")
     import json
-    proc = subprocess.Popen([sys.executable, "-c", code, json.dumps(cfg), str(out)])
-    deadline = time.time() + 120
-    try:
-        while time.time() < deadline:
-            ck = out / CHECKPOINT
-            if ck.is_file():
-                try:
-                    if int(np.load(ck)["sim_step"]) >= step:
-                        break
-                except (OSError, ValueError, KeyError):
-                    pass  # cannot happen with atomic writes; keep polling to prove it
-            if proc.poll() is not None:
-                break
-            time.sleep(0.02)
-        proc.send_signal(signal.SIGKILL)
-    finally:
-        proc.wait()
+    proc = subprocess.run([sys.executable, "-c", code, json.dumps(cfg), str(out), str(step)],
+                          timeout=300)
+    assert proc.returncode == -signal.SIGKILL
     return out
 
 
