@@ -197,6 +197,20 @@ int pk_half_forces_(const pk_particles *p, const pk_box *box, const pk_nlist *nl
     return PK_OK;
 }
 
+int pk_half_pairs_(const pk_particles *p, const pk_box *box, const pk_nlist *nl)
+{
+    const pk_half *h = pk_nlist_half_(nl);
+    if (p->n == 0 || h->nh == 0) return PK_OK;
+    const double L = box->L, inv_L = 1.0 / L, off = box->offset;
+    const size_t nchunk = pk_n_chunks(h->nh);
+    #pragma omp parallel for schedule(static) if(p->n >= PK_PARALLEL_MIN)
+    for (size_t c = 0; c < nchunk; c++) {
+        const size_t e1 = (c + 1) * PK_CHUNK < h->nh ? (c + 1) * PK_CHUNK : h->nh;
+        pairs_only(c * PK_CHUNK, e1, h, p->x, p->y, L, inv_L, off);
+    }
+    return PK_OK;
+}
+
 /* One fused force + Euler step. FLOW and STORE_V are compile-time constants
  * at each call site, so the compiler emits a specialised loop for each.
  *

@@ -28,9 +28,9 @@ typedef struct pk_flow {
     double rate;        /* shear rate gdot >= 0 */
 } pk_flow;
 
-/* Called every 'every' steps with the state *before* that step's update and
- * the step's velocities (storage order); a non-zero return stops the run and
- * is passed on. */
+/* Called every 'every' steps with the state *before* that step's update, the
+ * step's velocities (storage order) and the list's pair forces (pk_half fxy)
+ * of that state; a non-zero return stops the run and is passed on. */
 typedef int (*pk_sample_fn)(void *ctx, const pk_particles *p, const pk_box *box,
                             const pk_nlist *nl, const double *vx, const double *vy);
 
@@ -63,5 +63,9 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
  * for the current positions. */
 int pk_half_forces_(const pk_particles *p, const pk_box *box, const pk_nlist *nl,
                     double *fx, double *fy);
+
+/* Core-internal: only the pair forces (pk_half fxy) of the current positions,
+ * as a run step leaves them for its sampler. */
+int pk_half_pairs_(const pk_particles *p, const pk_box *box, const pk_nlist *nl);
 
 #endif

@@ -111,29 +111,105 @@ static void add_disk(double *acc, size_t nb, double h, double inv_h, double y,
     acc[wrap_bin(k1, nb) * PK_BIN_NQ + PK_BIN_AREA] += (full - below) * R * R;
 }
 
-/* Pair contributions: yi is the centre of i, dy = yi - yj' (image of j). */
-static void add_pair(double *acc, size_t nb, double h, double inv_h, double yi,
-                     double dx, double dy, double fr)
+/* Stress of one pair, (cxx, cxy, cyy) = (f_x dx, -f_x dy, f_y dy), split
+ * along its segment from y_i to y_j = y_i - dy between the bins it crosses,
+ * and its force -f_x sgn(dy) on every bin edge strictly inside the segment. */
+static inline void add_pair(double *acc, size_t nb, double h, double inv_h, double yi,
+                            double dx, double dy, double fx, double fy)
 {
-    double cxx = fr * dx * dx, cxy = -fr * dx * dy, cyy = fr * dy * dy;
-    double yj = yi - dy;
-    double lo = yi < yj ? yi : yj, hi = yi < yj ? yj : yi;
-    long k0 = floor_index(lo, inv_h), k1 = floor_index(hi, inv_h);
-    if (k0 == k1) {
-        double *a = acc + wrap_bin(k0, nb) * PK_BIN_NQ;
-        a[PK_BIN_SXX] += cxx; a[PK_BIN_SXY] += cxy; a[PK_BIN_SYY] += cyy;
+    const double cxx = fx * dx, cxy = -fx * dy, cyy = fy * dy;
+    const double yj = yi - dy;
+    const double lo = yi < yj ? yi : yj, hi = yi < yj ? yj : yi;
+    const long k0 = floor_index(lo, inv_h), k1 = floor_index(hi, inv_h);
+    const double mop = dy > 0.0 ? -fx : fx;
+    if (k1 - k0 <= 1) {
+        /* the common case, without branches on the geometry: at most one edge
+         * crossed; the fractions sum to exactly 1 */
+        const double edge = (double)(k0 + 1) * h, top = edge < hi ? edge : hi;
+        const double f0 = hi > lo ? (top - lo) / (hi - lo) : 1.0, f1 = 1.0 - f0;
+        double *a0 = acc + wrap_bin(k0, nb) * PK_BIN_NQ;
+        double *a1 = acc + wrap_bin(k1, nb) * PK_BIN_NQ;
+        a0[PK_BIN_SXX] += f0 * cxx; a0[PK_BIN_SXY] += f0 * cxy; a0[PK_BIN_SYY] += f0 * cyy;
+        a1[PK_BIN_SXX] += f1 * cxx; a1[PK_BIN_SXY] += f1 * cxy; a1[PK_BIN_SYY] += f1 * cyy;
+        a1[PK_BIN_MOP] += k1 > k0 ? mop : 0.0;
         return;
     }
-    double inv_len = 1.0 / (hi - lo);
-    double sgn_fx = dy > 0.0 ? -fr * dx : fr * dx; /* -f_x sgn(dy) */
+    const double inv_len = 1.0 / (hi - lo);
     for (long k = k0; k <= k1; k++) {
         double top = (k + 1) * h < hi ? (k + 1) * h : hi;
         double bottom = k * h > lo ? k * h : lo;
         double frac = (top - bottom) * inv_len;
         double *a = acc + wrap_bin(k, nb) * PK_BIN_NQ;
         a[PK_BIN_SXX] += frac * cxx; a[PK_BIN_SXY] += frac * cxy; a[PK_BIN_SYY] += frac * cyy;
-        if (k > k0) a[PK_BIN_MOP] += sgn_fx;
+        if (k > k0) a[PK_BIN_MOP] += mop;
     }
+}
+
+/* Consecutive disks (and their pairs) lie in the same bins, so adding them
+ * in storage order chains every sum through one memory location. A chunk is
+ * therefore walked as STREAMS interleaved sub-ranges, far apart in y: their
+ * additions overlap. The order is fixed, so the bits still do not depend on
+ * the thread count. */
+#define STREAMS 4
+#define PAIR_BATCH 128
+
+/* The pairs owned by disks i0 .. i1, from the list's pair forces; per
+ * stream, the pairs in contact (non-zero force) are picked first, without
+ * branches, so that the loop over them has predictable exits. g: the
+ * chunk's global sums. */
+static void add_pairs(double *acc, double *g, size_t nb, double h, double inv_h,
+                      const pk_half *half, const pk_particles *p, const pk_box *box,
+                      size_t i0, size_t i1)
+{
+    const double L = box->L, inv_L = 1.0 / L, off = box->offset;
+    const double *restrict x = p->x, *restrict y = p->y, *restrict fxy = half->fxy;
+    const int32_t *restrict ui = half->ui, *restrict uj = half->uj;
+    const size_t q = (i1 - i0 + STREAMS - 1) / STREAMS;
+    size_t next[STREAMS], end[STREAMS];
+    for (int s = 0; s < STREAMS; s++) {
+        const size_t a = i0 + s * q < i1 ? i0 + s * q : i1, b = a + q < i1 ? a + q : i1;
+        next[s] = (size_t)half->ustart[a];
+        end[s] = (size_t)half->ustart[b];
+    }
+    double sxx = 0.0, sxy = 0.0, syy = 0.0, energy = 0.0, contacts = 0.0;
+    int32_t touching[STREAMS][PAIR_BATCH];
+    for (;;) {
+        size_t m[STREAMS], most = 0, left = 0;
+        for (int s = 0; s < STREAMS; s++) {
+            const size_t be = next[s] + PAIR_BATCH < end[s] ? next[s] + PAIR_BATCH : end[s];
+            m[s] = 0;
+            for (size_t e = next[s]; e < be; e++) {
+                touching[s][m[s]] = (int32_t)e;
+                m[s] += (fxy[2 * e] != 0.0) | (fxy[2 * e + 1] != 0.0);
+            }
+            left += end[s] - next[s];
+            next[s] = be;
+            if (m[s] > most) most = m[s];
+        }
+        if (left == 0) break;
+        for (size_t t = 0; t < most; t++) {
+            for (int s = 0; s < STREAMS; s++) {
+                if (t >= m[s]) continue;
+                const size_t e = (size_t)touching[s][t];
+                const int32_t i = ui[e], j = uj[e];
+                double dx = x[i] - x[j], dy = y[i] - y[j];
+                pk_min_image(&dx, &dy, L, inv_L, off);
+                const double fx = fxy[2 * e], fy = fxy[2 * e + 1];
+                const double ov = half->usig[e] - sqrt(dx * dx + dy * dy);
+                add_pair(acc, nb, h, inv_h, y[i], dx, dy, fx, fy);
+                /* net contact force of each bin's disks: F_x = eta (v_x - u) */
+                acc[wrap_bin(floor_index(y[i], inv_h), nb) * PK_BIN_NQ + PK_BIN_FX] += fx;
+                acc[wrap_bin(floor_index(y[j], inv_h), nb) * PK_BIN_NQ + PK_BIN_FX] -= fx;
+                sxx += fx * dx;
+                sxy -= fx * dy;
+                syy += fy * dy;
+                energy += 0.5 * ov * ov;
+                contacts += 1.0;
+            }
+        }
+    }
+    g[G_SXX] += sxx; g[G_SXY] += sxy; g[G_SYY] += syy;
+    g[G_ENERGY] += energy; g[G_CONTACTS] += contacts;
 }
 
 int pk_sampler_accumulate(void *ctx, const pk_particles *p, const pk_box *box,
@@ -152,34 +228,19 @@ int pk_sampler_accumulate(void *ctx, const pk_particles *p, const pk_box *box,
         s->chunk_cap = nchunk * stride;
     }
     memset(s->chunk_acc, 0, nchunk * stride * sizeof *s->chunk_acc);
-    /* each pair once: the half list, pairs owned by the smaller storage index */
+    /* each pair once: the half list, with the forces the step computed */
     const pk_half *half = pk_nlist_half_(nl);
-    const int32_t *ustart = half->ustart, *uj = half->uj;
-    const double L = box->L, inv_L = 1.0 / L, h = s->h, inv_h = 1.0 / h;
+    const double h = s->h, inv_h = 1.0 / h;
 
     #pragma omp parallel for schedule(dynamic, 1) if(nchunk > 1)
     for (size_t c = 0; c < nchunk; c++) {
         double *acc = s->chunk_acc + c * stride, *g = acc + nb * PK_BIN_NQ;
-        size_t end = (c + 1) * SAMPLE_CHUNK < n ? (c + 1) * SAMPLE_CHUNK : n;
-        for (size_t i = c * SAMPLE_CHUNK; i < end; i++) {
-            add_disk(acc, nb, h, inv_h, p->y[i], p->radius[i], vx[i]);
-            for (int32_t e = ustart[i]; e < ustart[i + 1]; e++) {
-                int32_t j = uj[e];
-                double dx, dy, fr;
-                double ov = pk_pair(p->x[i], p->y[i], p->radius[i], p->x[j], p->y[j],
-                                    p->radius[j], L, inv_L, box->offset, &dx, &dy, &fr);
-                if (fr == 0.0) continue;
-                add_pair(acc, nb, h, inv_h, p->y[i], dx, dy, fr);
-                /* net contact force of each bin's disks: F_x = eta (v_x - u) */
-                acc[wrap_bin(floor_index(p->y[i], inv_h), nb) * PK_BIN_NQ + PK_BIN_FX] += fr * dx;
-                acc[wrap_bin(floor_index(p->y[j], inv_h), nb) * PK_BIN_NQ + PK_BIN_FX] -= fr * dx;
-                g[G_SXX] += fr * dx * dx;
-                g[G_SXY] -= fr * dx * dy;
-                g[G_SYY] += fr * dy * dy;
-                g[G_ENERGY] += 0.5 * ov * ov;
-                g[G_CONTACTS] += 1.0;
-            }
-        }
+        size_t i0 = c * SAMPLE_CHUNK, i1 = (c + 1) * SAMPLE_CHUNK < n ? (c + 1) * SAMPLE_CHUNK : n;
+        const size_t q = (i1 - i0 + STREAMS - 1) / STREAMS;
+        for (size_t t = 0; t < q; t++)
+            for (size_t i = i0 + t; i < i1; i += q)
+                add_disk(acc, nb, h, inv_h, p->y[i], p->radius[i], vx[i]);
+        add_pairs(acc, g, nb, h, inv_h, half, p, box, i0, i1);
     }
     double glob[G_NQ] = {0};
     for (size_t c = 0; c < nchunk; c++) {
@@ -190,7 +251,7 @@ int pk_sampler_accumulate(void *ctx, const pk_particles *p, const pk_box *box,
     s->n_samples++;
     if (s->rows < s->series_cap) {
         double *row = s->series + s->rows * PK_SERIES_NQ;
-        double inv_area = inv_L * inv_L;
+        double inv_area = 1.0 / (box->L * box->L);
         row[PK_SERIES_STEP] = (double)s->next_step;
         row[PK_SERIES_SXX] = glob[G_SXX] * inv_area;
         row[PK_SERIES_SXY] = glob[G_SXY] * inv_area;

@@ -63,6 +63,7 @@ cdef extern from "contacts.h" nogil:
                         size_t *count)
 
 cdef extern from "dynamics.h" nogil:
+    int pk_half_pairs_(const pk_particles *p, const pk_box *box, const pk_nlist *nl)
     ctypedef enum pk_flow_kind:
         PK_FLOW_NONE
         PK_FLOW_KOLMOGOROV

@@ -314,8 +314,10 @@ cdef class BinSampler:
         if engine.p.n == 0:
             return
         with nogil:
-            st = pk_sampler_accumulate(self.s, &engine.p, &engine.box, engine.nl,
-                                       &vx[0], &vy[0])
+            st = pk_half_pairs_(&engine.p, &engine.box, engine.nl)
+            if st == PK_OK:
+                st = pk_sampler_accumulate(self.s, &engine.p, &engine.box, engine.nl,
+                                           &vx[0], &vy[0])
         raise_on_status(st, "the sampler")
 
 
