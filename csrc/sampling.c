@@ -111,101 +111,126 @@ static void add_disk(double *acc, size_t nb, double h, double inv_h, double y,
     acc[wrap_bin(k1, nb) * PK_BIN_NQ + PK_BIN_AREA] += (full - below) * R * R;
 }
 
-/* Stress of one pair, (cxx, cxy, cyy) = (f_x dx, -f_x dy, f_y dy), split
- * along its segment from y_i to y_j = y_i - dy between the bins it crosses,
- * and its force -f_x sgn(dy) on every bin edge strictly inside the segment. */
-static inline void add_pair(double *acc, size_t nb, double h, double inv_h, double yi,
-                            double dx, double dy, double fx, double fy)
+#define PAIR_BATCH 256
+
+/* The geometry of a batch of pairs in contact, one array per quantity, so
+ * that the loop computing it vectorises; then the (scalar) bin additions. */
+typedef struct pair_batch {
+    double cxx[PAIR_BATCH], cxy[PAIR_BATCH], cyy[PAIR_BATCH], mop[PAIR_BATCH];
+    double f0[PAIR_BATCH], lo[PAIR_BATCH], hi[PAIR_BATCH], fx[PAIR_BATCH];
+    double energy[PAIR_BATCH];
+    int32_t e[PAIR_BATCH], k0[PAIR_BATCH], k1[PAIR_BATCH], bi[PAIR_BATCH], bj[PAIR_BATCH];
+} pair_batch;
+
+/* floor(v / h) for -2^30 h < v < 2^30 h, in 32 bits (vectorises) */
+static inline int32_t floor_index32(double v, double inv_h)
 {
-    const double cxx = fx * dx, cxy = -fx * dy, cyy = fy * dy;
-    const double yj = yi - dy;
-    const double lo = yi < yj ? yi : yj, hi = yi < yj ? yj : yi;
-    const long k0 = floor_index(lo, inv_h), k1 = floor_index(hi, inv_h);
-    const double mop = dy > 0.0 ? -fx : fx;
-    if (k1 - k0 <= 1) {
-        /* the common case, without branches on the geometry: at most one edge
-         * crossed; the fractions sum to exactly 1 */
-        const double edge = (double)(k0 + 1) * h, top = edge < hi ? edge : hi;
-        const double f0 = hi > lo ? (top - lo) / (hi - lo) : 1.0, f1 = 1.0 - f0;
-        double *a0 = acc + wrap_bin(k0, nb) * PK_BIN_NQ;
-        double *a1 = acc + wrap_bin(k1, nb) * PK_BIN_NQ;
-        a0[PK_BIN_SXX] += f0 * cxx; a0[PK_BIN_SXY] += f0 * cxy; a0[PK_BIN_SYY] += f0 * cyy;
-        a1[PK_BIN_SXX] += f1 * cxx; a1[PK_BIN_SXY] += f1 * cxy; a1[PK_BIN_SYY] += f1 * cyy;
-        a1[PK_BIN_MOP] += k1 > k0 ? mop : 0.0;
-        return;
-    }
-    const double inv_len = 1.0 / (hi - lo);
-    for (long k = k0; k <= k1; k++) {
-        double top = (k + 1) * h < hi ? (k + 1) * h : hi;
-        double bottom = k * h > lo ? k * h : lo;
-        double frac = (top - bottom) * inv_len;
-        double *a = acc + wrap_bin(k, nb) * PK_BIN_NQ;
-        a[PK_BIN_SXX] += frac * cxx; a[PK_BIN_SXY] += frac * cxy; a[PK_BIN_SYY] += frac * cyy;
-        if (k > k0) a[PK_BIN_MOP] += mop;
-    }
+    return (int32_t)(v * inv_h + 1073741824.0) - 1073741824;
 }
 
-/* Consecutive disks (and their pairs) lie in the same bins, so adding them
- * in storage order chains every sum through one memory location. A chunk is
- * therefore walked as STREAMS interleaved sub-ranges, far apart in y: their
- * additions overlap. The order is fixed, so the bits still do not depend on
- * the thread count. */
-#define STREAMS 4
-#define PAIR_BATCH 128
+static inline int32_t wrap_bin32(int32_t k, int32_t nb)
+{
+    return k < 0 ? k + nb : k >= nb ? k - nb : k;
+}
 
-/* The pairs owned by disks i0 .. i1, from the list's pair forces; per
- * stream, the pairs in contact (non-zero force) are picked first, without
- * branches, so that the loop over them has predictable exits. g: the
- * chunk's global sums. */
-static void add_pairs(double *acc, double *g, size_t nb, double h, double inv_h,
-                      const pk_half *half, const pk_particles *p, const pk_box *box,
-                      size_t i0, size_t i1)
+/* For the m pairs b->e[0 .. m): the stress (cxx, cxy, cyy) = (f_x dx, -f_x dy,
+ * f_y dy), the segment y_j = y_i - dy .. y_i as lo .. hi in bins k0 .. k1
+ * (not wrapped), f0 = the fraction of the segment below the first edge, the
+ * force -f_x sgn(dy) on the edges inside it, and the wrapped bins of the two
+ * centres. */
+static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m,
+                                         const pk_half *half, const pk_particles *p,
+                                         const pk_box *box, int32_t nb, double h,
+                                         double inv_h)
 {
     const double L = box->L, inv_L = 1.0 / L, off = box->offset;
     const double *restrict x = p->x, *restrict y = p->y, *restrict fxy = half->fxy;
+    const double *restrict usig = half->usig;
     const int32_t *restrict ui = half->ui, *restrict uj = half->uj;
-    const size_t q = (i1 - i0 + STREAMS - 1) / STREAMS;
-    size_t next[STREAMS], end[STREAMS];
-    for (int s = 0; s < STREAMS; s++) {
-        const size_t a = i0 + s * q < i1 ? i0 + s * q : i1, b = a + q < i1 ? a + q : i1;
-        next[s] = (size_t)half->ustart[a];
-        end[s] = (size_t)half->ustart[b];
+    for (size_t t = 0; t < m; t++) {
+        const int32_t e = b->e[t], i = ui[e], j = uj[e];
+        double dx = x[i] - x[j], dy = y[i] - y[j];
+        pk_min_image(&dx, &dy, L, inv_L, off);
+        const double fx = fxy[2 * e], fy = fxy[2 * e + 1];
+        const double ov = usig[e] - sqrt(dx * dx + dy * dy);
+        const double yi = y[i], yj = yi - dy;
+        const double lo = yi < yj ? yi : yj, hi = yi < yj ? yj : yi;
+        const int32_t k0 = floor_index32(lo, inv_h), k1 = floor_index32(hi, inv_h);
+        const double edge = (double)(k0 + 1) * h, top = edge < hi ? edge : hi;
+        const double len = hi - lo;
+        b->f0[t] = len > 0.0 ? (top - lo) / (len > 0.0 ? len : 1.0) : 1.0;
+        b->cxx[t] = fx * dx;
+        b->cxy[t] = -fx * dy;
+        b->cyy[t] = fy * dy;
+        b->mop[t] = dy > 0.0 ? -fx : fx;
+        b->fx[t] = fx;
+        b->energy[t] = 0.5 * ov * ov;
+        b->lo[t] = lo;
+        b->hi[t] = hi;
+        b->k0[t] = k0;
+        b->k1[t] = k1;
+        b->bi[t] = wrap_bin32(floor_index32(yi, inv_h), nb);
+        b->bj[t] = wrap_bin32(floor_index32(y[j], inv_h), nb);
     }
+}
+
+/* The pairs owned by disks i0 .. i1, from the list's pair forces: per batch,
+ * the pairs in contact (non-zero force) are picked without branches, their
+ * geometry computed in one vector loop, and their stress split along the
+ * segment between the bins it crosses (Irving-Kirkwood), their force added
+ * on the bin edges inside it (method of planes) and to the bins of the two
+ * centres (drag). g: the chunk's global sums. */
+static void add_pairs(double *acc, double *g, size_t nb, double h, double inv_h,
+                      const pk_half *half, const pk_particles *p, const pk_box *box,
+                      size_t i0, size_t i1, pair_batch *b)
+{
+    const double *restrict fxy = half->fxy;
     double sxx = 0.0, sxy = 0.0, syy = 0.0, energy = 0.0, contacts = 0.0;
-    int32_t touching[STREAMS][PAIR_BATCH];
-    for (;;) {
-        size_t m[STREAMS], most = 0, left = 0;
-        for (int s = 0; s < STREAMS; s++) {
-            const size_t be = next[s] + PAIR_BATCH < end[s] ? next[s] + PAIR_BATCH : end[s];
-            m[s] = 0;
-            for (size_t e = next[s]; e < be; e++) {
-                touching[s][m[s]] = (int32_t)e;
-                m[s] += (fxy[2 * e] != 0.0) | (fxy[2 * e + 1] != 0.0);
-            }
-            left += end[s] - next[s];
-            next[s] = be;
-            if (m[s] > most) most = m[s];
+    for (size_t e0 = (size_t)half->ustart[i0], e1 = (size_t)half->ustart[i1]; e0 < e1;
+         e0 += PAIR_BATCH) {
+        const size_t end = e0 + PAIR_BATCH < e1 ? e0 + PAIR_BATCH : e1;
+        size_t m = 0;
+        for (size_t e = e0; e < end; e++) {
+            /* in contact: a force component other than +-0 (integer test) */
+            uint64_t fx, fy;
+            memcpy(&fx, fxy + 2 * e, sizeof fx);
+            memcpy(&fy, fxy + 2 * e + 1, sizeof fy);
+            b->e[m] = (int32_t)e;
+            m += ((fx | fy) << 1) != 0;
         }
-        if (left == 0) break;
-        for (size_t t = 0; t < most; t++) {
-            for (int s = 0; s < STREAMS; s++) {
-                if (t >= m[s]) continue;
-                const size_t e = (size_t)touching[s][t];
-                const int32_t i = ui[e], j = uj[e];
-                double dx = x[i] - x[j], dy = y[i] - y[j];
-                pk_min_image(&dx, &dy, L, inv_L, off);
-                const double fx = fxy[2 * e], fy = fxy[2 * e + 1];
-                const double ov = half->usig[e] - sqrt(dx * dx + dy * dy);
-                add_pair(acc, nb, h, inv_h, y[i], dx, dy, fx, fy);
-                /* net contact force of each bin's disks: F_x = eta (v_x - u) */
-                acc[wrap_bin(floor_index(y[i], inv_h), nb) * PK_BIN_NQ + PK_BIN_FX] += fx;
-                acc[wrap_bin(floor_index(y[j], inv_h), nb) * PK_BIN_NQ + PK_BIN_FX] -= fx;
-                sxx += fx * dx;
-                sxy -= fx * dy;
-                syy += fy * dy;
-                energy += 0.5 * ov * ov;
-                contacts += 1.0;
+        pair_geometry(b, m, half, p, box, (int32_t)nb, h, inv_h);
+        for (size_t t = 0; t < m; t++) {
+            const double cxx = b->cxx[t], cxy = b->cxy[t], cyy = b->cyy[t];
+            const int32_t k0 = b->k0[t], k1 = b->k1[t];
+            if (k1 - k0 <= 1) {
+                /* at most one edge crossed (always when h exceeds the largest
+                 * contact distance): the fractions sum to exactly 1 */
+                const double f0 = b->f0[t], f1 = 1.0 - f0;
+                double *a0 = acc + wrap_bin(k0, nb) * PK_BIN_NQ;
+                double *a1 = acc + wrap_bin(k1, nb) * PK_BIN_NQ;
+                a0[PK_BIN_SXX] += f0 * cxx; a0[PK_BIN_SXY] += f0 * cxy; a0[PK_BIN_SYY] += f0 * cyy;
+                a1[PK_BIN_SXX] += f1 * cxx; a1[PK_BIN_SXY] += f1 * cxy; a1[PK_BIN_SYY] += f1 * cyy;
+                a1[PK_BIN_MOP] += k1 > k0 ? b->mop[t] : 0.0;
+            } else {
+                const double lo = b->lo[t], hi = b->hi[t], inv_len = 1.0 / (hi - lo);
+                for (long k = k0; k <= k1; k++) {
+                    double top = (k + 1) * h < hi ? (k + 1) * h : hi;
+                    double bottom = k * h > lo ? k * h : lo;
+                    double frac = (top - bottom) * inv_len;
+                    double *a = acc + wrap_bin(k, nb) * PK_BIN_NQ;
+                    a[PK_BIN_SXX] += frac * cxx; a[PK_BIN_SXY] += frac * cxy;
+                    a[PK_BIN_SYY] += frac * cyy;
+                    if (k > k0) a[PK_BIN_MOP] += b->mop[t];
+                }
             }
+            /* net contact force of each bin's disks: F_x = eta (v_x - u) */
+            acc[(size_t)b->bi[t] * PK_BIN_NQ + PK_BIN_FX] += b->fx[t];
+            acc[(size_t)b->bj[t] * PK_BIN_NQ + PK_BIN_FX] -= b->fx[t];
+            sxx += cxx;
+            sxy += cxy;
+            syy += cyy;
+            energy += b->energy[t];
+            contacts += 1.0;
         }
     }
     g[G_SXX] += sxx; g[G_SXY] += sxy; g[G_SYY] += syy;
@@ -232,16 +257,26 @@ int pk_sampler_accumulate(void *ctx, const pk_particles *p, const pk_box *box,
     const pk_half *half = pk_nlist_half_(nl);
     const double h = s->h, inv_h = 1.0 / h;
 
-    #pragma omp parallel for schedule(dynamic, 1) if(nchunk > 1)
+    int err = PK_OK;
+    #pragma omp parallel if(nchunk > 1)
+    {
+    pair_batch *b = malloc(sizeof *b);
+    if (!b) {
+        #pragma omp atomic write
+        err = PK_ERR_ALLOC;
+    }
+    #pragma omp for schedule(dynamic, 1)
     for (size_t c = 0; c < nchunk; c++) {
+        if (!b) continue;
         double *acc = s->chunk_acc + c * stride, *g = acc + nb * PK_BIN_NQ;
         size_t i0 = c * SAMPLE_CHUNK, i1 = (c + 1) * SAMPLE_CHUNK < n ? (c + 1) * SAMPLE_CHUNK : n;
-        const size_t q = (i1 - i0 + STREAMS - 1) / STREAMS;
-        for (size_t t = 0; t < q; t++)
-            for (size_t i = i0 + t; i < i1; i += q)
-                add_disk(acc, nb, h, inv_h, p->y[i], p->radius[i], vx[i]);
-        add_pairs(acc, g, nb, h, inv_h, half, p, box, i0, i1);
+        for (size_t i = i0; i < i1; i++)
+            add_disk(acc, nb, h, inv_h, p->y[i], p->radius[i], vx[i]);
+        add_pairs(acc, g, nb, h, inv_h, half, p, box, i0, i1, b);
     }
+    free(b);
+    }
+    if (err) return err;
     double glob[G_NQ] = {0};
     for (size_t c = 0; c < nchunk; c++) {
         const double *acc = s->chunk_acc + c * stride;
