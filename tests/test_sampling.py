@@ -75,3 +75,20 @@ def test_area_and_counts_against_brute_force(dense):
     assert bins[:, COL["area"]].sum() == pytest.approx(np.pi * np.sum(r ** 2), rel=1e-12)
     counts = np.bincount(np.floor(y / h).astype(int), minlength=n_bins)
     assert np.array_equal(bins[:, COL["count"]], counts)
+
+
+def test_sample_inside_a_run_equals_a_direct_sample(dense):
+    """In a run the sampler takes the pair forces the step computed; a direct
+    sample computes them afresh. Same configuration, same numbers."""
+    flow = pykolm.KolmogorovFlow(0.1, 2)
+    n_bins = 31
+    direct, direct_series, _, e = sampled(dense, flow, n_bins)
+    sim = pykolm.Simulation(dense, flow)
+    in_run = _core.BinSampler(n_bins, e.L, 4)
+    in_run.set_clock(0, 1)
+    sim.run(1, sampler=in_run, every=1)
+    bins, n_samples, series, _ = in_run.read()
+    assert n_samples == 1
+    scale = np.abs(direct).max(axis=0)
+    assert np.all(np.abs(bins - direct) <= 1e-12 * scale)
+    assert np.allclose(series[0, 1:], direct_series[0, 1:], rtol=1e-12, atol=0)
