@@ -85,6 +85,9 @@ def main(argv=None) -> int:
                     help="also time LAMMPS with the OPENMP package (1 rank, T threads)")
     ap.add_argument("--no-flow", action="store_true",
                     help="also time LAMMPS without the forcing (the issue's 3.7e7/5.9e7 anchors)")
+    ap.add_argument("--sample-every", type=int, default=0,
+                    help="also time pykolm with its bin sampler (bins of width 1) every this "
+                         "many steps; the sampler's cost is the ratio pykolm / pykolm-sampled - 1")
     ap.add_argument("--no-cache", action="store_true")
     ap.add_argument("--min-cpu", type=float, default=90.0,
                     help="drop runs whose CPU use per thread was below this (%%): contended")
@@ -118,6 +121,8 @@ def main(argv=None) -> int:
             variants += [("lammps-omp", t) for t in a.threads if t > 1]
         if a.no_flow:
             variants += [("lammps-mpi-noflow", t) for t in a.threads]
+        if a.sample_every:
+            variants += [("pykolm-sampled", t) for t in a.threads]
         meas = {v: [] for v in variants}
         raw = {v: [] for v in variants}
         nl_builds = {}
@@ -130,10 +135,12 @@ def main(argv=None) -> int:
                 order = order[::-1]
             for code, t in order:
                 q = bu.wait_quiet(a.max_wait, log=log) if a.max_wait > 0 else {"quiet": None}
-                if code == "pykolm":
+                if code.startswith("pykolm"):
                     res = bu.run_child({"config": str(cfg), "amplitude": a.amplitude,
                                         "mode": a.mode, "dt": a.dt, "pre": a.pre,
-                                        "steps": a.steps}, t)
+                                        "steps": a.steps,
+                                        "sample_every": a.sample_every if code == "pykolm-sampled" else 0},
+                                       t)
                     pss, cpu, nb = res["particle_steps_per_s"], res["cpu_pct_per_thread"], res["rebuilds"]
                 else:
                     amp = 0.0 if code.endswith("noflow") else a.amplitude

@@ -3,6 +3,7 @@
 argv[1] is a JSON task:
   {"config": pickle path, "amplitude", "mode", "dt", "pre": untimed steps,
    "steps": timed steps, "threads", "dump": optional .npy path for final positions,
+   "sample_every": optional, run with a bin sampler (bins of width ~1) every this many steps,
    "memory": bool}
 or {"kind": "fire", "n", "phi", "seed", "ftol", "max_steps"}: time random_packing and
 fire_minimize of a fresh packing.
@@ -48,9 +49,15 @@ def main() -> None:
         sim.run(pre)
     rss2 = rss_bytes()
     steps = int(task["steps"])
+    every = int(task.get("sample_every") or 0)
+    sampler = None
+    if every:
+        from pykolm import _core
+        sampler = _core.BinSampler(max(int(sim.L), 1), sim.L, steps // every + 2)
+        sampler.set_clock(sim.step, every)
     c0 = os.times()
     t0 = time.perf_counter()
-    sim.run(steps)
+    sim.run(steps, sampler=sampler, every=every or 10)
     sec = time.perf_counter() - t0
     c1 = os.times()
     cpu = (c1.user - c0.user + c1.system - c0.system)
