@@ -2,6 +2,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fastmath.h"
 #include "pair.h"
 #include "parallel.h"
 #include "sampling.h"
@@ -84,31 +85,90 @@ static inline long floor_index(double v, double inv_h)
     return (long)(v * inv_h + shift) - (long)shift;
 }
 
-/* Disk area below height t above its centre (|t| < R), per R^2. */
+/* floor(v / h) for -2^30 h < v < 2^30 h, in 32 bits (vectorises) */
+static inline int32_t floor_index32(double v, double inv_h)
+{
+    return (int32_t)(v * inv_h + 1073741824.0) - 1073741824;
+}
+
+static inline int32_t wrap_bin32(int32_t k, int32_t nb)
+{
+    return k < 0 ? k + nb : k >= nb ? k - nb : k;
+}
+
+/* Area of a disk of radius R below height t above its centre, per R^2 (0 at
+ * t <= -R, pi at t >= R). */
 static inline double area_below(double t, double R)
 {
     double tau = t / R;
-    return asin(tau) + tau * sqrt(1.0 - tau * tau) + 0.5 * PK_PI;
+    tau = tau < -1.0 ? -1.0 : tau > 1.0 ? 1.0 : tau;
+    return pk_asin(tau) + tau * sqrt(1.0 - tau * tau) + 0.5 * PK_PI;
 }
 
-/* Count and velocity of the disk's bin; its area split at the bin edges
- * that cut it (one asin per edge, typically one or two). */
-static void add_disk(double *acc, size_t nb, double h, double inv_h, double y,
-                     double R, double vx)
+/* The area of a disk split at every bin edge that cuts it (used for disks
+ * cut by more than two edges). */
+static void add_area_by_edges(double *acc, size_t nb, double h, double inv_h, double y,
+                              double R)
 {
-    long kc = floor_index(y, inv_h);
-    double *a = acc + wrap_bin(kc, nb) * PK_BIN_NQ;
-    a[PK_BIN_COUNT] += 1.0;
-    a[PK_BIN_VX] += vx;
     long k0 = floor_index(y - R, inv_h), k1 = floor_index(y + R, inv_h);
     double below = 0.0, full = PK_PI; /* cumulative area / R^2 */
     for (long k = k0; k < k1; k++) {
-        double t = (double)(k + 1) * h - y;
-        double cum = t <= -R ? 0.0 : t >= R ? full : area_below(t, R);
+        double cum = area_below((double)(k + 1) * h - y, R);
         acc[wrap_bin(k, nb) * PK_BIN_NQ + PK_BIN_AREA] += (cum - below) * R * R;
         below = cum;
     }
     acc[wrap_bin(k1, nb) * PK_BIN_NQ + PK_BIN_AREA] += (full - below) * R * R;
+}
+
+#define DISK_BATCH 256
+
+/* Per disk of a batch: its bin, and its area in the bins k0, k0 + 1, k0 + 2
+ * below, between and above its first two cutting edges (zero where there
+ * are fewer), computed in one vector loop; wide: cut by more edges. */
+typedef struct disk_batch {
+    double a0[DISK_BATCH], a1[DISK_BATCH], a2[DISK_BATCH];
+    int32_t kc[DISK_BATCH], k0[DISK_BATCH], wide[DISK_BATCH];
+} disk_batch;
+
+static PK_SIMD_CLONES void disk_geometry(disk_batch *restrict b, size_t m,
+                                         const double *restrict y,
+                                         const double *restrict rad, double h, double inv_h)
+{
+    for (size_t t = 0; t < m; t++) {
+        const double yi = y[t], R = rad[t], R2 = R * R;
+        const int32_t k0 = floor_index32(yi - R, inv_h), k1 = floor_index32(yi + R, inv_h);
+        const double c1 = area_below((double)(k0 + 1) * h - yi, R);
+        const double c2 = area_below((double)(k0 + 2) * h - yi, R);
+        b->a0[t] = c1 * R2;
+        b->a1[t] = (c2 - c1) * R2;
+        b->a2[t] = (PK_PI - c2) * R2;
+        b->kc[t] = floor_index32(yi, inv_h);
+        b->k0[t] = k0;
+        b->wide[t] = k1 - k0 > 2;
+    }
+}
+
+/* Count, v_x and area of disks i0 .. i1 into their bins. */
+static void add_disks(double *acc, size_t nb, double h, double inv_h, const pk_particles *p,
+                      const double *vx, size_t i0, size_t i1, disk_batch *b)
+{
+    for (size_t d0 = i0; d0 < i1; d0 += DISK_BATCH) {
+        const size_t m = d0 + DISK_BATCH < i1 ? DISK_BATCH : i1 - d0;
+        disk_geometry(b, m, p->y + d0, p->radius + d0, h, inv_h);
+        for (size_t t = 0; t < m; t++) {
+            double *a = acc + wrap_bin(b->kc[t], nb) * PK_BIN_NQ;
+            a[PK_BIN_COUNT] += 1.0;
+            a[PK_BIN_VX] += vx[d0 + t];
+            if (b->wide[t] || nb < 3) {
+                add_area_by_edges(acc, nb, h, inv_h, p->y[d0 + t], p->radius[d0 + t]);
+                continue;
+            }
+            const long k0 = b->k0[t];
+            acc[wrap_bin(k0, nb) * PK_BIN_NQ + PK_BIN_AREA] += b->a0[t];
+            acc[wrap_bin(k0 + 1, nb) * PK_BIN_NQ + PK_BIN_AREA] += b->a1[t];
+            acc[wrap_bin(k0 + 2, nb) * PK_BIN_NQ + PK_BIN_AREA] += b->a2[t];
+        }
+    }
 }
 
 #define PAIR_BATCH 256
@@ -121,17 +181,6 @@ typedef struct pair_batch {
     double energy[PAIR_BATCH];
     int32_t e[PAIR_BATCH], k0[PAIR_BATCH], k1[PAIR_BATCH], bi[PAIR_BATCH], bj[PAIR_BATCH];
 } pair_batch;
-
-/* floor(v / h) for -2^30 h < v < 2^30 h, in 32 bits (vectorises) */
-static inline int32_t floor_index32(double v, double inv_h)
-{
-    return (int32_t)(v * inv_h + 1073741824.0) - 1073741824;
-}
-
-static inline int32_t wrap_bin32(int32_t k, int32_t nb)
-{
-    return k < 0 ? k + nb : k >= nb ? k - nb : k;
-}
 
 /* For the m pairs b->e[0 .. m): the stress (cxx, cxy, cyy) = (f_x dx, -f_x dy,
  * f_y dy), the segment y_j = y_i - dy .. y_i as lo .. hi in bins k0 .. k1
@@ -261,20 +310,21 @@ int pk_sampler_accumulate(void *ctx, const pk_particles *p, const pk_box *box,
     #pragma omp parallel if(nchunk > 1)
     {
     pair_batch *b = malloc(sizeof *b);
-    if (!b) {
+    disk_batch *db = malloc(sizeof *db);
+    if (!b || !db) {
         #pragma omp atomic write
         err = PK_ERR_ALLOC;
     }
     #pragma omp for schedule(dynamic, 1)
     for (size_t c = 0; c < nchunk; c++) {
-        if (!b) continue;
+        if (!b || !db) continue;
         double *acc = s->chunk_acc + c * stride, *g = acc + nb * PK_BIN_NQ;
         size_t i0 = c * SAMPLE_CHUNK, i1 = (c + 1) * SAMPLE_CHUNK < n ? (c + 1) * SAMPLE_CHUNK : n;
-        for (size_t i = i0; i < i1; i++)
-            add_disk(acc, nb, h, inv_h, p->y[i], p->radius[i], vx[i]);
+        add_disks(acc, nb, h, inv_h, p, vx, i0, i1, db);
         add_pairs(acc, g, nb, h, inv_h, half, p, box, i0, i1, b);
     }
     free(b);
+    free(db);
     }
     if (err) return err;
     double glob[G_NQ] = {0};

@@ -92,3 +92,26 @@ def test_sample_inside_a_run_equals_a_direct_sample(dense):
     scale = np.abs(direct).max(axis=0)
     assert np.all(np.abs(bins - direct) <= 1e-12 * scale)
     assert np.allclose(series[0, 1:], direct_series[0, 1:], rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize("n_bins", [3, 23, 80])
+def test_bin_areas_equal_exact_circular_segments(dense, n_bins):
+    """Per bin, the sum of exact segment areas R^2 (asin t + t sqrt(1 - t^2) + pi/2)
+    between the bin's edges (numpy's arcsin, periodic images), to 1e-12. 80 bins are
+    narrower than a radius: disks cut by more than two edges."""
+    bins, _, _, e = sampled(dense, pykolm.NoFlow(), n_bins)
+    h = e.L / n_bins
+    y, r = dense.positions[:, 1], dense.radii
+
+    def below(edge):  # area of every disk below height `edge` (images within L)
+        total = 0.0
+        for shift in (-e.L, 0.0, e.L):
+            t = np.clip((edge - (y + shift)) / r, -1.0, 1.0)
+            total = total + r ** 2 * (np.arcsin(t) + t * np.sqrt(1 - t * t) + np.pi / 2)
+        return total
+
+    edges = np.arange(n_bins + 1) * h
+    per_disk = np.array([below(b) for b in edges])
+    # area in [0, L) of the images: differences of the cumulative area
+    exact = (per_disk[1:] - per_disk[:-1]).sum(axis=1)
+    assert np.allclose(bins[:, COL["area"]], exact, rtol=1e-12, atol=1e-12 * exact.max())
