@@ -96,14 +96,15 @@ static inline int32_t wrap_bin32(int32_t k, int32_t nb)
     return k < 0 ? k + nb : k >= nb ? k - nb : k;
 }
 
-/* Area of a disk of radius R below height t above its centre, per R^2 (0 at
- * t <= -R, pi at t >= R). */
-static inline double area_below(double t, double R)
+/* Area of a disk of radius R below height t = tau R above its centre, per
+ * R^2 (0 at tau <= -1, pi at tau >= 1). */
+static inline double area_fraction(double tau)
 {
-    double tau = t / R;
     tau = tau < -1.0 ? -1.0 : tau > 1.0 ? 1.0 : tau;
     return pk_asin(tau) + tau * sqrt(1.0 - tau * tau) + 0.5 * PK_PI;
 }
+
+static inline double area_below(double t, double R) { return area_fraction(t / R); }
 
 /* The area of a disk split at every bin edge that cuts it (used for disks
  * cut by more than two edges). */
@@ -135,10 +136,10 @@ static PK_SIMD_CLONES void disk_geometry(disk_batch *restrict b, size_t m,
                                          const double *restrict rad, double h, double inv_h)
 {
     for (size_t t = 0; t < m; t++) {
-        const double yi = y[t], R = rad[t], R2 = R * R;
+        const double yi = y[t], R = rad[t], R2 = R * R, inv_R = 1.0 / R;
         const int32_t k0 = floor_index32(yi - R, inv_h), k1 = floor_index32(yi + R, inv_h);
-        const double c1 = area_below((double)(k0 + 1) * h - yi, R);
-        const double c2 = area_below((double)(k0 + 2) * h - yi, R);
+        const double c1 = area_fraction(((double)(k0 + 1) * h - yi) * inv_R);
+        const double c2 = area_fraction(((double)(k0 + 2) * h - yi) * inv_R);
         b->a0[t] = c1 * R2;
         b->a1[t] = (c2 - c1) * R2;
         b->a2[t] = (PK_PI - c2) * R2;
