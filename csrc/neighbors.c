@@ -22,8 +22,9 @@ struct pk_nlist {
     double inv_cs_x, inv_cs_y;
     int32_t *cell_start; /* ncx * ncy + 1 */
     size_t cell_cap;
-    /* per-disk scratch, n each */
-    size_t scratch_cap;
+    size_t disk_cap;     /* capacity of start, xref, yref */
+    /* per-disk scratch, n each, only during a build (one allocation, released
+     * after it so that it is not resident between builds) */
     int32_t *cell_of, *order, *inverse;
     double *scratch;
     /* half list (neighbors.h, pk_half) */
@@ -45,8 +46,7 @@ void pk_nlist_destroy(pk_nlist *nl)
 {
     if (!nl) return;
     free(nl->start); free(nl->nbr); free(nl->xref); free(nl->yref);
-    free(nl->cell_start); free(nl->cell_of); free(nl->order);
-    free(nl->inverse); free(nl->scratch);
+    free(nl->cell_start);
     free(nl->h_ustart); free(nl->h_ui); free(nl->h_uj);
     free(nl->h_pmax); free(nl->h_rperm); free(nl->h_usig); free(nl->h_fxy);
     free(nl);
@@ -59,7 +59,7 @@ size_t pk_nlist_size(const pk_nlist *nl) { return nl->built ? (size_t)nl->start[
 
 static int reserve(pk_nlist *nl, size_t n)
 {
-    if (n <= nl->scratch_cap && nl->start) return PK_OK;
+    if (n <= nl->disk_cap && nl->start) return PK_OK;
     size_t cap = n > 0 ? n : 1;
     int32_t *start = realloc(nl->start, (cap + 1) * sizeof *start);
     if (!start) return PK_ERR_ALLOC;
@@ -69,9 +69,9 @@ static int reserve(pk_nlist *nl, size_t n)
         if (!q) return PK_ERR_ALLOC;                          \
         nl->field = q;                                        \
     } while (0)
-    GROW(xref); GROW(yref); GROW(cell_of); GROW(order); GROW(inverse); GROW(scratch);
+    GROW(xref); GROW(yref);
 #undef GROW
-    nl->scratch_cap = cap;
+    nl->disk_cap = cap;
     return PK_OK;
 }
 
@@ -404,12 +404,10 @@ static int build_half(pk_nlist *nl, const pk_particles *p)
 
 const pk_half *pk_nlist_half_(const pk_nlist *nl) { return &nl->half; }
 
-/* Build from the reference positions (xs, ys) with Lees-Edwards offset
- * offset_ref; NULL xs means the current positions, which are then reordered
- * along the cells when 'reorder' is set. */
-static int build(pk_nlist *nl, pk_particles *p, const pk_box *box,
-                 double **extra, int n_extra, int reorder,
-                 const double *xs, const double *ys, double offset_ref)
+/* build() with its scratch allocated */
+static int build_with(pk_nlist *nl, pk_particles *p, const pk_box *box,
+                      double **extra, int n_extra, int reorder,
+                      const double *xs, const double *ys, double offset_ref)
 {
     double rmax;
     int st = check_particles(p, box, &rmax);
@@ -435,6 +433,27 @@ static int build(pk_nlist *nl, pk_particles *p, const pk_box *box,
     nl->built = 1;
     nl->builds++;
     return PK_OK;
+}
+
+/* Build from the reference positions (xs, ys) with Lees-Edwards offset
+ * offset_ref; NULL xs means the current positions, which are then reordered
+ * along the cells when 'reorder' is set. */
+static int build(pk_nlist *nl, pk_particles *p, const pk_box *box,
+                 double **extra, int n_extra, int reorder,
+                 const double *xs, const double *ys, double offset_ref)
+{
+    const size_t n = p->n > 0 ? p->n : 1;
+    double *work = malloc(n * (sizeof(double) + 3 * sizeof(int32_t)));
+    if (!work) return PK_ERR_ALLOC;
+    nl->scratch = work;
+    nl->cell_of = (int32_t *)(work + n);
+    nl->order = nl->cell_of + n;
+    nl->inverse = nl->order + n;
+    int st = build_with(nl, p, box, extra, n_extra, reorder, xs, ys, offset_ref);
+    free(work);
+    nl->scratch = NULL;
+    nl->cell_of = nl->order = nl->inverse = NULL;
+    return st;
 }
 
 int pk_nlist_build(pk_nlist *nl, pk_particles *p, const pk_box *box,
