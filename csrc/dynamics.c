@@ -137,9 +137,9 @@ pairs_only(size_t e0, size_t e1, const pk_half *h, const double *restrict x,
  * (pk_half's rperm is per block), split as [s, head) [head, tail) [tail, e).
  * Rows only read pairs owned by their own or earlier disks, so the pairs that
  * another thread's rows read are those owned here with a partner >= e: the
- * first disks' (they meet the last disks across the periodic edge; head ends
- * after the last such disk in the first half of the range) and those of the
- * tail (from the first disk after head whose running max partner reaches e).
+ * first blocks' (they meet the last disks across the periodic edge; head ends
+ * after the last such block in the first half of the range) and those of the
+ * tail (from the first block after head with a partner reaching e).
  * Both are computed before a barrier; the middle's pairs go block by block. */
 static inline void thread_range(size_t n, const pk_half *h, const double *x,
                                 const double *y, double L, double inv_L, double off,
@@ -156,14 +156,12 @@ static inline void thread_range(size_t n, const pk_half *h, const double *x,
     const size_t e = e0 < n ? e0 : n;
     size_t head = s < e ? s : e, tail = e;
     if (nt > 1) {
+        /* block by block (pmax is per block; head, tail: block edges or e) */
         const size_t mid = head + (e - head) / 2;
-        for (size_t i = head; i < mid; i++)
-            if ((size_t)h->pmax[i] >= e) head = i + 1;
-        size_t m = 0;
-        for (size_t i = head; i < e; i++) {
-            if ((size_t)h->pmax[i] > m) m = (size_t)h->pmax[i];
-            if (m >= e) { tail = i; break; }
-        }
+        for (size_t b0 = head; b0 < mid; b0 += PK_BLOCK)
+            if ((size_t)h->pmax[b0 / PK_BLOCK] >= e) head = b0 + PK_BLOCK < e ? b0 + PK_BLOCK : e;
+        for (size_t b0 = head; b0 < e; b0 += PK_BLOCK)
+            if ((size_t)h->pmax[b0 / PK_BLOCK] >= e) { tail = b0; break; }
         const size_t s0 = s < e ? s : e;
         pairs_only((size_t)h->ustart[s0], (size_t)h->ustart[head], h, x, y, L, inv_L, off);
         pairs_only((size_t)h->ustart[tail], (size_t)h->ustart[e], h, x, y, L, inv_L, off);

@@ -312,7 +312,7 @@ static int build_half(pk_nlist *nl, const pk_particles *p)
     int32_t *nbr = nl->nbr;
     if (n + 1 > nl->h_ncap) {
         if (grow((void **)&nl->h_ustart, n + 1, sizeof(int32_t))
-            || grow((void **)&nl->h_pmax, n + 1, sizeof(int32_t))
+            || grow((void **)&nl->h_pmax, n / PK_HALF_BLOCK + 1, sizeof(int32_t))
             || grow((void **)&nl->h_rperm, n + 1, sizeof(int32_t)))
             return PK_ERR_ALLOC;
         nl->h_ncap = n + 1;
@@ -320,14 +320,18 @@ static int build_half(pk_nlist *nl, const pk_particles *p)
     int32_t *ustart = nl->h_ustart, *pmax = nl->h_pmax;
     ustart[0] = 0;
     #pragma omp parallel for schedule(static)
-    for (size_t i = 0; i < n; i++) {
-        int32_t c = 0, m = (int32_t)i;
-        for (int32_t k = start[i]; k < start[i + 1]; k++) {
-            c += nbr[k] > (int32_t)i;
-            if (nbr[k] > m) m = nbr[k];
+    for (size_t b0 = 0; b0 < n; b0 += PK_HALF_BLOCK) {
+        const size_t b1 = b0 + PK_HALF_BLOCK < n ? b0 + PK_HALF_BLOCK : n;
+        int32_t m = (int32_t)(b1 - 1);
+        for (size_t i = b0; i < b1; i++) {
+            int32_t c = 0;
+            for (int32_t k = start[i]; k < start[i + 1]; k++) {
+                c += nbr[k] > (int32_t)i;
+                if (nbr[k] > m) m = nbr[k];
+            }
+            ustart[i + 1] = c;
         }
-        ustart[i + 1] = c;
-        pmax[i] = m;
+        pmax[b0 / PK_HALF_BLOCK] = m;
     }
     for (size_t i = 0; i < n; i++) ustart[i + 1] += ustart[i];
     size_t nh = (size_t)ustart[n];

@@ -63,8 +63,9 @@ double pk_nlist_offset_ref_(const pk_nlist *nl);
  * pair's force in fxy, plus 8 when the partner owns the pair and row i must
  * take the force negated (the minimum image is exactly antisymmetric). So
  * summing the slot forces along row i reproduces the full-list sum bit for
- * bit; a row's partners are pk_half_partner. pmax[i] = max(i, partners of
- * i); rperm: below. */
+ * bit; a row's partners are pk_half_partner. pmax[b]: the largest index
+ * among the disks of block b (i / PK_HALF_BLOCK) and their partners; rperm:
+ * below. */
 #define PK_HALF_BLOCK 256
 typedef struct pk_half {
     size_t nh;
