@@ -47,6 +47,8 @@ class BuildExt(build_ext):
                 link_args.append("-fopenmp")
             else:
                 warnings.warn("pykolm: the C compiler has no OpenMP; building the serial core")
+        if "-fopenmp" not in compile_args and compiler_accepts(cc, ["-fopenmp-simd"]):
+            compile_args.append("-fopenmp-simd")  # the serial core keeps its `omp simd` loops
         if os.environ.get("PYKOLM_NATIVE") == "1":
             compile_args.append("-march=native")
         if os.environ.get("PYKOLM_SANITIZE") == "1":

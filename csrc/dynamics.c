@@ -17,19 +17,26 @@ typedef struct step_out {
 typedef double pk_v2d __attribute__((vector_size(16)));
 typedef unsigned long long pk_v2u __attribute__((vector_size(16)));
 
-/* Forces of the half-list pairs e0 .. e1 on their owners, into fxy. */
+/* Forces of the pairs owned by disks i0 .. i1 (within one block starting at
+ * base) on their owners, into fxy. */
 static inline __attribute__((always_inline)) void
-pair_pass(size_t e0, size_t e1, const pk_half *h, const double *restrict x,
-          const double *restrict y, double L, double inv_L, double off)
+block_pairs(size_t base, size_t i0, size_t i1, const pk_half *h, const double *restrict x,
+            const double *restrict y, double L, double inv_L, double off)
 {
-    const int32_t *restrict ui = h->ui, *restrict uj = h->uj;
+    const uint8_t *restrict ui = h->ui;
+    const int32_t *restrict uj = h->uj;
     const double *restrict usig = h->usig;
     double *restrict fxy = h->fxy;
+    const int32_t b = (int32_t)base;
     /* one loop: gcc vectorises it, gathering x[j], y[j] element by element
      * (faster on this Zen machine than a separate gather loop);
      * (Ri + Rj) + 0 == Ri + Rj, so these are pk_pair's bits on the radii */
+    const size_t e0 = (size_t)h->ustart[i0], e1 = (size_t)h->ustart[i1];
+    /* eight pairs per vector iteration, as for 32-bit indices: the one-byte
+     * ui would otherwise make gcc unroll to 32 and spill registers */
+    #pragma omp simd simdlen(8)
     for (size_t e = e0; e < e1; e++) {
-        const int32_t i = ui[e], j = uj[e];
+        const int32_t i = b + ui[e], j = uj[e];
         double dx, dy, fr;
         pk_pair(x[i], y[i], usig[e], x[j], y[j], 0.0, L, inv_L, off, &dx, &dy, &fr);
         fxy[2 * e] = fr * dx;
@@ -107,7 +114,7 @@ block_forces(size_t b0, size_t p0, size_t pe, size_t b1, const pk_half *h,
      * sign + 2 * (sl & PK_SLOT_NEGATED) is its mask */
     static const pk_v2u sign[2] = { { 0, 0 }, { 1ULL << 63, 1ULL << 63 } };
     if (p0 < pe)
-        pair_pass((size_t)ustart[p0], (size_t)ustart[pe], h, x, y, L, inv_L, off);
+        block_pairs(b0, p0, pe, h, x, y, L, inv_L, off);
     /* b0 is a multiple of PK_BLOCK: rows in order of length (pk_half) */
     for (size_t r = b0; r < b1; r++) {
         const size_t i = (size_t)rperm[r];
@@ -126,11 +133,15 @@ block_forces(size_t b0, size_t p0, size_t pe, size_t b1, const pk_half *h,
     }
 }
 
+/* Forces of the pairs owned by disks i0 .. i1 (any range). */
 static PK_SIMD_CLONES __attribute__((noinline)) void
-pairs_only(size_t e0, size_t e1, const pk_half *h, const double *restrict x,
+pairs_only(size_t i0, size_t i1, const pk_half *h, const double *restrict x,
            const double *restrict y, double L, double inv_L, double off)
 {
-    pair_pass(e0, e1, h, x, y, L, inv_L, off);
+    for (size_t b0 = i0 - i0 % PK_BLOCK; b0 < i1; b0 += PK_BLOCK) {
+        const size_t lo = b0 > i0 ? b0 : i0, hi = b0 + PK_BLOCK < i1 ? b0 + PK_BLOCK : i1;
+        block_pairs(b0, lo, hi, h, x, y, L, inv_L, off);
+    }
 }
 
 /* Inside a parallel region: this thread's range [s, e) of whole blocks
@@ -163,8 +174,8 @@ static inline void thread_range(size_t n, const pk_half *h, const double *x,
         for (size_t b0 = head; b0 < e; b0 += PK_BLOCK)
             if ((size_t)h->pmax[b0 / PK_BLOCK] >= e) { tail = b0; break; }
         const size_t s0 = s < e ? s : e;
-        pairs_only((size_t)h->ustart[s0], (size_t)h->ustart[head], h, x, y, L, inv_L, off);
-        pairs_only((size_t)h->ustart[tail], (size_t)h->ustart[e], h, x, y, L, inv_L, off);
+        pairs_only(s0, head, h, x, y, L, inv_L, off);
+        pairs_only(tail, e, h, x, y, L, inv_L, off);
         #pragma omp barrier
     }
     *s_out = s;
@@ -200,12 +211,10 @@ int pk_half_pairs_(const pk_particles *p, const pk_box *box, const pk_nlist *nl)
     const pk_half *h = pk_nlist_half_(nl);
     if (p->n == 0 || h->nh == 0) return PK_OK;
     const double L = box->L, inv_L = 1.0 / L, off = box->offset;
-    const size_t nchunk = pk_n_chunks(h->nh);
-    #pragma omp parallel for schedule(static) if(p->n >= PK_PARALLEL_MIN)
-    for (size_t c = 0; c < nchunk; c++) {
-        const size_t e1 = (c + 1) * PK_CHUNK < h->nh ? (c + 1) * PK_CHUNK : h->nh;
-        pairs_only(c * PK_CHUNK, e1, h, p->x, p->y, L, inv_L, off);
-    }
+    const size_t n = p->n;
+    #pragma omp parallel for schedule(static) if(n >= PK_PARALLEL_MIN)
+    for (size_t b0 = 0; b0 < n; b0 += PK_BLOCK)
+        pairs_only(b0, b0 + PK_BLOCK < n ? b0 + PK_BLOCK : n, h, p->x, p->y, L, inv_L, off);
     return PK_OK;
 }
 

@@ -29,7 +29,8 @@ struct pk_nlist {
     double *scratch;
     /* half list (neighbors.h, pk_half) */
     pk_half half;
-    int32_t *h_ustart, *h_ui, *h_uj, *h_pmax, *h_rperm;
+    int32_t *h_ustart, *h_uj, *h_pmax, *h_rperm;
+    uint8_t *h_ui;
     double *h_usig, *h_fxy;
     size_t h_cap, h_ncap;
 };
@@ -338,14 +339,15 @@ static int build_half(pk_nlist *nl, const pk_particles *p)
     if (nh > (UINT32_MAX - PK_SLOT_NEGATED) / 16) return PK_ERR_TOO_MANY_PAIRS;
     if (nh > nl->h_cap || !nl->h_ui) {
         size_t cap = nh + nh / 4 + 16;
-        if (grow((void **)&nl->h_ui, cap, sizeof(int32_t))
+        if (grow((void **)&nl->h_ui, cap, sizeof(uint8_t))
             || grow((void **)&nl->h_uj, cap, sizeof(int32_t))
             || grow((void **)&nl->h_usig, cap, sizeof(double))
             || grow((void **)&nl->h_fxy, 2 * cap, sizeof(double)))
             return PK_ERR_ALLOC;
         nl->h_cap = cap;
     }
-    int32_t *ui = nl->h_ui, *uj = nl->h_uj;
+    uint8_t *ui = nl->h_ui;
+    int32_t *uj = nl->h_uj;
     double *usig = nl->h_usig;
     const double *rad = p->radius;
     #pragma omp parallel for schedule(static)
@@ -354,7 +356,7 @@ static int build_half(pk_nlist *nl, const pk_particles *p)
         for (int32_t k = start[i]; k < start[i + 1]; k++) {
             int32_t j = nbr[k];
             if (j > (int32_t)i) {
-                ui[e] = (int32_t)i;
+                ui[e] = (uint8_t)(i % PK_HALF_BLOCK);
                 uj[e] = j;
                 usig[e] = rad[i] + rad[j];
                 e++;
@@ -400,6 +402,7 @@ static int build_half(pk_nlist *nl, const pk_particles *p)
     }
     nl->half.rperm = rperm;
     nl->half.nh = nh;
+    nl->half.n = n;
     nl->half.ustart = ustart; nl->half.ui = ui; nl->half.uj = uj;
     nl->half.slot = slot; nl->half.pmax = pmax; nl->half.usig = usig;
     nl->half.fxy = nl->h_fxy;

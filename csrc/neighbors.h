@@ -56,8 +56,10 @@ double *pk_nlist_yref_(pk_nlist *nl);
 double pk_nlist_offset_ref_(const pk_nlist *nl);
 
 /* Core-internal: the half list derived from the full list at every build.
- * Pair e is owned by the disk with the smaller storage index (ui[e] < uj[e]);
- * the pairs owned by disk i are ustart[i] .. ustart[i+1], in row order.
+ * Pair e is owned by the disk with the smaller storage index i < uj[e]; the
+ * pairs owned by disk i are ustart[i] .. ustart[i+1], in row order, and
+ * ui[e] = i % PK_HALF_BLOCK is the owner's place in its block of disks (one
+ * byte: kernels walk the pairs block by block).
  * Kernels write the owner's force of pair e to fxy[2e], fxy[2e+1]. The full
  * list is stored as slots: entry k of row i is the byte offset 16 e of its
  * pair's force in fxy, plus 8 when the partner owns the pair and row i must
@@ -69,7 +71,9 @@ double pk_nlist_offset_ref_(const pk_nlist *nl);
 #define PK_HALF_BLOCK 256
 typedef struct pk_half {
     size_t nh;
-    const int32_t *ustart, *ui, *uj, *pmax;
+    size_t n;
+    const int32_t *ustart, *uj, *pmax;
+    const uint8_t *ui;
     const uint32_t *slot;
     /* the disks of each block of PK_HALF_BLOCK (i / PK_HALF_BLOCK) sorted by
      * row length: summing rows in this order keeps loop exits predictable */
@@ -79,10 +83,22 @@ typedef struct pk_half {
 } pk_half;
 
 #define PK_SLOT_NEGATED 8u
+
+/* The owner of pair e (a binary search over the blocks: not for hot loops). */
+static inline int32_t pk_half_owner(const pk_half *h, size_t e)
+{
+    size_t lo = 0, hi = (h->n + PK_HALF_BLOCK - 1) / PK_HALF_BLOCK; /* blocks */
+    while (hi - lo > 1) {
+        const size_t mid = (lo + hi) / 2;
+        if ((size_t)h->ustart[mid * PK_HALF_BLOCK] <= e) lo = mid; else hi = mid;
+    }
+    return (int32_t)(lo * PK_HALF_BLOCK + h->ui[e]);
+}
+
 /* The partner of the disk whose row holds slot sl. */
 static inline int32_t pk_half_partner(const pk_half *h, uint32_t sl)
 {
-    return sl & PK_SLOT_NEGATED ? h->ui[sl >> 4] : h->uj[sl >> 4];
+    return sl & PK_SLOT_NEGATED ? pk_half_owner(h, sl >> 4) : h->uj[sl >> 4];
 }
 
 const pk_half *pk_nlist_half_(const pk_nlist *nl);

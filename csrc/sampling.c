@@ -9,6 +9,9 @@
 #include "status.h"
 
 #define SAMPLE_CHUNK 4096
+#if SAMPLE_CHUNK % PK_HALF_BLOCK
+#error "sample chunks must be whole blocks of the half list"
+#endif
 #define PK_PI 3.14159265358979323846
 enum { G_SXX, G_SXY, G_SYY, G_ENERGY, G_CONTACTS, G_NQ };
 
@@ -188,7 +191,7 @@ typedef struct pair_batch {
  * (not wrapped), f0 = the fraction of the segment below the first edge, the
  * force -f_x sgn(dy) on the edges inside it, and the wrapped bins of the two
  * centres. */
-static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m,
+static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m, size_t base,
                                          const pk_half *half, const pk_particles *p,
                                          const pk_box *box, int32_t nb, double h,
                                          double inv_h)
@@ -196,9 +199,11 @@ static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m,
     const double L = box->L, inv_L = 1.0 / L, off = box->offset;
     const double *restrict x = p->x, *restrict y = p->y, *restrict fxy = half->fxy;
     const double *restrict usig = half->usig;
-    const int32_t *restrict ui = half->ui, *restrict uj = half->uj;
+    const uint8_t *restrict ui = half->ui;
+    const int32_t *restrict uj = half->uj;
+    #pragma omp simd simdlen(8)
     for (size_t t = 0; t < m; t++) {
-        const int32_t e = b->e[t], i = ui[e], j = uj[e];
+        const int32_t e = b->e[t], i = (int32_t)base + ui[e], j = uj[e];
         double dx = x[i] - x[j], dy = y[i] - y[j];
         pk_min_image(&dx, &dy, L, inv_L, off);
         const double fx = fxy[2 * e], fy = fxy[2 * e + 1];
@@ -236,51 +241,55 @@ static void add_pairs(double *acc, double *g, size_t nb, double h, double inv_h,
 {
     const double *restrict fxy = half->fxy;
     double sxx = 0.0, sxy = 0.0, syy = 0.0, energy = 0.0, contacts = 0.0;
-    for (size_t e0 = (size_t)half->ustart[i0], e1 = (size_t)half->ustart[i1]; e0 < e1;
-         e0 += PAIR_BATCH) {
-        const size_t end = e0 + PAIR_BATCH < e1 ? e0 + PAIR_BATCH : e1;
-        size_t m = 0;
-        for (size_t e = e0; e < end; e++) {
-            /* in contact: a force component other than +-0 (integer test) */
-            uint64_t fx, fy;
-            memcpy(&fx, fxy + 2 * e, sizeof fx);
-            memcpy(&fy, fxy + 2 * e + 1, sizeof fy);
-            b->e[m] = (int32_t)e;
-            m += ((fx | fy) << 1) != 0;
-        }
-        pair_geometry(b, m, half, p, box, (int32_t)nb, h, inv_h);
-        for (size_t t = 0; t < m; t++) {
-            const double cxx = b->cxx[t], cxy = b->cxy[t], cyy = b->cyy[t];
-            const int32_t k0 = b->k0[t], k1 = b->k1[t];
-            if (k1 - k0 <= 1) {
-                /* at most one edge crossed (always when h exceeds the largest
-                 * contact distance): the fractions sum to exactly 1 */
-                const double f0 = b->f0[t], f1 = 1.0 - f0;
-                double *a0 = acc + wrap_bin(k0, nb) * PK_BIN_NQ;
-                double *a1 = acc + wrap_bin(k1, nb) * PK_BIN_NQ;
-                a0[PK_BIN_SXX] += f0 * cxx; a0[PK_BIN_SXY] += f0 * cxy; a0[PK_BIN_SYY] += f0 * cyy;
-                a1[PK_BIN_SXX] += f1 * cxx; a1[PK_BIN_SXY] += f1 * cxy; a1[PK_BIN_SYY] += f1 * cyy;
-                a1[PK_BIN_MOP] += k1 > k0 ? b->mop[t] : 0.0;
-            } else {
-                const double lo = b->lo[t], hi = b->hi[t], inv_len = 1.0 / (hi - lo);
-                for (long k = k0; k <= k1; k++) {
-                    double top = (k + 1) * h < hi ? (k + 1) * h : hi;
-                    double bottom = k * h > lo ? k * h : lo;
-                    double frac = (top - bottom) * inv_len;
-                    double *a = acc + wrap_bin(k, nb) * PK_BIN_NQ;
-                    a[PK_BIN_SXX] += frac * cxx; a[PK_BIN_SXY] += frac * cxy;
-                    a[PK_BIN_SYY] += frac * cyy;
-                    if (k > k0) a[PK_BIN_MOP] += b->mop[t];
-                }
+    /* i0 is a block edge: SAMPLE_CHUNK is a multiple of PK_HALF_BLOCK */
+    for (size_t base = i0; base < i1; base += PK_HALF_BLOCK) {
+        const size_t bend = base + PK_HALF_BLOCK < i1 ? base + PK_HALF_BLOCK : i1;
+        for (size_t e0 = (size_t)half->ustart[base], e1 = (size_t)half->ustart[bend]; e0 < e1;
+             e0 += PAIR_BATCH) {
+            const size_t end = e0 + PAIR_BATCH < e1 ? e0 + PAIR_BATCH : e1;
+            size_t m = 0;
+            for (size_t e = e0; e < end; e++) {
+                /* in contact: a force component other than +-0 (integer test) */
+                uint64_t fx, fy;
+                memcpy(&fx, fxy + 2 * e, sizeof fx);
+                memcpy(&fy, fxy + 2 * e + 1, sizeof fy);
+                b->e[m] = (int32_t)e;
+                m += ((fx | fy) << 1) != 0;
             }
-            /* net contact force of each bin's disks: F_x = eta (v_x - u) */
-            acc[(size_t)b->bi[t] * PK_BIN_NQ + PK_BIN_FX] += b->fx[t];
-            acc[(size_t)b->bj[t] * PK_BIN_NQ + PK_BIN_FX] -= b->fx[t];
-            sxx += cxx;
-            sxy += cxy;
-            syy += cyy;
-            energy += b->energy[t];
-            contacts += 1.0;
+            pair_geometry(b, m, base, half, p, box, (int32_t)nb, h, inv_h);
+            for (size_t t = 0; t < m; t++) {
+                const double cxx = b->cxx[t], cxy = b->cxy[t], cyy = b->cyy[t];
+                const int32_t k0 = b->k0[t], k1 = b->k1[t];
+                if (k1 - k0 <= 1) {
+                    /* at most one edge crossed (always when h exceeds the largest
+                     * contact distance): the fractions sum to exactly 1 */
+                    const double f0 = b->f0[t], f1 = 1.0 - f0;
+                    double *a0 = acc + wrap_bin(k0, nb) * PK_BIN_NQ;
+                    double *a1 = acc + wrap_bin(k1, nb) * PK_BIN_NQ;
+                    a0[PK_BIN_SXX] += f0 * cxx; a0[PK_BIN_SXY] += f0 * cxy; a0[PK_BIN_SYY] += f0 * cyy;
+                    a1[PK_BIN_SXX] += f1 * cxx; a1[PK_BIN_SXY] += f1 * cxy; a1[PK_BIN_SYY] += f1 * cyy;
+                    a1[PK_BIN_MOP] += k1 > k0 ? b->mop[t] : 0.0;
+                } else {
+                    const double lo = b->lo[t], hi = b->hi[t], inv_len = 1.0 / (hi - lo);
+                    for (long k = k0; k <= k1; k++) {
+                        double top = (k + 1) * h < hi ? (k + 1) * h : hi;
+                        double bottom = k * h > lo ? k * h : lo;
+                        double frac = (top - bottom) * inv_len;
+                        double *a = acc + wrap_bin(k, nb) * PK_BIN_NQ;
+                        a[PK_BIN_SXX] += frac * cxx; a[PK_BIN_SXY] += frac * cxy;
+                        a[PK_BIN_SYY] += frac * cyy;
+                        if (k > k0) a[PK_BIN_MOP] += b->mop[t];
+                    }
+                }
+                /* net contact force of each bin's disks: F_x = eta (v_x - u) */
+                acc[(size_t)b->bi[t] * PK_BIN_NQ + PK_BIN_FX] += b->fx[t];
+                acc[(size_t)b->bj[t] * PK_BIN_NQ + PK_BIN_FX] -= b->fx[t];
+                sxx += cxx;
+                sxy += cxy;
+                syy += cyy;
+                energy += b->energy[t];
+                contacts += 1.0;
+            }
         }
     }
     g[G_SXX] += sxx; g[G_SXY] += sxy; g[G_SYY] += syy;
