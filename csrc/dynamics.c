@@ -107,7 +107,7 @@ block_forces(size_t b0, size_t p0, size_t pe, size_t b1, const pk_half *h,
              const double *restrict y, double L, double inv_L, double off,
              double *restrict sfx, double *restrict sfy)
 {
-    const int32_t *restrict ustart = h->ustart, *restrict rperm = h->rperm;
+    const int32_t *restrict rperm = h->rperm;
     const uint32_t *restrict slot = h->slot;
     const char *restrict fxy = (const char *)h->fxy;
     /* a negated slot flips the sign bits of the owner's force: exactly -f;
