@@ -126,29 +126,44 @@ static void add_area_by_edges(double *acc, size_t nb, double h, double inv_h, do
 
 #define DISK_BATCH 256
 
-/* Per disk of a batch: its bin, and its area in the bins k0, k0 + 1, k0 + 2
- * below, between and above its first two cutting edges (zero where there
- * are fewer), computed in one vector loop; wide: cut by more edges. */
+/* Per disk of a batch: its bin kc, the bin k0 of its bottom and the number of
+ * edges cutting it, and its area below (a0) and above (a1) the first edge;
+ * for the disks cut by two edges (listed in two[0 .. m2)), their areas
+ * between (s1) and above (s2) the two, replacing a1. Each computed in a
+ * vector loop (more edges: scalar, add_area_by_edges). */
 typedef struct disk_batch {
-    double a0[DISK_BATCH], a1[DISK_BATCH], a2[DISK_BATCH];
-    int32_t kc[DISK_BATCH], k0[DISK_BATCH], wide[DISK_BATCH];
+    double c1[DISK_BATCH], a0[DISK_BATCH], a1[DISK_BATCH];
+    double s1[DISK_BATCH + 1], s2[DISK_BATCH + 1];
+    int32_t kc[DISK_BATCH], k0[DISK_BATCH], edges[DISK_BATCH], two[DISK_BATCH];
 } disk_batch;
 
-static PK_SIMD_CLONES void disk_geometry(disk_batch *restrict b, size_t m,
-                                         const double *restrict y,
-                                         const double *restrict rad, double h, double inv_h)
+static PK_SIMD_CLONES void first_edge(disk_batch *restrict b, size_t m,
+                                      const double *restrict y, const double *restrict rad,
+                                      double h, double inv_h)
 {
     for (size_t t = 0; t < m; t++) {
-        const double yi = y[t], R = rad[t], R2 = R * R, inv_R = 1.0 / R;
+        const double yi = y[t], R = rad[t], R2 = R * R;
         const int32_t k0 = floor_index32(yi - R, inv_h), k1 = floor_index32(yi + R, inv_h);
-        const double c1 = area_fraction(((double)(k0 + 1) * h - yi) * inv_R);
-        const double c2 = area_fraction(((double)(k0 + 2) * h - yi) * inv_R);
+        const double c1 = area_fraction(((double)(k0 + 1) * h - yi) / R);
+        b->c1[t] = c1;
         b->a0[t] = c1 * R2;
-        b->a1[t] = (c2 - c1) * R2;
-        b->a2[t] = (PK_PI - c2) * R2;
+        b->a1[t] = (PK_PI - c1) * R2;
         b->kc[t] = floor_index32(yi, inv_h);
         b->k0[t] = k0;
-        b->wide[t] = k1 - k0 > 2;
+        b->edges[t] = k1 - k0;
+    }
+}
+
+static PK_SIMD_CLONES void second_edge(disk_batch *restrict b, size_t m2,
+                                       const double *restrict y, const double *restrict rad,
+                                       double h)
+{
+    for (size_t u = 0; u < m2; u++) {
+        const int32_t t = b->two[u];
+        const double yi = y[t], R = rad[t], R2 = R * R;
+        const double c2 = area_fraction(((double)(b->k0[t] + 2) * h - yi) / R);
+        b->s1[u] = (c2 - b->c1[t]) * R2;
+        b->s2[u] = (PK_PI - c2) * R2;
     }
 }
 
@@ -158,19 +173,31 @@ static void add_disks(double *acc, size_t nb, double h, double inv_h, const pk_p
 {
     for (size_t d0 = i0; d0 < i1; d0 += DISK_BATCH) {
         const size_t m = d0 + DISK_BATCH < i1 ? DISK_BATCH : i1 - d0;
-        disk_geometry(b, m, p->y + d0, p->radius + d0, h, inv_h);
+        first_edge(b, m, p->y + d0, p->radius + d0, h, inv_h);
+        size_t m2 = 0;
+        for (size_t t = 0; t < m; t++) {
+            b->two[m2] = (int32_t)t;
+            m2 += b->edges[t] == 2;
+        }
+        second_edge(b, m2, p->y + d0, p->radius + d0, h);
+        size_t u = 0;
         for (size_t t = 0; t < m; t++) {
             double *a = acc + wrap_bin(b->kc[t], nb) * PK_BIN_NQ;
             a[PK_BIN_COUNT] += 1.0;
             a[PK_BIN_VX] += vx[d0 + t];
-            if (b->wide[t] || nb < 3) {
+            const int32_t edges = b->edges[t];
+            if (edges > 2 || nb < 3) {
                 add_area_by_edges(acc, nb, h, inv_h, p->y[d0 + t], p->radius[d0 + t]);
                 continue;
             }
+            /* without branches on the edge count: zeros where there is no
+             * second edge (s1[m2], s2[m2] exist and are not used) */
+            const int two = edges == 2;
             const long k0 = b->k0[t];
             acc[wrap_bin(k0, nb) * PK_BIN_NQ + PK_BIN_AREA] += b->a0[t];
-            acc[wrap_bin(k0 + 1, nb) * PK_BIN_NQ + PK_BIN_AREA] += b->a1[t];
-            acc[wrap_bin(k0 + 2, nb) * PK_BIN_NQ + PK_BIN_AREA] += b->a2[t];
+            acc[wrap_bin(k0 + 1, nb) * PK_BIN_NQ + PK_BIN_AREA] += two ? b->s1[u] : b->a1[t];
+            acc[wrap_bin(k0 + 2, nb) * PK_BIN_NQ + PK_BIN_AREA] += two ? b->s2[u] : 0.0;
+            u += (size_t)two;
         }
     }
 }
@@ -198,7 +225,6 @@ static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m, size_
 {
     const double L = box->L, inv_L = 1.0 / L, off = box->offset;
     const double *restrict x = p->x, *restrict y = p->y, *restrict fxy = half->fxy;
-    const double *restrict usig = half->usig;
     const uint8_t *restrict ui = half->ui;
     const int32_t *restrict uj = half->uj;
     #pragma omp simd simdlen(8)
@@ -207,7 +233,6 @@ static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m, size_
         double dx = x[i] - x[j], dy = y[i] - y[j];
         pk_min_image(&dx, &dy, L, inv_L, off);
         const double fx = fxy[2 * e], fy = fxy[2 * e + 1];
-        const double ov = usig[e] - sqrt(dx * dx + dy * dy);
         const double yi = y[i], yj = yi - dy;
         const double lo = yi < yj ? yi : yj, hi = yi < yj ? yj : yi;
         const int32_t k0 = floor_index32(lo, inv_h), k1 = floor_index32(hi, inv_h);
@@ -219,7 +244,7 @@ static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m, size_
         b->cyy[t] = fy * dy;
         b->mop[t] = dy > 0.0 ? -fx : fx;
         b->fx[t] = fx;
-        b->energy[t] = 0.5 * ov * ov;
+        b->energy[t] = 0.5 * (fx * fx + fy * fy); /* unit stiffness: |f| = overlap */
         b->lo[t] = lo;
         b->hi[t] = hi;
         b->k0[t] = k0;
