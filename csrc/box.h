@@ -61,4 +61,19 @@ static inline void pk_wrap(double *x, double *y, double L, double offset)
     *y = yo;
 }
 
+/* Move a disk from (x, y) by (dx, dy) into the box (*xo, *yo); returns its
+ * squared distance from (xr, yr), its position at the last list build. */
+static inline double pk_move(double x, double y, double dx, double dy, double xr,
+                             double yr, double L, double inv_L, double offset,
+                             double *xo, double *yo)
+{
+    double xn = x + dx, yn = y + dy;
+    pk_wrap(&xn, &yn, L, offset);
+    *xo = xn;
+    *yo = yn;
+    double ddx = xn - xr, ddy = yn - yr;
+    pk_min_image(&ddx, &ddy, L, inv_L, offset);
+    return ddx * ddx + ddy * ddy;
+}
+
 #endif

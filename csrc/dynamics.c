@@ -71,13 +71,8 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
         /* only the non-affine part F/eta can carry a disk through a contact */
         const double fx = sfx[i - b0], fy = sfy[i - b0];
         s2b[i - b0] = dt * dt * (fx * fx + fy * fy);
-        double xo = xi + dt * vx, yo = yi + dt * vy;
-        pk_wrap(&xo, &yo, L, off_next);
-        xn[i] = xo;
-        yn[i] = yo;
-        double ddx = xo - xref[i], ddy = yo - yref[i];
-        pk_min_image(&ddx, &ddy, L, inv_L, off_next);
-        d2b[i - b0] = ddx * ddx + ddy * ddy;
+        d2b[i - b0] = pk_move(xi, yi, dt * vx, dt * vy, xref[i], yref[i], L, inv_L,
+                              off_next, &xn[i], &yn[i]);
     }
 }
 

@@ -102,13 +102,8 @@ mix_move_range(size_t i0, size_t i1, double alpha, double mix, double dt, double
             const double b = (1.0 - alpha) * vy[i] + mix * fy[i];
             vx[i] = a;
             vy[i] = b;
-            double xo = x[i] + dt * a, yo = y[i] + dt * b;
-            pk_wrap(&xo, &yo, L, off);
-            x[i] = xo;
-            y[i] = yo;
-            double dx = xo - xref[i], dy = yo - yref[i];
-            pk_min_image(&dx, &dy, L, inv_L, off);
-            d2b[i - b0] = dx * dx + dy * dy;
+            d2b[i - b0] = pk_move(x[i], y[i], dt * a, dt * b, xref[i], yref[i], L, inv_L,
+                                  off, &x[i], &y[i]);
         }
         for (size_t k = 0; k < b1 - b0; k++) {
             const double d2 = d2b[k];
