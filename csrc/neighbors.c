@@ -58,20 +58,22 @@ double pk_nlist_skin(const pk_nlist *nl) { return nl->skin; }
 long pk_nlist_builds(const pk_nlist *nl) { return nl->builds; }
 size_t pk_nlist_size(const pk_nlist *nl) { return nl->built ? (size_t)nl->start[nl->n] : 0; }
 
+static int grow(void **q, size_t count, size_t size)
+{
+    void *r = realloc(*q, (count > 0 ? count : 1) * size);
+    if (!r) return PK_ERR_ALLOC;
+    *q = r;
+    return PK_OK;
+}
+
 static int reserve(pk_nlist *nl, size_t n)
 {
     if (n <= nl->disk_cap && nl->start) return PK_OK;
-    size_t cap = n > 0 ? n : 1;
-    int32_t *start = realloc(nl->start, (cap + 1) * sizeof *start);
-    if (!start) return PK_ERR_ALLOC;
-    nl->start = start;
-#define GROW(field) do {                                      \
-        void *q = realloc(nl->field, cap * sizeof *nl->field); \
-        if (!q) return PK_ERR_ALLOC;                          \
-        nl->field = q;                                        \
-    } while (0)
-    GROW(xref); GROW(yref);
-#undef GROW
+    const size_t cap = n > 0 ? n : 1;
+    if (grow((void **)&nl->start, cap + 1, sizeof(int32_t))
+        || grow((void **)&nl->xref, cap, sizeof(double))
+        || grow((void **)&nl->yref, cap, sizeof(double)))
+        return PK_ERR_ALLOC;
     nl->disk_cap = cap;
     return PK_OK;
 }
@@ -294,14 +296,6 @@ static int fill_list(pk_nlist *nl, const pk_particles *p, const pk_box *box,
         free(buf);
     }
     return err;
-}
-
-static int grow(void **q, size_t count, size_t size)
-{
-    void *r = realloc(*q, (count > 0 ? count : 1) * size);
-    if (!r) return PK_ERR_ALLOC;
-    *q = r;
-    return PK_OK;
 }
 
 /* Derive the half list (pk_half) from the full list, turning the rows of
