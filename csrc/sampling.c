@@ -29,7 +29,7 @@ struct pk_sampler {
 
 pk_sampler *pk_sampler_create(size_t n_bins, double L, size_t series_cap)
 {
-    if (n_bins < 1 || !(L > 0.0) || !isfinite(L)) return NULL;
+    if (n_bins < 1 || n_bins > (1u << 29) || !(L > 0.0) || !isfinite(L)) return NULL;
     pk_sampler *s = calloc(1, sizeof *s);
     if (!s) return NULL;
     s->n_bins = n_bins;
@@ -73,28 +73,16 @@ void pk_sampler_read(const pk_sampler *s, double *bins, long *n_samples,
     if (overflow) *overflow = s->overflow;
 }
 
-/* Bin of index k in -nb <= k < 2 nb (positions are within L of the box). */
-static inline size_t wrap_bin(long k, size_t nb)
-{
-    long n = (long)nb;
-    return (size_t)(k < 0 ? k + n : k >= n ? k - n : k);
-}
-
-/* floor(v / h) for v > -2^30 h without a libm call (no SSE4.1 rounding in
- * the baseline build): truncation of a shifted positive value. */
-static inline long floor_index(double v, double inv_h)
-{
-    const double shift = 1073741824.0; /* 2^30 */
-    return (long)(v * inv_h + shift) - (long)shift;
-}
-
-/* floor(v / h) for -2^30 h < v < 2^30 h, in 32 bits (vectorises) */
-static inline int32_t floor_index32(double v, double inv_h)
+/* floor(v / h) for |v / h| < 2^30 without a libm call (no SSE4.1 rounding in
+ * the baseline build): truncation of a shifted positive value; 32 bits so
+ * that the loops using it vectorise. */
+static inline int32_t floor_index(double v, double inv_h)
 {
     return (int32_t)(v * inv_h + 1073741824.0) - 1073741824;
 }
 
-static inline int32_t wrap_bin32(int32_t k, int32_t nb)
+/* Bin of index k in -nb <= k < 2 nb (positions are within L of the box). */
+static inline int32_t wrap_bin(int32_t k, int32_t nb)
 {
     return k < 0 ? k + nb : k >= nb ? k - nb : k;
 }
@@ -111,12 +99,12 @@ static inline double area_below(double t, double R) { return area_fraction(t / R
 
 /* The area of a disk split at every bin edge that cuts it (used for disks
  * cut by more than two edges). */
-static void add_area_by_edges(double *acc, size_t nb, double h, double inv_h, double y,
+static void add_area_by_edges(double *acc, int32_t nb, double h, double inv_h, double y,
                               double R)
 {
-    long k0 = floor_index(y - R, inv_h), k1 = floor_index(y + R, inv_h);
+    const int32_t k0 = floor_index(y - R, inv_h), k1 = floor_index(y + R, inv_h);
     double below = 0.0, full = PK_PI; /* cumulative area / R^2 */
-    for (long k = k0; k < k1; k++) {
+    for (int32_t k = k0; k < k1; k++) {
         double cum = area_below((double)(k + 1) * h - y, R);
         acc[wrap_bin(k, nb) * PK_BIN_NQ + PK_BIN_AREA] += (cum - below) * R * R;
         below = cum;
@@ -143,12 +131,12 @@ static PK_SIMD_CLONES void first_edge(disk_batch *restrict b, size_t m,
 {
     for (size_t t = 0; t < m; t++) {
         const double yi = y[t], R = rad[t], R2 = R * R;
-        const int32_t k0 = floor_index32(yi - R, inv_h), k1 = floor_index32(yi + R, inv_h);
+        const int32_t k0 = floor_index(yi - R, inv_h), k1 = floor_index(yi + R, inv_h);
         const double c1 = area_fraction(((double)(k0 + 1) * h - yi) / R);
         b->c1[t] = c1;
         b->a0[t] = c1 * R2;
         b->a1[t] = (PK_PI - c1) * R2;
-        b->kc[t] = floor_index32(yi, inv_h);
+        b->kc[t] = floor_index(yi, inv_h);
         b->k0[t] = k0;
         b->edges[t] = k1 - k0;
     }
@@ -168,7 +156,7 @@ static PK_SIMD_CLONES void second_edge(disk_batch *restrict b, size_t m2,
 }
 
 /* Count, v_x and area of disks i0 .. i1 into their bins. */
-static void add_disks(double *acc, size_t nb, double h, double inv_h, const pk_particles *p,
+static void add_disks(double *acc, int32_t nb, double h, double inv_h, const pk_particles *p,
                       const double *vx, size_t i0, size_t i1, disk_batch *b)
 {
     for (size_t d0 = i0; d0 < i1; d0 += DISK_BATCH) {
@@ -193,7 +181,7 @@ static void add_disks(double *acc, size_t nb, double h, double inv_h, const pk_p
             /* without branches on the edge count: zeros where there is no
              * second edge (s1[m2], s2[m2] exist and are not used) */
             const int two = edges == 2;
-            const long k0 = b->k0[t];
+            const int32_t k0 = b->k0[t];
             acc[wrap_bin(k0, nb) * PK_BIN_NQ + PK_BIN_AREA] += b->a0[t];
             acc[wrap_bin(k0 + 1, nb) * PK_BIN_NQ + PK_BIN_AREA] += two ? b->s1[u] : b->a1[t];
             acc[wrap_bin(k0 + 2, nb) * PK_BIN_NQ + PK_BIN_AREA] += two ? b->s2[u] : 0.0;
@@ -235,7 +223,7 @@ static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m, size_
         const double fx = fxy[2 * e], fy = fxy[2 * e + 1];
         const double yi = y[i], yj = yi - dy;
         const double lo = yi < yj ? yi : yj, hi = yi < yj ? yj : yi;
-        const int32_t k0 = floor_index32(lo, inv_h), k1 = floor_index32(hi, inv_h);
+        const int32_t k0 = floor_index(lo, inv_h), k1 = floor_index(hi, inv_h);
         const double edge = (double)(k0 + 1) * h, top = edge < hi ? edge : hi;
         const double len = hi - lo;
         b->f0[t] = len > 0.0 ? (top - lo) / (len > 0.0 ? len : 1.0) : 1.0;
@@ -249,8 +237,8 @@ static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m, size_
         b->hi[t] = hi;
         b->k0[t] = k0;
         b->k1[t] = k1;
-        b->bi[t] = wrap_bin32(floor_index32(yi, inv_h), nb);
-        b->bj[t] = wrap_bin32(floor_index32(y[j], inv_h), nb);
+        b->bi[t] = wrap_bin(floor_index(yi, inv_h), nb);
+        b->bj[t] = wrap_bin(floor_index(y[j], inv_h), nb);
     }
 }
 
@@ -260,7 +248,7 @@ static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m, size_
  * segment between the bins it crosses (Irving-Kirkwood), their force added
  * on the bin edges inside it (method of planes) and to the bins of the two
  * centres (drag). g: the chunk's global sums. */
-static void add_pairs(double *acc, double *g, size_t nb, double h, double inv_h,
+static void add_pairs(double *acc, double *g, int32_t nb, double h, double inv_h,
                       const pk_half *half, const pk_particles *p, const pk_box *box,
                       size_t i0, size_t i1, pair_batch *b)
 {
@@ -281,7 +269,7 @@ static void add_pairs(double *acc, double *g, size_t nb, double h, double inv_h,
                 b->e[m] = (int32_t)e;
                 m += ((fx | fy) << 1) != 0;
             }
-            pair_geometry(b, m, base, half, p, box, (int32_t)nb, h, inv_h);
+            pair_geometry(b, m, base, half, p, box, nb, h, inv_h);
             for (size_t t = 0; t < m; t++) {
                 const double cxx = b->cxx[t], cxy = b->cxy[t], cyy = b->cyy[t];
                 const int32_t k0 = b->k0[t], k1 = b->k1[t];
@@ -296,7 +284,7 @@ static void add_pairs(double *acc, double *g, size_t nb, double h, double inv_h,
                     a1[PK_BIN_MOP] += k1 > k0 ? b->mop[t] : 0.0;
                 } else {
                     const double lo = b->lo[t], hi = b->hi[t], inv_len = 1.0 / (hi - lo);
-                    for (long k = k0; k <= k1; k++) {
+                    for (int32_t k = k0; k <= k1; k++) {
                         double top = (k + 1) * h < hi ? (k + 1) * h : hi;
                         double bottom = k * h > lo ? k * h : lo;
                         double frac = (top - bottom) * inv_len;
@@ -341,27 +329,15 @@ int pk_sampler_accumulate(void *ctx, const pk_particles *p, const pk_box *box,
     const pk_half *half = pk_nlist_half_(nl);
     const double h = s->h, inv_h = 1.0 / h;
 
-    int err = PK_OK;
-    #pragma omp parallel if(nchunk > 1)
-    {
-    pair_batch *b = malloc(sizeof *b);
-    disk_batch *db = malloc(sizeof *db);
-    if (!b || !db) {
-        #pragma omp atomic write
-        err = PK_ERR_ALLOC;
-    }
-    #pragma omp for schedule(dynamic, 1)
+    #pragma omp parallel for schedule(dynamic, 1) if(nchunk > 1)
     for (size_t c = 0; c < nchunk; c++) {
-        if (!b || !db) continue;
+        pair_batch b;   /* ~40 KB of stack per thread */
+        disk_batch db;
         double *acc = s->chunk_acc + c * stride, *g = acc + nb * PK_BIN_NQ;
         size_t i0 = c * SAMPLE_CHUNK, i1 = (c + 1) * SAMPLE_CHUNK < n ? (c + 1) * SAMPLE_CHUNK : n;
-        add_disks(acc, nb, h, inv_h, p, vx, i0, i1, db);
-        add_pairs(acc, g, nb, h, inv_h, half, p, box, i0, i1, b);
+        add_disks(acc, (int32_t)nb, h, inv_h, p, vx, i0, i1, &db);
+        add_pairs(acc, g, (int32_t)nb, h, inv_h, half, p, box, i0, i1, &b);
     }
-    free(b);
-    free(db);
-    }
-    if (err) return err;
     double glob[G_NQ] = {0};
     for (size_t c = 0; c < nchunk; c++) {
         const double *acc = s->chunk_acc + c * stride;

@@ -41,7 +41,7 @@ enum pk_series_quantity {
 
 typedef struct pk_sampler pk_sampler;
 
-/* n_bins >= 1; L > 0; series_cap >= 0 rows of PK_SERIES_NQ values. NULL
+/* 1 <= n_bins <= 2^29; L > 0; series_cap >= 0 rows of PK_SERIES_NQ values. NULL
  * on bad input or allocation failure. */
 pk_sampler *pk_sampler_create(size_t n_bins, double L, size_t series_cap);
 void pk_sampler_destroy(pk_sampler *s);

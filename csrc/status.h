@@ -14,7 +14,7 @@ enum pk_status {
     PK_ERR_BOX_TOO_SMALL = -3, /* L <= 2 * max(Ri + Rj): minimum image is ambiguous */
     PK_ERR_NONFINITE = -4,   /* a position or force became NaN or infinite */
     PK_ERR_STEP_TOO_LARGE = -5, /* a disk moved further than the allowed step in one step */
-    PK_ERR_TOO_MANY_PAIRS = -6  /* neighbour count exceeds the 32-bit index range */
+    PK_ERR_TOO_MANY_PAIRS = -6  /* over 2^31 list entries or 2^28 pairs (32-bit slots) */
 };
 
 #endif

@@ -45,7 +45,7 @@ def raise_on_status(int status, str context="", str detail=""):
     if status == PK_ERR_STEP_TOO_LARGE:
         raise StepTooLargeError(f"a disk moved too far in one step{where}")
     if status == PK_ERR_TOO_MANY_PAIRS:
-        raise MemoryError(f"neighbour list exceeds 2^31 entries{where}")
+        raise MemoryError(f"neighbour list exceeds its 32-bit indices (2^31 entries, 2^28 pairs){where}")
     raise RuntimeError(f"pykolm core{where}: unknown status {status}")
 
 
@@ -276,7 +276,7 @@ cdef class BinSampler:
     def __cinit__(self, size_t n_bins, double L, size_t series_cap):
         self.s = pk_sampler_create(n_bins, L, series_cap)
         if self.s is NULL:
-            raise ValueError(f"n_bins={n_bins} and L={L} are invalid: expected n_bins >= 1, L > 0")
+            raise ValueError(f"n_bins={n_bins} and L={L} are invalid: expected 1 <= n_bins <= 2**29, L > 0")
         self.n_bins = n_bins
         self.L = L
         self.series_cap = series_cap
