@@ -217,7 +217,7 @@ int pk_half_pairs_(const pk_particles *p, const pk_box *box, const pk_nlist *nl)
  * at each call site, so the compiler emits a specialised loop for each.
  *
  * Each thread takes a contiguous range [s, e) of disks. Pairs are computed
- * once (by the owner, the smaller storage index) into h->fx/fy; each disk's
+ * once (by the owner, the smaller storage index) into h->fxy; each disk's
  * force is then the sum of its row's slots in the list (tag) order, which
  * gives exactly the bits of the full-list sum. Within a range the work goes
  * block by block (pairs owned by the block, then the block's sums and
