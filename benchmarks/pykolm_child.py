@@ -54,7 +54,6 @@ def main() -> None:
     if every:
         from pykolm import _core
         sampler = _core.BinSampler(max(int(sim.L), 1), sim.L, steps // every + 2)
-        sampler.set_clock(sim.step, every)
     c0 = os.times()
     t0 = time.perf_counter()
     sim.run(steps, sampler=sampler, every=every or 10)

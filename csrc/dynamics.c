@@ -324,7 +324,7 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
                                                         : PK_ERR_NONFINITE;
             goto done;
         }
-        if (sample && (st = io->sample(io->sample_ctx, p, box, nl, io->vx, io->vy)))
+        if (sample && (st = io->sample(io->sample_ctx, global, p, box, nl, io->vx, io->vy)))
             goto done;
         double *t;
         t = p->x; p->x = xb; xb = t;

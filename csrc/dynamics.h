@@ -28,10 +28,11 @@ typedef struct pk_flow {
     double rate;        /* shear rate gdot >= 0 */
 } pk_flow;
 
-/* Called every 'every' steps with the state *before* that step's update, the
- * step's velocities (storage order) and the list's pair forces (pk_half fxy)
- * of that state; a non-zero return stops the run and is passed on. */
-typedef int (*pk_sample_fn)(void *ctx, const pk_particles *p, const pk_box *box,
+/* Called on the steps whose global index 'step' is a multiple of 'every',
+ * with the state *before* that step's update, the step's velocities (storage
+ * order) and the list's pair forces (pk_half fxy) of that state; a non-zero
+ * return stops the run and is passed on. */
+typedef int (*pk_sample_fn)(void *ctx, long step, const pk_particles *p, const pk_box *box,
                             const pk_nlist *nl, const double *vx, const double *vy);
 
 typedef struct pk_run_io {

@@ -22,7 +22,6 @@ struct pk_sampler {
     long n_samples;
     double *series;        /* series_cap * PK_SERIES_NQ */
     size_t series_cap, rows, overflow;
-    long next_step, every;
     double *chunk_acc;     /* per chunk: n_bins * PK_BIN_NQ + G_NQ */
     size_t chunk_cap;
 };
@@ -36,7 +35,6 @@ pk_sampler *pk_sampler_create(size_t n_bins, double L, size_t series_cap)
     s->L = L;
     s->h = L / (double)n_bins;
     s->series_cap = series_cap;
-    s->every = 1;
     s->bins = calloc(n_bins * PK_BIN_NQ, sizeof *s->bins);
     s->series = calloc(series_cap > 0 ? series_cap * PK_SERIES_NQ : 1, sizeof *s->series);
     if (!s->bins || !s->series) { pk_sampler_destroy(s); return NULL; }
@@ -48,12 +46,6 @@ void pk_sampler_destroy(pk_sampler *s)
     if (!s) return;
     free(s->bins); free(s->series); free(s->chunk_acc);
     free(s);
-}
-
-void pk_sampler_set_clock(pk_sampler *s, long next_step, long every)
-{
-    s->next_step = next_step;
-    s->every = every > 0 ? every : 1;
 }
 
 void pk_sampler_reset(pk_sampler *s)
@@ -309,7 +301,7 @@ static void add_pairs(double *acc, double *g, int32_t nb, double h, double inv_h
     g[G_ENERGY] += energy; g[G_CONTACTS] += contacts;
 }
 
-int pk_sampler_accumulate(void *ctx, const pk_particles *p, const pk_box *box,
+int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_box *box,
                           const pk_nlist *nl, const double *vx, const double *vy)
 {
     (void)vy;
@@ -348,7 +340,7 @@ int pk_sampler_accumulate(void *ctx, const pk_particles *p, const pk_box *box,
     if (s->rows < s->series_cap) {
         double *row = s->series + s->rows * PK_SERIES_NQ;
         double inv_area = 1.0 / (box->L * box->L);
-        row[PK_SERIES_STEP] = (double)s->next_step;
+        row[PK_SERIES_STEP] = (double)step;
         row[PK_SERIES_SXX] = glob[G_SXX] * inv_area;
         row[PK_SERIES_SXY] = glob[G_SXY] * inv_area;
         row[PK_SERIES_SYY] = glob[G_SYY] * inv_area;
@@ -358,6 +350,5 @@ int pk_sampler_accumulate(void *ctx, const pk_particles *p, const pk_box *box,
     } else {
         s->overflow++;
     }
-    s->next_step += s->every;
     return PK_OK;
 }

@@ -46,15 +46,11 @@ typedef struct pk_sampler pk_sampler;
 pk_sampler *pk_sampler_create(size_t n_bins, double L, size_t series_cap);
 void pk_sampler_destroy(pk_sampler *s);
 
-/* A pk_sample_fn (ctx is the pk_sampler). Uses p's positions, the list (valid
- * for them) and the velocities of the same step. 'step' is taken from the
- * sampler's own counter set with pk_sampler_set_step. */
-int pk_sampler_accumulate(void *ctx, const pk_particles *p, const pk_box *box,
+/* A pk_sample_fn (ctx is the pk_sampler): one sample of p's positions, the
+ * list (valid for them, with their pair forces) and the velocities of the
+ * same step; 'step' labels its series row. */
+int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_box *box,
                           const pk_nlist *nl, const double *vx, const double *vy);
-
-/* Global step index of the next sample (stored in the series); the run loop
- * does not know it, so the caller sets step0 and the sampler adds 'every'. */
-void pk_sampler_set_clock(pk_sampler *s, long next_step, long every);
 
 /* Copy out the accumulated bins (n_bins * PK_BIN_NQ, bin-major), the number
  * of samples, and the series rows (*rows <= series_cap; *overflow counts rows

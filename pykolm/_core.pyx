@@ -288,9 +288,6 @@ cdef class BinSampler:
         io.sample = pk_sampler_accumulate
         io.sample_ctx = self.s
 
-    def set_clock(self, long next_step, long every):
-        pk_sampler_set_clock(self.s, next_step, every)
-
     def reset(self):
         pk_sampler_reset(self.s)
 
@@ -304,9 +301,10 @@ cdef class BinSampler:
         pk_sampler_read(self.s, &bv[0, 0], &n_samples, &sv[0, 0], &rows, &overflow)
         return bins, n_samples, series[:rows].copy(), overflow
 
-    def sample(self, Engine engine):
+    def sample(self, Engine engine, long step=0):
         """Add one sample of the engine's current configuration, with the
-        velocities of its last step (engine.vx, engine.vy)."""
+        velocities of its last step (engine.vx, engine.vy); `step` labels
+        its series row."""
         engine.update_list()
         engine.bind()
         cdef double[::1] vx = engine.vx, vy = engine.vy
@@ -316,7 +314,7 @@ cdef class BinSampler:
         with nogil:
             st = pk_half_pairs_(&engine.p, &engine.box, engine.nl)
             if st == PK_OK:
-                st = pk_sampler_accumulate(self.s, &engine.p, &engine.box, engine.nl,
+                st = pk_sampler_accumulate(self.s, step, &engine.p, &engine.box, engine.nl,
                                            &vx[0], &vy[0])
         raise_on_status(st, "the sampler")
 

@@ -132,8 +132,6 @@ class _Run:
                 t0 = time.perf_counter()
                 steps = target - self.sim.step
                 sampler.reset()
-                first = -(-self.sim.step // every) * every
-                sampler.set_clock(first, every)
                 self.sim.run(steps, sampler=sampler, every=every)
                 bins, n_samples, rows, _ = sampler.read()
                 self.series = np.concatenate([self.series, rows])

@@ -85,7 +85,6 @@ def test_sample_inside_a_run_equals_a_direct_sample(dense):
     direct, direct_series, _, e = sampled(dense, flow, n_bins)
     sim = pykolm.Simulation(dense, flow)
     in_run = _core.BinSampler(n_bins, e.L, 4)
-    in_run.set_clock(0, 1)
     sim.run(1, sampler=in_run, every=1)
     bins, n_samples, series, _ = in_run.read()
     assert n_samples == 1
@@ -115,3 +114,15 @@ def test_bin_areas_equal_exact_circular_segments(dense, n_bins):
     # area in [0, L) of the images: differences of the cumulative area
     exact = (per_disk[1:] - per_disk[:-1]).sum(axis=1)
     assert np.allclose(bins[:, COL["area"]], exact, rtol=1e-12, atol=1e-12 * exact.max())
+
+
+def test_series_rows_are_labelled_with_their_global_step(dense):
+    """Samples fall on global steps that are multiples of `every`, across runs
+    that do not start on a multiple, and each series row carries that step."""
+    sim = pykolm.Simulation(dense, pykolm.KolmogorovFlow(0.1, 2))
+    sampler = _core.BinSampler(8, sim.L, 16)
+    sim.run(25, sampler=sampler, every=10)
+    sim.run(20, sampler=sampler, every=10)
+    _, n_samples, series, _ = sampler.read()
+    assert n_samples == 5
+    assert series[:, 0].tolist() == [0.0, 10.0, 20.0, 30.0, 40.0]
