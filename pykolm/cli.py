@@ -57,13 +57,8 @@ def _version():
 
 
 def _toml_value(v):
-    if v is None:
-        return "unset"
-    if isinstance(v, str):
-        return f'"{v}"'
-    if isinstance(v, (tuple, list)):
-        return "[" + ", ".join(repr(float(x)) for x in v) + "]"
-    return repr(v)
+    from .config import toml_value
+    return "unset" if v is None else toml_value(v)
 
 
 def config_keys_help():

@@ -4,10 +4,11 @@ Every error is a ConfigError whose message is one line naming the key and
 what is accepted (the CLI prints it and exits with status 2).
 """
 import dataclasses
+import json
 import math
 import numbers
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 
 class ConfigError(ValueError):
@@ -120,15 +121,17 @@ class KolmogorovConfig:
         return cls.from_dict(data)
 
     def to_toml(self):
-        lines = []
-        for k, v in self.to_dict().items():
-            if isinstance(v, str):
-                lines.append(f'{k} = "{v}"')
-            elif isinstance(v, list):
-                lines.append(f"{k} = [{', '.join(repr(float(x)) for x in v)}]")
-            else:
-                lines.append(f"{k} = {v!r}")
-        return "\n".join(lines) + "\n"
+        return "".join(f"{k} = {toml_value(v)}\n" for k, v in self.to_dict().items())
+
+
+def toml_value(v):
+    """A config value as TOML: strings quoted and escaped (JSON's escapes are
+    TOML's), windows as arrays of floats, numbers as Python writes them."""
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, (tuple, list)):
+        return "[" + ", ".join(repr(float(x)) for x in v) + "]"
+    return repr(v)
 
 
 # key: (kind, low, high, low_open, nullable)

@@ -15,7 +15,8 @@ from . import _core, profiles
 from ._version import __version__
 from .config import KolmogorovConfig
 from .flows import KolmogorovFlow
-from .io import KolmogorovResult, read_checkpoint, write_checkpoint, write_result, write_snapshot
+from .io import (KolmogorovResult, atomic_path, read_checkpoint, write_checkpoint, write_result,
+                 write_snapshot)
 from .minimize import fire_minimize
 from .packing import random_packing
 from .simulate import Simulation
@@ -62,7 +63,8 @@ def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progr
         out.mkdir(parents=True, exist_ok=True)
         for name in (CHECKPOINT, RESULT, SNAPSHOT):
             (out / name).unlink(missing_ok=True)
-        (out / CONFIG).write_text(cfg.to_toml())
+        with atomic_path(out / CONFIG) as tmp:
+            tmp.write_text(cfg.to_toml())
         ck = None
     if cfg.threads is not None:
         _core.set_num_threads(cfg.threads)

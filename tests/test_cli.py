@@ -172,6 +172,15 @@ def test_existing_output_without_force(tiny_run):
     assert (out / "result.h5").stat().st_mtime_ns == before
 
 
+def test_config_toml_round_trip_escapes_strings(tmp_path):
+    """to_toml writes what from_toml reads back, also for an output path with
+    backslashes and quotes (as on Windows)."""
+    cfg = pykolm.KolmogorovConfig(N=128, window=[1.0, 2.5], output='C:\\runs\\new "x"')
+    path = tmp_path / "c.toml"
+    path.write_text(cfg.to_toml())
+    assert pykolm.KolmogorovConfig.from_toml(path) == cfg
+
+
 def test_unknown_config_key(tmp_path):
     cfg = write_config(tmp_path / "c.toml", TINY + "temperature = 1.0\n")
     _one_error_line(pykolm_cmd("run", cfg, "--output", tmp_path / "o"), "temperature")
