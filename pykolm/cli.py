@@ -197,13 +197,13 @@ def format_summary(result, source=None):
     run = []
     if wall is not None:
         run.append(f"wall time {_fmt(wall, '.3g')} s")
-    if meta.get("threads") is not None:
-        run.append(f"{meta['threads']} threads")
+    if meta.get("threads_used") is not None:
+        run.append(f"{meta['threads_used']} threads")
     if meta.get("steps") is not None:
         run.append(f"{meta['steps']} steps")
     if run:
         lines.append("  run          " + ", ".join(run))
-    lines.append(f"  version      pykolm {meta.get('version', meta.get('pykolm_version', '?'))}")
+    lines.append(f"  version      pykolm {meta.get('pykolm_version', '?')}")
     return "\n".join(lines)
 
 

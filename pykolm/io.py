@@ -60,12 +60,16 @@ def write_result(path, result):
     import h5py
 
     from ._version import __version__
+    config = result.config.to_dict()
+    clash = set(config) & set(result.metadata)
+    if clash:  # a metadata key would overwrite a parameter in the file's attributes
+        raise ValueError(f"result metadata repeats config keys {sorted(clash)}")
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
-        for k, v in result.config.to_dict().items():
+        for k, v in config.items():
             f.attrs[k] = v
         for k, v in result.metadata.items():
             f.attrs[k] = v
-        f.attrs["pykolm_version"] = __version__
+        f.attrs.setdefault("pykolm_version", __version__)
         f.attrs["units"] = UNITS
         f.attrs["steady"] = bool(result.steady["steady"])
         f.attrs["steady_details"] = result.steady["details"]

@@ -173,9 +173,10 @@ class _Run:
         series = {name: s[:, k] for k, name in enumerate(_core.SERIES_COLUMNS)}
         series["time"] = series["step"] * cfg.dt
         series["strain"] = series["time"] * cfg.amplitude
-        metadata = dict(version=__version__, seed=cfg.seed, wall_time=self.wall,
-                        threads=_core.get_num_threads(), L=L, q_n=2 * np.pi * cfg.mode / L,
-                        n_bins=self.n_bins, bin_width=h, steps=self.sim.step,
+        # what the run measured or chose; the parameters are in cfg
+        metadata = dict(pykolm_version=__version__, wall_time=self.wall,
+                        threads_used=_core.get_num_threads(), L=L, q_n=2 * np.pi * cfg.mode / L,
+                        n_bins=self.n_bins, steps=self.sim.step,
                         window_steps=[self.start, self.end], n_rebuilds=self.sim.n_rebuilds,
                         resumed=self.resumed, **self.fire_info)
         state = self.sim.state

@@ -42,6 +42,9 @@ def test_result_file_contents(tiny_result):
     loaded = pykolm.load_result(out / "result.h5")
     assert np.array_equal(loaded.profiles["sigma_xy"], result.profiles["sigma_xy"])
     assert loaded.config == result.config
+    # every metadata entry survives the file (none is shadowed by a config key)
+    for k, v in result.metadata.items():
+        assert loaded.metadata[k] == (list(v) if isinstance(v, tuple) else v), k
 
 
 def test_gsd_snapshot_reads_back(tiny_result):
