@@ -11,8 +11,6 @@ then ``os.replace``) in the format given by the file suffix (default PNG), and
 return the Figure for inspection. Units: lengths d0, velocities and stresses
 divided by the forcing amplitude A (d0/t0; stress in k/d0 units, k = 1).
 """
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -34,20 +32,10 @@ def _figure(figsize):
 
 def save_figure(fig, path, *, dpi=150):
     """Save `fig` to `path` atomically; the format comes from the suffix (default png)."""
+    from .io import atomic_path
     path = Path(path)
-    fmt = path.suffix[1:].lower() or "png"
-    directory = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format=fmt, dpi=dpi)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format=path.suffix[1:].lower() or "png", dpi=dpi)
     return path
 
 
@@ -188,14 +176,6 @@ def _as_list(result):
     return [result]
 
 
-def _box_length(result):
-    meta = getattr(result, "metadata", None) or {}
-    if "L" in meta:
-        return float(meta["L"])
-    edges = np.asarray(result.profiles["y_edges"], dtype=float)
-    return float(edges[-1] - edges[0])
-
-
 def plot_profiles(result, path, *, dpi=150, size=(9.0, 7.0)):
     """Fig. 2a-d in a 2x2 grid versus y / lambda_n (lambda_n = L / n):
 
@@ -218,7 +198,7 @@ def plot_profiles(result, path, *, dpi=150, size=(9.0, 7.0)):
         cfg = res.config
         A = float(cfg.amplitude)
         n = int(cfg.mode)
-        L = _box_length(res)
+        L = float(res.metadata["L"])
         lam = L / n
         prof = res.profiles
         errs = getattr(res, "errors", None) or {}

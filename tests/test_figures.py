@@ -2,6 +2,8 @@
 import os
 from types import SimpleNamespace
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -135,8 +137,8 @@ def test_save_is_atomic_on_failure(tmp_path):
     target.write_bytes(b"old")
 
     class Broken:
-        def savefig(self, fh, **kwargs):
-            fh.write(b"partial")
+        def savefig(self, target, **kwargs):
+            Path(target).write_bytes(b"partial")
             raise RuntimeError("disk full")
 
     with pytest.raises(RuntimeError, match="disk full"):
