@@ -1,12 +1,9 @@
 """FIRE 2.0 relaxation of a configuration to a force-balanced state."""
 from dataclasses import dataclass
 
-from . import _core, _validate
+from . import _validate
 from .engine import DEFAULT_SKIN, engine_state, make_engine
 from .state import State
-
-FIRE_DEFAULTS = _core.fire_default_params()
-
 
 @dataclass(frozen=True)
 class FireResult:

@@ -133,3 +133,12 @@ def test_bad_parameters(name, value, exc):
     st = pykolm.random_packing(20, 0.5, seed=0)
     with pytest.raises(exc, match=rf"{name}={re.escape(repr(value))} is invalid"):
         pykolm.fire_minimize(st, **{name: value})
+
+
+def test_python_defaults_are_the_cores():
+    """fire_minimize spells its defaults out for help(); they must be the C core's."""
+    import inspect
+    from pykolm import _core
+    sig = inspect.signature(pykolm.fire_minimize).parameters
+    core = _core.fire_default_params()
+    assert {k: sig[k].default for k in core} == core
