@@ -1,42 +1,30 @@
 """Input validation shared by the :mod:`pykolm.fem` modules.
 
-Every check raises ``ValueError`` naming the parameter, the offending value and
-what is accepted, so that a caller sees at once which argument to fix.
+Every check raises ``ValueError`` (``TypeError`` for a value of the wrong type)
+naming the parameter, the offending value and what is accepted, so that a
+caller sees at once which argument to fix. The scalar checks are pykolm's own
+(:mod:`pykolm._validate`); the array and grid checks here are specific to the
+profiles the models take.
 """
 
-import numbers
-
 import numpy as np
+
+from .._validate import positive_int, real  # noqa: F401  (positive_int: re-exported)
 
 
 def positive_float(name, value):
     """Return ``value`` as a float, requiring it to be finite and > 0."""
-    x = _real(name, value)
-    if not x > 0.0:
-        raise ValueError(f"{name}={value!r} is not accepted: it must be a finite number > 0")
-    return x
+    return real(name, value, low=0.0, low_open=True)
 
 
 def nonnegative_float(name, value):
     """Return ``value`` as a float, requiring it to be finite and >= 0."""
-    x = _real(name, value)
-    if not x >= 0.0:
-        raise ValueError(f"{name}={value!r} is not accepted: it must be a finite number >= 0")
-    return x
+    return real(name, value, low=0.0)
 
 
 def finite_float(name, value):
     """Return ``value`` as a finite float."""
-    return _real(name, value)
-
-
-def positive_int(name, value, minimum=1):
-    """Return ``value`` as an int, requiring an integer >= ``minimum``."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise ValueError(f"{name}={value!r} is not accepted: it must be an integer >= {minimum}")
-    if value < minimum:
-        raise ValueError(f"{name}={value!r} is not accepted: it must be an integer >= {minimum}")
-    return int(value)
+    return real(name, value)
 
 
 def finite_array(name, value, size=None):
@@ -97,12 +85,3 @@ def covering_grid(name, y, L, minimum=4):
             f"periodic gap L - {name}[-1] + {name}[0] = {wrap!r} exceeds twice the largest "
             f"spacing ({gaps.max()!r}); sample the whole period or give the right L")
     return a
-
-
-def _real(name, value):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name}={value!r} is not accepted: it must be a real number")
-    x = float(value)
-    if not np.isfinite(x):
-        raise ValueError(f"{name}={value!r} is not accepted: it must be finite")
-    return x

@@ -145,13 +145,18 @@ def test_zeta_larger_than_xi_refused():
         (dict(xi=1.0, zeta=-0.1), "zeta=-0.1"),
         (dict(xi=1.0, zeta=np.inf), "zeta=inf"),
         (dict(xi=1.0, n_elements=1), "n_elements=1"),
-        (dict(xi=1.0, n_elements=10.5), "n_elements=10.5"),
     ],
 )
 def test_bad_parameters_refused(kwargs, match):
     y = np.linspace(0.0, L, 40, endpoint=False)
     with pytest.raises(ValueError, match=match):
         solve_nonlocal(y, np.cos(y), L, **kwargs)
+
+
+def test_non_integer_element_count_is_a_type_error():
+    y = np.linspace(0.0, L, 40, endpoint=False)
+    with pytest.raises(TypeError, match="n_elements=10.5"):
+        solve_nonlocal(y, np.cos(y), L, xi=1.0, n_elements=10.5)
 
 
 def test_bad_profiles_refused():
