@@ -25,12 +25,12 @@ Hooks for the ``pykolm`` CLI: :func:`add_arguments` (fills a subparser),
 import argparse
 import json
 import math
-import os
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from ..io import atomic_path
 from .fitting import compare_models, model_profile
 from .vtu import write_profiles_vtu
 
@@ -233,22 +233,17 @@ def _clean(obj):
 
 
 def _write_json(path, report):
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", encoding="utf-8") as fh:
-        json.dump(report, fh, indent=2)
-        fh.write("\n")
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
 
 
 def _write_figure(path, stem, data, cmp):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ..figures import _figure, save_figure  # Agg canvas, no pyplot state
 
     y, L = data["y"], data["L"]
     fine = np.linspace(0.0, L, 8 * y.size, endpoint=False)
-    fig, ax = plt.subplots(figsize=(5.0, 3.6))
+    fig = _figure((5.0, 3.6))
+    ax = fig.subplots()
     ax.errorbar(y, data["sigma_xy"], yerr=data["sigma_xy_err"], fmt="o", mfc="none", ms=4,
                 color="k", lw=0.8, label="measured")
     styles = {"local": ("k", ":"), "2nd": ("tab:blue", "--"), "4th": ("tab:red", "-")}
@@ -267,7 +262,4 @@ def _write_figure(path, stem, data, cmp):
     ax.legend(fontsize=7, frameon=False)
     ax.set_title(f"{stem}: best model {cmp.best} (AIC)", fontsize=8)
     fig.tight_layout()
-    tmp = path.with_name(path.name + ".tmp")
-    fig.savefig(tmp, format="png", dpi=150)
-    plt.close(fig)
-    os.replace(tmp, path)
+    save_figure(fig, path)

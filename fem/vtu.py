@@ -4,11 +4,12 @@ Points are padded to three columns (x = y, 0, 0): one-column points give
 files VTK cannot read. Consecutive points are joined by line cells.
 """
 
-import os
 from pathlib import Path
 
 import meshio
 import numpy as np
+
+from ..io import atomic_path
 
 
 def write_profiles_vtu(path, y, point_data):
@@ -27,7 +28,6 @@ def write_profiles_vtu(path, y, point_data):
         if v.shape != y.shape:
             raise ValueError(f"point data {name!r} has shape {v.shape}, expected {y.shape}")
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    meshio.write(tmp, meshio.Mesh(points, cells, point_data=data), file_format="vtu")
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        meshio.write(tmp, meshio.Mesh(points, cells, point_data=data), file_format="vtu")
     return path
