@@ -74,12 +74,8 @@ class LocalLaw:
         """Local stress eta_o(phi, |gdot|) gdot (odd in gdot; 0 at gdot = 0, also in the yield branch)."""
         phi, g = np.broadcast_arrays(np.asarray(phi, float), np.asarray(gdot, float))
         m = np.abs(g)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            below = self.etabar * m / (m ** self.a + self.c * np.clip(self.phi_J - phi, 0.0, None) ** self.b)
-        above = self.etabar * m ** (1.0 - self.a)
-        if self.yield_stress is not None:
-            above = above + self._sigma_y(phi)
-        return np.sign(g) * np.where(phi <= self.phi_J, below, np.where(m > 0, above, 0.0))
+        with np.errstate(invalid="ignore"):  # inf * 0 at m = 0, replaced by 0
+            return np.sign(g) * np.where(m > 0, self.viscosity(phi, m) * m, 0.0)
 
     def _sigma_y(self, phi):
         s = np.asarray(self.yield_stress(np.maximum(phi, self.phi_J)), dtype=float)

@@ -30,6 +30,14 @@ def test_local_law_matches_eq1():
     assert law.viscosity(PHI_J - eps, 1e-3) == pytest.approx(law.viscosity(PHI_J + eps, 1e-3), rel=1e-6)
 
 
+def test_local_stress_at_rest_is_zero_also_at_jamming():
+    """sigma(phi, 0) = 0 on both sides of phi_J and at phi_J itself (where the
+    viscosity below jamming is 0/0)."""
+    law = LocalLaw(**SHEAR, phi_J=PHI_J, yield_stress=lambda phi: 0.1 * (phi - PHI_J))
+    phi = np.array([0.8, PHI_J, 0.86])
+    assert np.array_equal(law.stress(phi, 0.0), np.zeros(3))
+
+
 @pytest.mark.parametrize("bad, match", [
     (dict(etabar=0.0), "etabar=0.0"), (dict(b=-1.0), "b=-1.0"), (dict(phi_J=1.2), "phi_J=1.2"),
     (dict(yield_stress=0.5), "yield_stress=0.5")])
