@@ -22,6 +22,11 @@ def nonnegative_float(name, value):
     return real(name, value, low=0.0)
 
 
+def fraction(name, value):
+    """Return ``value`` as a float in the open interval (0, 1)."""
+    return real(name, value, low=0.0, high=1.0, low_open=True, high_open=True)
+
+
 def finite_float(name, value):
     """Return ``value`` as a finite float."""
     return real(name, value)

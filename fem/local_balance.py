@@ -160,9 +160,7 @@ def solve_local_balance(eta_s, eta_c, *, amplitude, mode, L, phi_mean, migration
     A = _checks.positive_float("amplitude", amplitude)
     mode = _checks.positive_int("mode", mode)
     L = _checks.positive_float("L", L)
-    phi_mean = _checks.positive_float("phi_mean", phi_mean)
-    if phi_mean >= 1.0:
-        raise ValueError(f"phi_mean={phi_mean!r} is not accepted: it must lie in (0, 1)")
+    phi_mean = _checks.fraction("phi_mean", phi_mean)
     lo, hi = (_checks.finite_float("phi_bounds", b) for b in phi_bounds)
     if not lo < phi_mean < hi:
         raise ValueError(f"phi_bounds={tuple(phi_bounds)!r} is not accepted: it must bracket "
@@ -196,7 +194,8 @@ def solve_local_balance(eta_s, eta_c, *, amplitude, mode, L, phi_mean, migration
             continue
         z, P, iters = z_new, P_new, iters + k
         path.append(level)
-        sigma = prob.nodal_fields(z, P, level)["sigma_xy"]
+        fields = prob.nodal_fields(z, P, level)
+        sigma = fields["sigma_xy"]
         if sigma_prev is not None:
             change = float(np.abs(sigma - sigma_prev).max() / max(np.abs(sigma).max(), 1e-300))
         sigma_prev = sigma
@@ -204,7 +203,7 @@ def solve_local_balance(eta_s, eta_c, *, amplitude, mode, L, phi_mean, migration
             break
         level = max(eps, level * step)
 
-    fields = prob.nodal_fields(z, P, eps)
+    # the loop ends at level == eps: fields are the final ones
     if fields["clipped"]:
         raise RuntimeError(_pinned_message(fields["clipped"], (lo, hi), P, eps))
     return LocalSolution(

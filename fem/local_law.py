@@ -50,9 +50,7 @@ class LocalLaw:
         _checks.nonnegative_float("a", self.a)
         _checks.positive_float("b", self.b)
         _checks.positive_float("c", self.c)
-        phi_J = _checks.positive_float("phi_J", self.phi_J)
-        if phi_J >= 1.0:
-            raise ValueError(f"phi_J={self.phi_J!r} is not accepted: it must lie in (0, 1)")
+        _checks.fraction("phi_J", self.phi_J)
         if self.yield_stress is not None and not callable(self.yield_stress):
             raise ValueError(
                 f"yield_stress={self.yield_stress!r} is not accepted: give a callable "
