@@ -168,11 +168,11 @@ def fit_nonlocal(y, sigma, sigma_local, L, *, order=4, sigma_err=None, xi0=None,
     if y.size <= k:
         raise ValueError(f"y has {y.size} points: order {order} needs more than {k}")
 
-    model = _Model(y, sigma_local, L, n_elements)
     kw = dict(order=order, weighted=sigma_err is not None, L=L, n_elements=n_elements, y=y,
               sigma=sigma, sigma_local=sigma_local)
     if order == 0:
         return _result(sigma_local, weights, None, None, None, None, False, **kw)
+    model = _Model(y, sigma_local, L, n_elements)
 
     xi_min, xi_max = 1e-3 * float(np.min(np.diff(y))), L
     if xi0 is not None and not xi_min <= xi0 <= xi_max:
@@ -245,10 +245,10 @@ def model_profile(fit, y):
     Order 0 returns the periodic cubic spline of sigma_L; orders 2 and 4
     solve the non-local problem with the fitted lengths on the fit's mesh.
     """
-    op = nonlocal_operator(fit.L, fit.n_elements)
     y = _checks.points_in_period("y", y, fit.L)
     if fit.order == 0:
         return periodic_spline(fit.y, fit.sigma_local, fit.L)(y)
+    op = nonlocal_operator(fit.L, fit.n_elements)
     return op.evaluate(op.solve(op.load(fit.sigma_local, fit.y), fit.xi, fit.zeta), y)
 
 
