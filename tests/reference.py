@@ -3,6 +3,15 @@ every periodic / Lees-Edwards image, and an explicit Euler step."""
 import numpy as np
 
 
+def assert_close_rel(got, want, rtol=1e-12, what=""):
+    """max |got - want| <= rtol * max |want| (a relative error on the whole array)."""
+    got, want = np.asarray(got, float), np.asarray(want, float)
+    assert got.shape == want.shape, (what, got.shape, want.shape)
+    scale = np.max(np.abs(want)) if want.size else 0.0
+    err = np.max(np.abs(got - want)) if want.size else 0.0
+    assert err <= rtol * scale, f"{what}: max error {err:.3e} > {rtol:.0e} * {scale:.3e}"
+
+
 def image_shifts(L, offset, reach=1):
     """(sx, sy) of the images of j: (x_j + kx L + ky offset, y_j + ky L)."""
     k = np.arange(-reach, reach + 1)
@@ -10,9 +19,11 @@ def image_shifts(L, offset, reach=1):
     return (kx * L + ky * offset).ravel(), (ky * L).ravel()
 
 
-def all_pairs(positions, radii, L, offset=0.0):
+def all_pairs(positions, radii, L, offset=0.0, rows=None):
     """Forces (N,2), energy, n_contacts and the 2x2 stress (DESIGN.md signs)
-    by brute force over all pairs and all images within one box."""
+    by brute force over all pairs and all images within one box. With `rows`
+    (indices) only those disks' forces are computed (the others stay 0, and
+    the sums cover those disks' pairs only): a cheap check of a big system."""
     pos = np.asarray(positions, dtype=float)
     n = len(pos)
     forces = np.zeros((n, 2))
@@ -20,7 +31,7 @@ def all_pairs(positions, radii, L, offset=0.0):
     contacts = 0
     sxx = sxy = syy = 0.0
     sx, sy = image_shifts(L, offset)
-    for i in range(n):
+    for i in range(n) if rows is None else rows:
         dx = pos[i, 0] - (pos[:, 0][:, None] + sx[None, :])
         dy = pos[i, 1] - (pos[:, 1][:, None] + sy[None, :])
         r = np.hypot(dx, dy)

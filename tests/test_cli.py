@@ -134,21 +134,13 @@ def test_show_prints_verdict_and_residual(tiny_run, capsys):
     _, out = tiny_run
     assert cli.main(["show", str(out / "result.h5")]) == 0
     text = capsys.readouterr().out
-    assert "steady state" in text and ("yes" in text or "NO" in text)
+    steady = pykolm.load_result(out / "result.h5").steady["steady"]
+    assert f"steady state {'yes' if steady else 'NO'}" in text
     assert "momentum balance residual" in text and "method of planes" in text
     assert "|v_x(q_n)|/A" in text and "wall time" in text
     assert f"pykolm {pykolm.__version__}" in text
     ratio = float(text.split("|v_x(q_n)|/A")[1].split()[0])
     assert 0.5 < ratio <= 1.05  # soft disks at phi = 0.5 follow the flow closely
-
-
-def test_show_matches_run_summary(tiny_run, capsys):
-    from pykolm.io import load_result
-
-    _, out = tiny_run
-    result = load_result(out / "result.h5")
-    cli.main(["show", str(out / "result.h5")])
-    assert capsys.readouterr().out.strip() == cli.format_summary(result, str(out / "result.h5"))
 
 
 # --------------------------------------------------------------------------- errors

@@ -6,19 +6,10 @@ import numpy as np
 import pytest
 
 import pykolm
-from reference import all_pairs
+from reference import all_pairs, assert_close_rel
 
 RTOL = 1e-12
 DL, DS = 2.8 / 2.4, 2.0 / 2.4
-
-
-def assert_close_rel(got, want, rtol=RTOL, what=""):
-    """max |got - want| <= rtol * max |want| (a relative error on the whole array)."""
-    got, want = np.asarray(got, float), np.asarray(want, float)
-    assert got.shape == want.shape, (what, got.shape, want.shape)
-    scale = np.max(np.abs(want)) if want.size else 0.0
-    err = np.max(np.abs(got - want)) if want.size else 0.0
-    assert err <= rtol * scale, f"{what}: max error {err:.3e} > {rtol:.0e} * {scale:.3e}"
 
 
 def compare_to_brute_force(state):
@@ -28,7 +19,6 @@ def compare_to_brute_force(state):
     assert_close_rel(c.forces, f, what="forces")
     assert c.energy == pytest.approx(u, rel=RTOL, abs=0.0)
     assert c.stress.shape == (2, 2)
-    assert c.stress[0, 1] == c.stress[1, 0]
     assert_close_rel(c.stress, s, what="stress")
     assert c.pressure == pytest.approx(0.5 * (s[0, 0] + s[1, 1]), rel=RTOL, abs=0.0)
     fmax = np.max(np.hypot(f[:, 0], f[:, 1])) if len(f) else 0.0

@@ -23,6 +23,7 @@ def test_momentum_balance_and_area_fraction(tiny_result):
     result, _ = tiny_result
     assert result.momentum_residual < 0.05
     assert result.momentum_residual_mop < 1e-10
+    assert np.sqrt(np.mean(result.profiles["drag"] ** 2)) > 0  # not 0 = 0
     phi = result.profiles["phi"]
     assert phi.mean() == pytest.approx(0.80, rel=1e-12)  # phi(y) integrates to the global phi
     n = result.profiles["number_density"]
@@ -87,12 +88,14 @@ def test_existing_output_is_refused(tiny_result):
         pykolm.run_kolmogorov(dict(TINY, seed=3), output=out, resume=True, progress=False)
 
 
-def test_resume_is_bit_identical(tmp_path):
-    """M steps + resume + M steps == 2M steps, bit for bit (positions, profiles, series)."""
+def test_sigkill_then_resume_is_bit_identical(tmp_path):
+    """A run SIGKILLed after a checkpoint at M steps, resumed to 2M, equals the
+    uninterrupted 2M-step run bit for bit (positions, profiles, series)."""
     cfg = dict(TINY, checkpoint_every=200)
     whole = pykolm.run_kolmogorov(cfg, output=tmp_path / "a", progress=False)
     mid = _run_until_checkpoint(cfg, tmp_path / "c", step=int(whole.metadata["steps"]) // 2)
-    assert int(np.load(mid / CHECKPOINT)["sim_step"]) < whole.metadata["steps"]
+    assert int(np.load(mid / CHECKPOINT)["sim_step"]) < whole.metadata["steps"]  # complete file
+    assert not (mid / "result.h5").exists()  # killed before the end: no partial result
     resumed = pykolm.run_kolmogorov(cfg, output=mid, resume=True, progress=False)
     assert resumed.metadata["resumed"] == 1
     assert np.array_equal(resumed.final_state.positions, whole.final_state.positions)
@@ -118,18 +121,6 @@ def _run_until_checkpoint(cfg, out, step):
                           timeout=300)
     assert proc.returncode == -signal.SIGKILL
     return out
-
-
-def test_sigkill_then_resume_gives_the_uninterrupted_result(tmp_path):
-    cfg = dict(TINY, checkpoint_every=100)
-    whole = pykolm.run_kolmogorov(cfg, output=tmp_path / "whole", progress=False)
-    out = _run_until_checkpoint(cfg, tmp_path / "killed", step=300)
-    data = np.load(out / CHECKPOINT)  # the checkpoint on disk is complete
-    assert int(data["sim_step"]) >= 300
-    assert not (out / "result.h5").exists()  # killed before the end: no partial result
-    resumed = pykolm.run_kolmogorov(cfg, output=out, resume=True, progress=False)
-    assert np.array_equal(resumed.final_state.positions, whole.final_state.positions)
-    assert np.array_equal(resumed.profiles["v_x"], whole.profiles["v_x"])
 
 
 def test_central_derivative_option(tmp_path):

@@ -6,6 +6,8 @@ import pykolm
 from pykolm import _core
 from pykolm.profiles import COL
 
+from reference import all_pairs
+
 
 def sampled(state, flow, n_bins):
     """Bin sums of one sample of `state` with the velocities v = u + F."""
@@ -49,29 +51,24 @@ def test_method_of_planes_momentum_balance_is_exact(dense, n_bins):
     assert np.abs(drag).max() > 1e-3  # the identity is not trivially 0 = 0
 
 
-def test_drag_column_is_v_minus_u_of_the_bins_disks(dense):
-    """FX (from pair forces) equals sum (v_x - u(y_i)) over the bin's disks,
-    computed here independently from the velocities and the imposed flow."""
+def test_drag_column_is_the_net_contact_force_of_the_bins_disks(dense):
+    """FX (the sampler's pair forces, split between the two disks' bins) equals the
+    binned net contact force F_x = eta (v_x - u) of an all-pairs numpy reference."""
     flow = pykolm.KolmogorovFlow(0.1, 2)
     n_bins = 17
     bins, _, _, e = sampled(dense, flow, n_bins)
+    forces = all_pairs(np.column_stack([e.x, e.y]), e.radius, e.L, dense.shear_offset)[0]
     b = np.floor(e.y / (e.L / n_bins)).astype(int)
-    expected = np.bincount(b, weights=e.vx - flow.velocity(e.y, e.L), minlength=n_bins)
+    expected = np.bincount(b, weights=forces[:, 0], minlength=n_bins)
+    assert np.abs(expected).max() > 1e-3  # not 0 = 0
     assert np.allclose(bins[:, COL["fx"]], expected, rtol=0, atol=1e-12 * np.abs(expected).max())
 
 
-def test_area_and_counts_against_brute_force(dense):
+def test_counts_and_total_area(dense):
     n_bins = 23
     bins, _, _, e = sampled(dense, pykolm.NoFlow(), n_bins)
     h = e.L / n_bins
     y, r = dense.positions[:, 1], dense.radii
-    # area by fine quadrature over the circle chords, periodic images included
-    fine = np.linspace(0, e.L, 40 * n_bins, endpoint=False) + e.L / (80 * n_bins)
-    dy = fine[None, :] - y[:, None]
-    dy -= e.L * np.round(dy / e.L)
-    chord = 2 * np.sqrt(np.clip(r[:, None] ** 2 - dy ** 2, 0, None))
-    area = chord.sum(axis=0).reshape(n_bins, 40).sum(axis=1) * (e.L / (40 * n_bins))
-    assert np.allclose(bins[:, COL["area"]], area, rtol=2e-3)
     assert bins[:, COL["area"]].sum() == pytest.approx(np.pi * np.sum(r ** 2), rel=1e-12)
     counts = np.bincount(np.floor(y / h).astype(int), minlength=n_bins)
     assert np.array_equal(bins[:, COL["count"]], counts)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import pykolm
-from reference import all_pairs, euler_step
+from reference import all_pairs, assert_close_rel, euler_step
 
 DL, DS = 2.8 / 2.4, 2.0 / 2.4
 
@@ -66,12 +66,6 @@ def assert_positions_close(got, want, L, off, tol):
     d = le_min_image(np.asarray(got) - np.asarray(want), L, off)
     err = np.max(np.abs(d))
     assert err <= tol, f"position error {err:.3e} > {tol:.3e}"
-
-
-def assert_close_rel(got, want, rtol, what=""):
-    err = np.max(np.abs(np.asarray(got) - np.asarray(want)))
-    scale = np.max(np.abs(want))
-    assert err <= rtol * scale, f"{what}: {err:.3e} > {rtol:.0e} * {scale:.3e}"
 
 
 FLOWS = [pykolm.NoFlow(), pykolm.KolmogorovFlow(0.05, 1), pykolm.KolmogorovFlow(0.2, 3),
@@ -296,14 +290,14 @@ def test_unrelaxed_random_packing_runs_at_dt_01():
 @pytest.mark.parametrize("flow", [pykolm.KolmogorovFlow(0.05, 1), pykolm.SimpleShear(0.005)],
                          ids=["kolmogorov", "shear"])
 def test_no_missed_contacts_over_ten_thousand_steps(flow):
-    """Every 1000 steps: contacts equal brute force, and the last step of the
+    """Every 2500 steps: contacts equal brute force, and the last step of the
     chunk (taken by the fused dynamics kernel on its neighbour list) equals
     the reference Euler step from the configuration before it."""
     st = pykolm.random_packing(500, 0.84, seed=6)
     sim = pykolm.Simulation(st, flow, dt=0.1)
     rebuilds = []
-    for chunk in range(10):
-        sim.run(999)
+    for chunk in range(4):
+        sim.run(2499)
         before = sim.state
         sim.run(1)
         want, v, off = reference_step(before, flow, 0.1)

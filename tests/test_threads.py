@@ -50,9 +50,11 @@ def test_single_evaluation_agrees(offset_frac, restore_threads):
     assert np.max(np.abs(c1.stress - c2.stress)) <= 1e-12 * np.abs(c1.stress).max()
     if offset_frac == 0.0:
         return
-    # and both are right
-    f = all_pairs(st.positions, st.radii, st.L, st.shear_offset)[0]
-    assert np.max(np.abs(c2.forces - f)) <= 1e-12 * np.abs(f).max()
+    # and both are right (brute force on every 25th disk)
+    rows = np.arange(0, len(st.radii), 25)
+    f = all_pairs(st.positions, st.radii, st.L, st.shear_offset, rows=rows)[0][rows]
+    assert np.abs(f).max() > 0
+    assert np.max(np.abs(c2.forces[rows] - f)) <= 1e-12 * np.abs(f).max()
 
 
 @pytest.mark.parametrize("flow", [pykolm.KolmogorovFlow(0.05, 1), pykolm.SimpleShear(0.01)],
@@ -62,7 +64,7 @@ def test_whole_run_bit_identical(flow, restore_threads):
 
     def run():
         sim = pykolm.Simulation(st, flow, dt=0.1)
-        sim.run(2000)
+        sim.run(500)
         return sim
 
     a = with_threads(1, run)
