@@ -11,9 +11,13 @@ class NoFlow:
     """u = 0: relaxation under the drag alone."""
 
     kind = _core.FLOW_NONE
+    strain_rate = 0.0  # the rate at which Simulation.strain grows
 
     def velocity(self, y, L):
         return np.zeros_like(np.asarray(y, dtype=float))
+
+    def max_speed(self, L):
+        return 0.0
 
     def core_args(self, L):
         return (self.kind, 0.0, 0.0, 0.0)
@@ -37,8 +41,15 @@ class KolmogorovFlow:
     def wavenumber(self, L):
         return 2.0 * np.pi * self.mode / L
 
+    @property
+    def strain_rate(self):
+        return self.amplitude  # strain A t (the paper's A t / d0)
+
     def velocity(self, y, L):
         return self.amplitude * np.sin(self.wavenumber(L) * np.asarray(y, dtype=float))
+
+    def max_speed(self, L):
+        return self.amplitude
 
     def core_args(self, L):
         return (self.kind, self.amplitude, self.wavenumber(L), 0.0)
@@ -55,8 +66,15 @@ class SimpleShear:
     def __post_init__(self):
         object.__setattr__(self, "rate", _validate.real("rate", self.rate, low=0.0))
 
+    @property
+    def strain_rate(self):
+        return self.rate
+
     def velocity(self, y, L):
         return self.rate * np.asarray(y, dtype=float)
+
+    def max_speed(self, L):
+        return self.rate * L
 
     def core_args(self, L):
         return (self.kind, 0.0, 0.0, self.rate)

@@ -36,7 +36,7 @@ class Simulation:
         self.dt = _validate.real("dt", dt, low=0.0, low_open=True)
         self.skin = _validate.real("skin", skin, low=0.0, low_open=True)
         self._engine = make_engine(state, self.skin)
-        advection = self._max_flow_speed(state.L) * self.dt
+        advection = self.flow.max_speed(state.L) * self.dt
         if advection > state.L / 4:
             raise ValueError(f"dt={self.dt!r} is invalid for this flow: the flow carries a disk "
                              f"{advection:.3g} d0 per step, more than L/4 = {state.L / 4:.3g}")
@@ -47,24 +47,13 @@ class Simulation:
         self.n_rebuilds = 0
         self._stepped = False
 
-    def _max_flow_speed(self, L):
-        if isinstance(self.flow, KolmogorovFlow):
-            return self.flow.amplitude
-        if isinstance(self.flow, SimpleShear):
-            return self.flow.rate * L
-        return 0.0
-
     @property
     def time(self):
         return self.step * self.dt
 
     @property
     def strain(self):
-        if isinstance(self.flow, SimpleShear):
-            return self.flow.rate * self.time
-        if isinstance(self.flow, KolmogorovFlow):
-            return self.flow.amplitude * self.time
-        return 0.0
+        return self.flow.strain_rate * self.time
 
     @property
     def state(self):
@@ -79,7 +68,7 @@ class Simulation:
         e = self._engine
         if not self._stepped:
             c = contacts_from_engine(e)
-            u = self.flow.velocity(self.state.positions[:, 1], e.L)
+            u = self.flow.velocity(to_user_order(e, e.y), e.L)
             return np.column_stack([u, np.zeros_like(u)]) + c.forces
         vx, vy = to_user_order(e, e.vx, e.vy)
         return np.column_stack([vx, vy])
