@@ -53,9 +53,9 @@ def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progr
             raise ValueError(f"cannot resume: no {CHECKPOINT} in {str(out)!r}")
         ck = read_checkpoint(out / CHECKPOINT)
         saved = json.loads(str(ck["config_json"]))
-        if _resumable_keys(saved) != _resumable_keys(cfg.to_dict()):
-            diff = sorted(k for k in set(saved) | set(cfg.to_dict())
-                          if k not in ("output", "threads") and saved.get(k) != cfg.to_dict().get(k))
+        a, b = _resumable_keys(saved), _resumable_keys(cfg.to_dict())
+        if a != b:
+            diff = sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k))
             raise ValueError(f"cannot resume {str(out)!r}: the config differs from the checkpoint's in {', '.join(diff)}")
     else:
         if out.exists() and any(out.iterdir()) and not force:
@@ -175,7 +175,7 @@ class _Run:
         series["strain"] = series["time"] * cfg.amplitude
         # what the run measured or chose; the parameters are in cfg
         metadata = dict(pykolm_version=__version__, wall_time=self.wall,
-                        threads_used=_core.get_num_threads(), L=L, q_n=2 * np.pi * cfg.mode / L,
+                        threads_used=_core.get_num_threads(), L=L, q_n=self.flow.wavenumber(L),
                         n_bins=self.n_bins, steps=self.sim.step,
                         window_steps=[self.start, self.end], n_rebuilds=self.sim.n_rebuilds,
                         resumed=self.resumed, **self.fire_info)
