@@ -22,24 +22,18 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 import benchutil as bu
 import lammps_driver as ld
+from numpy_reference import max_min_image_diff
 
 ISSUE_ANCHORS = {  # particle-steps/s, issue 5 (LAMMPS 22 Jul 2025, "this kind of machine")
     ("kolmogorov", 1): 1.15e7, ("kolmogorov", 2): 2.0e7,
     ("no flow", 1): 3.7e7, ("no flow", 2): 5.9e7,
 }
-
-
-def minimg_maxdiff(a, b, L):
-    d = np.asarray(a) - np.asarray(b)
-    d -= L * np.round(d / L)
-    return float(np.abs(d).max())
 
 
 def check_agreement(cfg: Path, inst, threads, a, log) -> list[dict]:
@@ -56,8 +50,8 @@ def check_agreement(cfg: Path, inst, threads, a, log) -> list[dict]:
         lr = ld.run_lammps(inst, c["positions"], c["radii"], L, amplitude=a.amplitude,
                            mode=a.mode, dt=a.dt, steps=a.check_steps, procs=t, dump=True,
                            skin=a.skin)
-        err = minimg_maxdiff(pk, lr.positions, L)
-        moved = minimg_maxdiff(pk, c["positions"], L)
+        err = max_min_image_diff(pk, lr.positions, L)
+        moved = max_min_image_diff(pk, c["positions"], L)
         ok = err <= a.tol
         log(f"  check T={t}: pykolm vs LAMMPS ({lr.procs} rank) after {a.check_steps} steps: "
             f"max |dx| = {err:.2e} (max displacement {moved:.2e}) {'OK' if ok else 'FAIL'}")

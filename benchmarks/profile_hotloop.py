@@ -45,7 +45,7 @@ def perf_source_lines(data: str, symbol: str, top: int) -> str:
     inlined function's line)."""
     ann = subprocess.run(["perf", "annotate", "-i", data, "--stdio", "-s", symbol],
                          capture_output=True, text=True).stdout
-    src, acc, order = "?", {}, []
+    src, acc = "?", {}
     for line in ann.splitlines():
         m = re.match(r"^\s+:\s+\d+\s+(.*)$", line)
         if m:
@@ -53,8 +53,6 @@ def perf_source_lines(data: str, symbol: str, top: int) -> str:
             continue
         m = re.match(r"^\s+([0-9.]+)\s+:\s+[0-9a-f]+:", line)
         if m:
-            if src not in acc:
-                order.append(src)
             acc[src] = acc.get(src, 0.0) + float(m.group(1))
     rows = sorted(acc.items(), key=lambda kv: -kv[1])[:top]
     return "\n".join(f"{v:6.2f}%  {k}" for k, v in rows)

@@ -3,8 +3,7 @@
 argv[1] is a JSON task:
   {"config": pickle path, "amplitude", "mode", "dt", "pre": untimed steps,
    "steps": timed steps, "threads", "dump": optional .npy path for final positions,
-   "sample_every": optional, run with a bin sampler (bins of width ~1) every this many steps,
-   "memory": bool}
+   "sample_every": optional, run with a bin sampler (bins of width ~1) every this many steps}
 or {"kind": "fire", "n", "phi", "seed", "ftol", "max_steps"}: time random_packing and
 fire_minimize of a fresh packing.
 Prints one line 'RESULT {json}'. OMP_NUM_THREADS is set by the parent before start.
@@ -32,9 +31,8 @@ def main() -> None:
     import numpy as np
     import pykolm
 
-    if hasattr(pykolm, "set_num_threads"):
-        pykolm.set_num_threads(int(task["threads"]))
-    threads = pykolm.get_num_threads() if hasattr(pykolm, "get_num_threads") else None
+    pykolm.set_num_threads(int(task["threads"]))
+    threads = pykolm.get_num_threads()
 
     if task.get("kind") == "fire":
         return fire(task, threads)
