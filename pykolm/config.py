@@ -10,6 +10,8 @@ import numbers
 import tomllib
 from dataclasses import dataclass
 
+from . import _validate
+
 
 class ConfigError(ValueError):
     """A configuration key is unknown, of the wrong type or out of range."""
@@ -134,7 +136,7 @@ def toml_value(v):
     return repr(v)
 
 
-# key: (kind, low, high, low_open, nullable)
+# key: (kind, low, high, low_open, nullable); high ends are open
 _RULES = {
     "N": ("int", 1, None, False, False),
     "phi": ("real", 0.0, 1.0, True, False),
@@ -172,17 +174,9 @@ def _check(key, value):
     kind, low, high, low_open, nullable = _RULES[key]
     if value is None and nullable:
         return None
-    if kind == "int":
-        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-            raise ConfigError(f"{key}={value!r}: expected an integer >= {low}")
-        if value < low:
-            raise ConfigError(f"{key}={value!r}: expected an integer >= {low}")
-        return int(value)
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
-        raise ConfigError(f"{key}={value!r}: expected a finite number")
-    bad = value < low or (low_open and value == low) or (high is not None and value >= high)
-    if bad:
-        lo = "(" if low_open else "["
-        hi = f"{high})" if high is not None else "inf)"
-        raise ConfigError(f"{key}={value!r}: expected a number in {lo}{low}, {hi}")
-    return float(value)
+    try:
+        if kind == "int":
+            return _validate.positive_int(key, value, minimum=low)
+        return _validate.real(key, value, low=low, high=high, low_open=low_open, high_open=True)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(str(exc)) from None
