@@ -411,7 +411,7 @@ class _Problem:
         p_lo = float((self._eta(self.eta_c, np.full_like(G, lo), G) * G).min())
         p_hi = float((self._eta(self.eta_c, np.full_like(G, hi), G) * G).max())
         a, b = np.log(max(p_lo, 1e-300)), np.log(p_hi)
-        for _ in range(60):
+        while b - a > 1e-6:  # P to 1e-6 relative: a start for Newton, not the answer
             m = 0.5 * (a + b)
             phi, _ = self.phi_of(np.exp(m), G)
             if _integral.assemble(self.basis, f=phi) / self.L > self.phi_mean:
