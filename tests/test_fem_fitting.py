@@ -27,7 +27,7 @@ def test_noise_free_fit_recovers_lengths():
     fit = fit_nonlocal(Y, sigma, local, L, order=4)
     assert fit.xi == pytest.approx(XI, rel=1e-4)
     assert fit.zeta == pytest.approx(ZETA, rel=1e-4)
-    np.testing.assert_allclose(fit.residuals, sigma - fit.sigma_fit)
+    np.testing.assert_allclose(fit.sigma_fit, sigma, rtol=0, atol=1e-6 * np.abs(sigma).max())
     fit2 = fit_nonlocal(Y, *exact_profiles(1.3, None)[::-1], L, order=2)
     assert fit2.xi == pytest.approx(1.3, rel=1e-4) and fit2.zeta is None and fit2.zeta_err is None
 

@@ -126,7 +126,10 @@ def test_jammed_regions_and_regularisation_effect():
                                 eps=f * A * q) for f in (1e-2, 1e-3, 1e-4)]
     fine = sols[-1]
     assert fine.phi.max() > PHI_J  # jammed plugs where gdot changes sign
-    assert np.ptp(fine.sigma_yy) == 0.0
+    # the normal-stress law at every node: phi(y) is the solution of
+    # eta_c(phi, G) G = sigma_yy with the regularised G = sqrt(gdot^2 + eps^2)
+    G = np.hypot(fine.shear_rate, fine.eps)
+    np.testing.assert_allclose(yield_laws()[1].stress(fine.phi, G), fine.sigma_yy, rtol=1e-10)
     # the constraint holds for the quadrature integral; the nodal mean sees the
     # under-resolved plug edges (error O(h), 1.4e-3 at 200 elements, 4e-4 at 800)
     assert np.mean(fine.phi) == pytest.approx(phi_mean, abs=2e-3)

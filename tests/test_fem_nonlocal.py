@@ -31,13 +31,11 @@ def fourier_kernel(r, xi, zeta, n_max=20000):
 def test_cosine_source_exact(zeta, mode):
     q = 2 * np.pi * mode / L
     y = np.linspace(0.0, L, 137, endpoint=False) + 0.01
-    exact = np.cos(q * y) / nonlocal_symbol(q, XI, zeta)
-    s = solve_nonlocal(y, lambda x: np.cos(q * x), L, xi=XI, zeta=zeta, n_elements=1000)
-    np.testing.assert_allclose(s, exact, rtol=0, atol=1e-8)
-    # symbol written out independently of nonlocal_symbol
     c = 0.0 if zeta is None else XI**4 - zeta**4
-    np.testing.assert_allclose(
-        nonlocal_symbol(q, XI, zeta), 1 + XI**2 * q**2 + c * q**4, rtol=1e-15)
+    symbol = 1 + XI**2 * q**2 + c * q**4  # written out, independent of nonlocal_symbol
+    s = solve_nonlocal(y, lambda x: np.cos(q * x), L, xi=XI, zeta=zeta, n_elements=1000)
+    np.testing.assert_allclose(s, np.cos(q * y) / symbol, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(nonlocal_symbol(q, XI, zeta), symbol, rtol=1e-15)
 
 
 def test_sampled_source_exact():
