@@ -65,6 +65,8 @@ class BuildExt(build_ext):
 core = Extension(
     "pykolm._core",
     sources=["pykolm/_core.pyx"] + sorted(glob.glob("csrc/*.c")),
+    # a header edit must rebuild: the hot kernels are inline functions in them
+    depends=sorted(glob.glob("csrc/*.h")) + ["pykolm/_ccore.pxd"],
     include_dirs=["csrc", numpy.get_include()],
     define_macros=[("NPY_NO_DEPRECATED_API", "NPY_1_7_API_VERSION")],
 )

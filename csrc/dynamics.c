@@ -1,4 +1,5 @@
 /* dynamics.c - see dynamics.h. */
+#include <stdint.h>
 #include <string.h>
 
 #include "dynamics.h"
@@ -10,6 +11,24 @@ typedef struct step_out {
     double disp2;  /* max squared displacement since the list was built */
     double step2;  /* max squared displacement in this step (NaN if any is NaN) */
 } step_out;
+
+/* Maxima of non-negative doubles as integer maxima of their bits with the
+ * sign cleared: the order is that of the values, NaNs rank above +inf (so
+ * one NaN makes the maximum a NaN), and unlike IEEE max reductions gcc
+ * vectorises it. */
+static inline int64_t pk_order_bits(double v)
+{
+    int64_t b;
+    memcpy(&b, &v, sizeof b);
+    return b & INT64_MAX;
+}
+
+static inline double pk_from_order_bits(int64_t b)
+{
+    double v;
+    memcpy(&v, &b, sizeof v);
+    return v;
+}
 
 #define PK_BLOCK PK_HALF_BLOCK
 
@@ -45,18 +64,20 @@ block_pairs(size_t base, size_t i0, size_t i1, const pk_half *h, const double *r
 }
 
 /* The Euler update of disks b0 .. b1 (kept out of the OpenMP region so that
- * gcc vectorises it); s2b, d2b get each disk's squared non-affine step and squared
- * displacement since the list build. */
+ * gcc vectorises it); max2[0], max2[1] are raised to the order bits of the
+ * largest squared non-affine step and squared displacement since the list
+ * build. */
 static inline __attribute__((always_inline)) void
 update_block(size_t b0, size_t b1, const double *restrict x, const double *restrict y,
              const double *restrict xref, const double *restrict yref,
              const double *restrict sfx, const double *restrict sfy,
              double *restrict xn, double *restrict yn, double *restrict vxo,
-             double *restrict vyo, double *restrict s2b, double *restrict d2b,
+             double *restrict vyo, int64_t *restrict max2,
              double L, double off_next, double dt, double A, double q, double rate,
              const int FLOW, const int STORE_V)
 {
     const double inv_L = 1.0 / L;
+    int64_t m_step = max2[0], m_disp = max2[1];
     /* the sine in a loop of its own: its long dependency chain then overlaps
      * across disks instead of stalling the update */
     double ub[PK_BLOCK];
@@ -70,22 +91,26 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
         if (STORE_V) { vxo[i] = vx; vyo[i] = vy; }
         /* only the non-affine part F/eta can carry a disk through a contact */
         const double fx = sfx[i - b0], fy = sfy[i - b0];
-        s2b[i - b0] = dt * dt * (fx * fx + fy * fy);
-        d2b[i - b0] = pk_move(xi, yi, dt * vx, dt * vy, xref[i], yref[i], L, inv_L,
-                              off_next, &xn[i], &yn[i]);
+        const int64_t s2 = pk_order_bits(dt * dt * (fx * fx + fy * fy));
+        const int64_t d2 = pk_order_bits(pk_move(xi, yi, dt * vx, dt * vy, xref[i],
+                                                 yref[i], L, inv_L, off_next, &xn[i], &yn[i]));
+        m_step = s2 > m_step ? s2 : m_step;
+        m_disp = d2 > m_disp ? d2 : m_disp;
     }
+    max2[0] = m_step;
+    max2[1] = m_disp;
 }
 
 #define UPDATE_ARGS size_t b0, size_t b1, const double *restrict x,                 \
     const double *restrict y, const double *restrict xref, const double *restrict yref, \
     const double *restrict sfx, const double *restrict sfy, double *restrict xn,    \
     double *restrict yn, double *restrict vxo, double *restrict vyo,                \
-    double *restrict s2b, double *restrict d2b, double L, double off_next, double dt, \
+    int64_t *restrict max2, double L, double off_next, double dt,                  \
     double A, double q, double rate
 #define DEFINE_UPDATE(F, S)                                                          \
     static PK_SIMD_CLONES __attribute__((noinline)) void update_##F##_##S(UPDATE_ARGS)             \
     {                                                                                \
-        update_block(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo, s2b, d2b, \
+        update_block(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo, max2,     \
                      L, off_next, dt, A, q, rate, F, S);                             \
     }
 DEFINE_UPDATE(0, 0) DEFINE_UPDATE(0, 1) DEFINE_UPDATE(1, 0)
@@ -236,9 +261,8 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
     const double *restrict x = p->x, *restrict y = p->y;
     const double inv_L = 1.0 / L, A = flow->amplitude, q = flow->q, rate = flow->rate;
     const size_t n = p->n;
-    double disp2 = 0.0, step2 = 0.0;
-    int nan = 0;
-    #pragma omp parallel reduction(max:disp2, step2) reduction(|:nan) if(n >= PK_PARALLEL_MIN)
+    int64_t disp2 = 0, step2 = 0;
+    #pragma omp parallel reduction(max:disp2, step2) if(n >= PK_PARALLEL_MIN)
     {
         size_t s, e, head, tail;
         thread_range(n, h, x, y, L, inv_L, off, &s, &e, &head, &tail);
@@ -247,18 +271,14 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
             const size_t b1 = b0 + PK_BLOCK < e ? b0 + PK_BLOCK : e;
             const size_t p0 = b0 > head ? b0 : head, pe = b1 < tail ? b1 : tail;
             block_forces(b0, p0, pe, b1, h, start, x, y, L, inv_L, off, sfx, sfy);
-            double s2b[PK_BLOCK], d2b[PK_BLOCK];
+            int64_t max2[2] = { step2, disp2 };
             UPDATE(FLOW, STORE_V)(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo,
-                                  s2b, d2b, L, off_next, dt, A, q, rate);
-            /* the maxima (gcc does not vectorise IEEE max reductions) */
-            for (size_t k = 0; k < b1 - b0; k++) {
-                const double s2 = s2b[k], d2 = d2b[k];
-                if (!(s2 <= step2)) { nan |= s2 != s2; step2 = s2 != s2 ? step2 : s2; }
-                if (d2 > disp2) disp2 = d2;
-            }
+                                  max2, L, off_next, dt, A, q, rate);
+            step2 = max2[0];
+            disp2 = max2[1];
         }
     }
-    step_out out = { disp2, nan ? NAN : step2 };
+    step_out out = { pk_from_order_bits(disp2), pk_from_order_bits(step2) };
     return out;
 }
 

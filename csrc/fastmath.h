@@ -24,18 +24,17 @@ static inline double pk_sin(double theta)
     /* fold into [-pi/2, pi/2] */
     if (r > 0.5 * pi_hi) r = (pi_hi - r) + pi_lo;
     if (r < -0.5 * pi_hi) r = (-pi_hi - r) - pi_lo;
-    double r2 = r * r;
-    double s = 1.0 / 51090942171709440000.0;       /* 1/21! */
-    s = s * r2 - 1.0 / 121645100408832000.0;       /* 1/19! */
-    s = s * r2 + 1.0 / 355687428096000.0;          /* 1/17! */
-    s = s * r2 - 1.0 / 1307674368000.0;            /* 1/15! */
-    s = s * r2 + 1.0 / 6227020800.0;               /* 1/13! */
-    s = s * r2 - 1.0 / 39916800.0;                 /* 1/11! */
-    s = s * r2 + 1.0 / 362880.0;                   /* 1/9! */
-    s = s * r2 - 1.0 / 5040.0;                     /* 1/7! */
-    s = s * r2 + 1.0 / 120.0;                      /* 1/5! */
-    s = s * r2 - 1.0 / 6.0;                        /* 1/3! */
-    return r + r * r2 * s;
+    /* (sin r - r) / r^3 as a polynomial in z = r^2, evaluated by Estrin's
+     * scheme: a dependency chain of 5 multiply-adds instead of Horner's 10,
+     * so the loops calling this are not bound by latency */
+    const double z = r * r, z2 = z * z, z4 = z2 * z2, z8 = z4 * z4;
+    const double a0 = -1.0 / 6.0 + z * (1.0 / 120.0);                  /* 1/3!, 1/5! */
+    const double a1 = -1.0 / 5040.0 + z * (1.0 / 362880.0);            /* 1/7!, 1/9! */
+    const double a2 = -1.0 / 39916800.0 + z * (1.0 / 6227020800.0);    /* 1/11!, 1/13! */
+    const double a3 = -1.0 / 1307674368000.0 + z * (1.0 / 355687428096000.0);
+    const double a4 = -1.0 / 121645100408832000.0 + z * (1.0 / 51090942171709440000.0);
+    const double s = (a0 + z2 * a1) + z4 * (a2 + z2 * a3) + z8 * a4;
+    return r + r * z * s;
 }
 
 /* asin(x) for |x| <= 1, within 2.3e-16 absolute: fdlibm's rational

@@ -424,3 +424,18 @@ def test_no_missed_contacts_long_run(flow):
         assert c.n_contacts == nc, f"chunk {chunk}"
         assert_close_rel(c.forces, f, 1e-12, f"forces, chunk {chunk}")
         assert_close_rel(c.stress, s, 1e-12, f"stress, chunk {chunk}")
+
+
+@pytest.mark.parametrize("mode", [1, 3, 17, 101, 2000])
+def test_forcing_sine_matches_numpy(mode):
+    """The core's vectorised sine against numpy's, over a whole box of free disks
+    (arguments up to 2 pi * 2000), to 1.5 ulp at amplitude 1."""
+    rng = np.random.default_rng(mode)
+    N, L = 4000, 1000.0
+    pos = np.column_stack([rng.uniform(0, L, N), rng.uniform(0, L, N)])
+    sim = pykolm.Simulation(pykolm.State(pos, np.full(N, 0.01), L),
+                            pykolm.KolmogorovFlow(1.0, mode), dt=1e-9)
+    sim.run(1)
+    assert sim.contacts().n_contacts == 0
+    q = 2 * np.pi * mode / L
+    np.testing.assert_allclose(sim.velocities[:, 0], np.sin(q * pos[:, 1]), rtol=0, atol=3.4e-16)
