@@ -190,26 +190,26 @@ typedef struct pair_batch {
     double cxx[PAIR_BATCH], cxy[PAIR_BATCH], cyy[PAIR_BATCH], mop[PAIR_BATCH];
     double f0[PAIR_BATCH], lo[PAIR_BATCH], hi[PAIR_BATCH], fx[PAIR_BATCH];
     double energy[PAIR_BATCH];
-    int32_t e[PAIR_BATCH], k0[PAIR_BATCH], k1[PAIR_BATCH], bi[PAIR_BATCH], bj[PAIR_BATCH];
+    int32_t e[PAIR_BATCH], i[PAIR_BATCH], k0[PAIR_BATCH], k1[PAIR_BATCH], bi[PAIR_BATCH];
+    int32_t bj[PAIR_BATCH];
 } pair_batch;
 
-/* For the m pairs b->e[0 .. m): the stress (cxx, cxy, cyy) = (f_x dx, -f_x dy,
- * f_y dy), the segment y_j = y_i - dy .. y_i as lo .. hi in bins k0 .. k1
- * (not wrapped), f0 = the fraction of the segment below the first edge, the
+/* For the m pairs b->e[0 .. m) of owners b->i[0 .. m): the stress (cxx, cxy,
+ * cyy) = (f_x dx, -f_x dy, f_y dy), the segment y_j = y_i - dy .. y_i as
+ * lo .. hi in bins k0 .. k1 (not wrapped), f0 = the fraction of the segment below the first edge, the
  * force -f_x sgn(dy) on the edges inside it, and the wrapped bins of the two
  * centres. */
-static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m, size_t base,
+static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m,
                                          const pk_half *half, const pk_particles *p,
                                          const pk_box *box, int32_t nb, double h,
                                          double inv_h)
 {
     const double L = box->L, inv_L = 1.0 / L, off = box->offset;
     const double *restrict x = p->x, *restrict y = p->y, *restrict fxy = half->fxy;
-    const uint8_t *restrict ui = half->ui;
     const int32_t *restrict uj = half->uj;
     #pragma omp simd simdlen(8)
     for (size_t t = 0; t < m; t++) {
-        const int32_t e = b->e[t], i = (int32_t)base + ui[e], j = uj[e];
+        const int32_t e = b->e[t], i = b->i[t], j = uj[e];
         double dx = x[i] - x[j], dy = y[i] - y[j];
         pk_min_image(&dx, &dy, L, inv_L, off);
         const double fx = fxy[2 * e], fy = fxy[2 * e + 1];
@@ -258,10 +258,12 @@ static void add_pairs(double *acc, double *g, int32_t nb, double h, double inv_h
                 uint64_t fx, fy;
                 memcpy(&fx, fxy + 2 * e, sizeof fx);
                 memcpy(&fy, fxy + 2 * e + 1, sizeof fy);
+                /* the owner here: a byte gather would keep pair_geometry scalar */
                 b->e[m] = (int32_t)e;
+                b->i[m] = (int32_t)base + half->ui[e];
                 m += ((fx | fy) << 1) != 0;
             }
-            pair_geometry(b, m, base, half, p, box, nb, h, inv_h);
+            pair_geometry(b, m, half, p, box, nb, h, inv_h);
             for (size_t t = 0; t < m; t++) {
                 const double cxx = b->cxx[t], cxy = b->cxy[t], cyy = b->cyy[t];
                 const int32_t k0 = b->k0[t], k1 = b->k1[t];
