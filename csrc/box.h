@@ -61,18 +61,22 @@ static inline void pk_wrap(double *x, double *y, double L, double offset)
     *y = yo;
 }
 
-/* Move a disk from (x, y) by (dx, dy) into the box (*xo, *yo); returns its
- * squared distance from (xr, yr), its position at the last list build. */
+/* Move a disk from (x, y) by (dx, dy) into the box with offset 'offset'
+ * (*xo, *yo); returns its squared displacement from (xr, yr), its position
+ * at the last list build (offset offset_ref), in the frame sheared with the
+ * box since then by strain = (offset - offset_ref) / L: x - strain * y. In
+ * that frame the Lees-Edwards images stand still (those of offset_ref) and
+ * only the non-affine motion displaces a disk (neighbors.h). */
 static inline double pk_move(double x, double y, double dx, double dy, double xr,
                              double yr, double L, double inv_L, double offset,
-                             double *xo, double *yo)
+                             double strain, double offset_ref, double *xo, double *yo)
 {
     double xn = x + dx, yn = y + dy;
     pk_wrap(&xn, &yn, L, offset);
     *xo = xn;
     *yo = yn;
-    double ddx = xn - xr, ddy = yn - yr;
-    pk_min_image(&ddx, &ddy, L, inv_L, offset);
+    double ddx = (xn - xr) - strain * yn, ddy = yn - yr;
+    pk_min_image(&ddx, &ddy, L, inv_L, offset_ref);
     return ddx * ddx + ddy * ddy;
 }
 

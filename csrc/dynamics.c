@@ -73,7 +73,8 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
              const double *restrict sfx, const double *restrict sfy,
              double *restrict xn, double *restrict yn, double *restrict vxo,
              double *restrict vyo, int64_t *restrict max2,
-             double L, double off_next, double dt, double A, double q, double rate,
+             double L, double off_next, double strain, double off_ref, double dt,
+             double A, double q, double rate,
              const int FLOW, const int STORE_V)
 {
     const double inv_L = 1.0 / L;
@@ -92,8 +93,9 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
         /* only the non-affine part F/eta can carry a disk through a contact */
         const double fx = sfx[i - b0], fy = sfy[i - b0];
         const int64_t s2 = pk_order_bits(dt * dt * (fx * fx + fy * fy));
-        const int64_t d2 = pk_order_bits(pk_move(xi, yi, dt * vx, dt * vy, xref[i],
-                                                 yref[i], L, inv_L, off_next, &xn[i], &yn[i]));
+        const int64_t d2 = pk_order_bits(pk_move(xi, yi, dt * vx, dt * vy, xref[i], yref[i],
+                                                 L, inv_L, off_next, strain, off_ref,
+                                                 &xn[i], &yn[i]));
         m_step = s2 > m_step ? s2 : m_step;
         m_disp = d2 > m_disp ? d2 : m_disp;
     }
@@ -105,13 +107,14 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
     const double *restrict y, const double *restrict xref, const double *restrict yref, \
     const double *restrict sfx, const double *restrict sfy, double *restrict xn,    \
     double *restrict yn, double *restrict vxo, double *restrict vyo,                \
-    int64_t *restrict max2, double L, double off_next, double dt,                  \
+    int64_t *restrict max2, double L, double off_next, double strain,              \
+    double off_ref, double dt,                                                     \
     double A, double q, double rate
 #define DEFINE_UPDATE(F, S)                                                          \
     static PK_SIMD_CLONES __attribute__((noinline)) void update_##F##_##S(UPDATE_ARGS)             \
     {                                                                                \
         update_block(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo, max2,     \
-                     L, off_next, dt, A, q, rate, F, S);                             \
+                     L, off_next, strain, off_ref, dt, A, q, rate, F, S);            \
     }
 DEFINE_UPDATE(0, 0) DEFINE_UPDATE(0, 1) DEFINE_UPDATE(1, 0)
 DEFINE_UPDATE(1, 1) DEFINE_UPDATE(2, 0) DEFINE_UPDATE(2, 1)
@@ -255,7 +258,8 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
            const double *restrict yref, const int32_t *restrict start,
            double *restrict xn, double *restrict yn,
            double *restrict vxo, double *restrict vyo, double L, double off,
-           double off_next, double dt, const pk_flow *flow, const int FLOW,
+           double off_next, double strain, double off_ref, double dt,
+           const pk_flow *flow, const int FLOW,
            const int STORE_V)
 {
     const double *restrict x = p->x, *restrict y = p->y;
@@ -273,7 +277,7 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
             block_forces(b0, p0, pe, b1, h, start, x, y, L, inv_L, off, sfx, sfy);
             int64_t max2[2] = { step2, disp2 };
             UPDATE(FLOW, STORE_V)(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo,
-                                  max2, L, off_next, dt, A, q, rate);
+                                  max2, L, off_next, strain, off_ref, dt, A, q, rate);
             step2 = max2[0];
             disp2 = max2[1];
         }
@@ -284,13 +288,14 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
 
 static step_out dispatch(const pk_particles *p, const pk_nlist *nl, double *xref,
                          double *yref, double *xn, double *yn, double *vx, double *vy,
-                         double L, double off, double off_next, double dt,
+                         double L, double off, double off_next, double strain,
+                         double off_ref, double dt,
                          const pk_flow *flow, int store_v)
 {
     const int32_t *start = pk_nlist_start(nl);
     const pk_half *h = pk_nlist_half_(nl);
 #define CALL(F, S) fused_step(p, h, xref, yref, start, xn, yn, vx, vy, L, off, \
-                              off_next, dt, flow, F, S)
+                              off_next, strain, off_ref, dt, flow, F, S)
     switch (flow->kind) {
     case PK_FLOW_KOLMOGOROV:
         return store_v ? CALL(PK_FLOW_KOLMOGOROV, 1) : CALL(PK_FLOW_KOLMOGOROV, 0);
@@ -317,7 +322,7 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
     double *const x_home = p->x, *const y_home = p->y;
     double *xb = io->xbuf, *yb = io->ybuf;
     double *extra[2] = { io->vx, io->vy };
-    const double L = box->L, dt = io->dt, skin = pk_nlist_skin(nl);
+    const double L = box->L, dt = io->dt;
     const double shift_per_step = flow->kind == PK_FLOW_SHEAR ? flow->rate * L * dt : 0.0;
     const double max_step2 = io->max_step * io->max_step;
     int rebuilt, need_rebuild = 0, st = PK_OK;
@@ -337,7 +342,9 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
         double off_next = box->offset + shift_per_step;
         if (off_next >= 0.5 * L) off_next -= L;
         step_out o = dispatch(p, nl, pk_nlist_xref_(nl), pk_nlist_yref_(nl), xb, yb,
-                              io->vx, io->vy, L, box->offset, off_next, dt, flow, store_v);
+                              io->vx, io->vy, L, box->offset, off_next,
+                              pk_nlist_strain(nl, off_next), pk_nlist_offset_ref_(nl), dt,
+                              flow, store_v);
         if (!(o.step2 <= max_step2)) {
             io->worst_step = sqrt(o.step2);
             st = o.step2 == o.step2 && !isinf(o.step2) ? PK_ERR_STEP_TOO_LARGE
@@ -351,9 +358,7 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
         t = p->y; p->y = yb; yb = t;
         box->offset = off_next;
         io->steps_done++;
-        double d_off = off_next - pk_nlist_offset_ref_(nl);
-        d_off -= L * pk_nearest(d_off / L);
-        need_rebuild = 2.0 * sqrt(o.disp2) + fabs(d_off) >= skin;
+        need_rebuild = pk_nlist_stale(nl, o.disp2, pk_nlist_strain(nl, off_next));
     }
 done:
     if (p->x != x_home) {

@@ -87,7 +87,8 @@ static double kick(size_t n, double dt, double *restrict vx, double *restrict vy
  * pk_nlist_max_displacement2 would. */
 static PK_SIMD_CLONES __attribute__((noinline)) double
 mix_move_range(size_t i0, size_t i1, double alpha, double mix, double dt, double L,
-               double off, double *restrict x, double *restrict y,
+               double off, double strain, double off_ref, double *restrict x,
+               double *restrict y,
                double *restrict vx, double *restrict vy, const double *restrict fx,
                const double *restrict fy, const double *restrict xref,
                const double *restrict yref)
@@ -103,7 +104,7 @@ mix_move_range(size_t i0, size_t i1, double alpha, double mix, double dt, double
             vx[i] = a;
             vy[i] = b;
             d2b[i - b0] = pk_move(x[i], y[i], dt * a, dt * b, xref[i], yref[i], L, inv_L,
-                                  off, &x[i], &y[i]);
+                                  off, strain, off_ref, &x[i], &y[i]);
         }
         for (size_t k = 0; k < b1 - b0; k++) {
             const double d2 = d2b[k];
@@ -130,7 +131,9 @@ static double mix_move(pk_particles *p, const pk_box *box, pk_nlist *nl, double 
         const size_t nt = 1, t = 0;
 #endif
         double r = mix_move_range(n * t / nt, n * (t + 1) / nt, alpha, mix, dt, box->L,
-                                  box->offset, p->x, p->y, vx, vy, fx, fy, xref, yref);
+                                  box->offset, pk_nlist_strain(nl, box->offset),
+                                  pk_nlist_offset_ref_(nl), p->x, p->y, vx, vy, fx, fy,
+                                  xref, yref);
         nan |= r != r;
         if (r > m) m = r;
     }
@@ -194,7 +197,7 @@ int pk_fire_minimize(pk_particles *p, const pk_box *box, pk_nlist *nl,
         /* the move also finds the largest displacement since the list build;
          * rebuild exactly when pk_nlist_update would */
         const double d2 = mix_move(p, box, nl, alpha, mix, dt, vx, vy, fx, fy);
-        if (!(d2 == d2) || 2.0 * sqrt(d2) >= pk_nlist_skin(nl)) {
+        if (pk_nlist_stale(nl, d2, pk_nlist_strain(nl, box->offset))) {
             if ((st = pk_nlist_build(nl, p, box, extra, 4))) goto done;
             rep->rebuilds++;
         }

@@ -17,6 +17,7 @@ struct pk_nlist {
     double *xref, *yref; /* positions at the last build */
     double offset_ref;
     double L_ref;
+    double sigma_max;    /* largest Ri + Rj at the last build */
     /* cell list */
     int ncx, ncy;        /* 0: all-pairs build */
     double inv_cs_x, inv_cs_y;
@@ -430,6 +431,7 @@ static int build_with(pk_nlist *nl, pk_particles *p, const pk_box *box,
     if ((st = build_half(nl, p))) return st;
     nl->offset_ref = offset_ref;
     nl->L_ref = box->L;
+    nl->sigma_max = 2.0 * rmax;
     nl->n = p->n;
     nl->built = 1;
     nl->builds++;
@@ -464,14 +466,31 @@ int pk_nlist_build(pk_nlist *nl, pk_particles *p, const pk_box *box,
     return build(nl, p, box, extra, n_extra, 1, NULL, NULL, box->offset);
 }
 
+double pk_nlist_strain(const pk_nlist *nl, double offset)
+{
+    const double L = nl->L_ref;
+    double d_off = offset - nl->offset_ref;
+    d_off -= L * pk_nearest(d_off / L);
+    return d_off / L;
+}
+
+int pk_nlist_stale(const pk_nlist *nl, double disp2, double strain)
+{
+    const double g = fabs(strain);
+    const double stretch = sqrt(1.0 + 0.25 * g * g) + 0.5 * g - 1.0;
+    return !(disp2 == disp2) || g >= 0.25
+        || 2.0 * sqrt(disp2) + nl->sigma_max * stretch >= nl->skin;
+}
+
 double pk_nlist_max_displacement2(const pk_nlist *nl, const pk_particles *p,
                                   const pk_box *box)
 {
-    double L = box->L, inv_L = 1.0 / L, m = 0.0;
+    const double L = box->L, inv_L = 1.0 / L, g = pk_nlist_strain(nl, box->offset);
+    double m = 0.0;
     #pragma omp parallel for schedule(static) reduction(max:m)
     for (size_t i = 0; i < p->n; i++) {
-        double dx = p->x[i] - nl->xref[i], dy = p->y[i] - nl->yref[i];
-        pk_min_image(&dx, &dy, L, inv_L, box->offset);
+        double dx = (p->x[i] - nl->xref[i]) - g * p->y[i], dy = p->y[i] - nl->yref[i];
+        pk_min_image(&dx, &dy, L, inv_L, nl->offset_ref);
         double d2 = dx * dx + dy * dy;
         if (!(d2 <= m)) m = d2; /* NaN propagates */
     }
@@ -481,11 +500,8 @@ double pk_nlist_max_displacement2(const pk_nlist *nl, const pk_particles *p,
 static int needs_rebuild(const pk_nlist *nl, const pk_particles *p, const pk_box *box)
 {
     if (!nl->built || nl->n != p->n || nl->L_ref != box->L) return 1;
-    double d_off = box->offset - nl->offset_ref;
-    d_off -= box->L * pk_nearest(d_off / box->L);
-    double d2 = pk_nlist_max_displacement2(nl, p, box);
-    if (!(d2 == d2)) return 1;
-    return 2.0 * sqrt(d2) + fabs(d_off) >= nl->skin;
+    return pk_nlist_stale(nl, pk_nlist_max_displacement2(nl, p, box),
+                          pk_nlist_strain(nl, box->offset));
 }
 
 int pk_nlist_update(pk_nlist *nl, pk_particles *p, const pk_box *box,

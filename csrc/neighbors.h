@@ -6,9 +6,17 @@
  * configuration only, never on the thread count or on when the list was
  * built (pairs beyond the cutoff contribute an exact +0).
  *
- * The list holds every pair with |r_ij| < Ri + Rj + skin at build time. It
- * stays valid while 2 * max_i |displacement_i| + |change of the Lees-Edwards
- * offset| < skin; pk_nlist_update checks that and rebuilds when needed.
+ * The list holds every pair with |r_ij| < Ri + Rj + skin at build time.
+ * Displacements are measured in the frame sheared with the box since the
+ * build, x~ = x - g y with strain g = (change of the Lees-Edwards offset) / L:
+ * there the images stand still and only the non-affine motion moves a disk,
+ * so simple shear alone does not age the list. A pair's separation is
+ * M r~ with M = [[1, g], [0, 1]], |M r~| >= s_min(g) |r~|, so no pair is
+ * missed while 2 max_i |d~_i| + sigma_max (1 / s_min(g) - 1) < skin
+ * (sigma_max = the largest Ri + Rj; 1 / s_min = sqrt(1 + g^2/4) + |g|/2), and
+ * |g| < 1/4 keeps g unambiguous from the wrapped offset. Without shear this
+ * is the usual 2 max |d_i| < skin. pk_nlist_update checks it and rebuilds
+ * when needed.
  * Boxes with fewer than 4 x 3 cells use an all-pairs build (exact; O(n^2)).
  */
 #ifndef PK_NEIGHBORS_H
@@ -37,9 +45,16 @@ int pk_nlist_build(pk_nlist *nl, pk_particles *p, const pk_box *box,
 int pk_nlist_update(pk_nlist *nl, pk_particles *p, const pk_box *box,
                     double **extra, int n_extra, int *rebuilt);
 
-/* Largest squared displacement since the last build, min-image in box. */
+/* Largest squared displacement since the last build, in the sheared frame
+ * (above). */
 double pk_nlist_max_displacement2(const pk_nlist *nl, const pk_particles *p,
                                   const pk_box *box);
+
+/* The strain g since the last build at the box offset 'offset', and whether
+ * the list is stale at that strain with largest squared sheared-frame
+ * displacement disp2 (the criterion above; a NaN disp2 is stale). */
+double pk_nlist_strain(const pk_nlist *nl, double offset);
+int pk_nlist_stale(const pk_nlist *nl, double disp2, double strain);
 
 /* Read access for the force kernels: the row of disk i is
  * start[i] .. start[i+1] (see pk_half for what each entry holds). */
