@@ -207,18 +207,33 @@ static size_t scan(const pk_nlist *nl, const pk_particles *p, const pk_box *box,
     for (int r = r_lo; r <= r_hi; r++) {
         /* rows across the bottom (top) edge hold images shifted by -offset (+offset) */
         double shift = r < 0 ? -box->offset : (r >= nl->ncy ? box->offset : 0.0);
-        int row = wrap_index(r, nl->ncy);
+        const int32_t *row = nl->cell_start + (size_t)wrap_index(r, nl->ncy) * nl->ncx;
         int c_lo = (int)((xs[i] - rc - shift) * nl->inv_cs_x + 2 * nl->ncx) - 2 * nl->ncx;
         int c_hi = (int)((xs[i] + rc - shift) * nl->inv_cs_x + 2 * nl->ncx) - 2 * nl->ncx;
-        for (int c = c_lo; c <= c_hi; c++) {
-            int cell = row * nl->ncx + wrap_index(c, nl->ncx);
-            for (int32_t k = nl->cell_start[cell]; k < nl->cell_start[cell + 1]; k++) {
-                int32_t j = nl->order[k];
-                if ((size_t)j != i && within(p, box, inv_L, skin, i, (size_t)j, xs, ys)) {
-                    if (count < cap) out[count] = j;
-                    count++;
+        /* the row's cells c_lo .. c_hi as runs that do not wrap in x: each run's
+         * disks are one range of the cell order */
+        for (int c = c_lo; c <= c_hi;) {
+            const int w = wrap_index(c, nl->ncx);
+            const int run = c_hi - c + 1 < nl->ncx - w ? c_hi - c + 1 : nl->ncx - w;
+            const int32_t k0 = row[w], k1 = row[w + run];
+            if (count + (size_t)(k1 - k0) <= cap) {
+                /* room for every candidate: appended without branches (whether
+                 * a candidate is within reach is unpredictable) */
+                for (int32_t k = k0; k < k1; k++) {
+                    const int32_t j = nl->order[k];
+                    out[count] = j;
+                    count += (size_t)j != i && within(p, box, inv_L, skin, i, (size_t)j, xs, ys);
+                }
+            } else {
+                for (int32_t k = k0; k < k1; k++) {
+                    const int32_t j = nl->order[k];
+                    if ((size_t)j != i && within(p, box, inv_L, skin, i, (size_t)j, xs, ys)) {
+                        if (count < cap) out[count] = j;
+                        count++;
+                    }
                 }
             }
+            c += run;
         }
     }
     return count;

@@ -80,3 +80,15 @@ def test_affine_motion_does_not_age_the_list():
     assert sim.strain == pytest.approx(0.1999, rel=1e-12)
     assert sim.n_rebuilds <= 12
     step_and_check(sim, 1e-3, "last step")
+
+
+@pytest.mark.parametrize("skin", [0.01, 0.3, 2.5])
+def test_any_skin_lists_every_contact(skin):
+    """A thin skin, the default and a thick one (~30 candidates per disk, so the
+    build's row buffers overflow and grow): the forces of a step on an
+    unrelaxed packing equal brute force, and so does a later step."""
+    st = pykolm.random_packing(600, 0.86, seed=13)
+    sim = pykolm.Simulation(st, dt=0.05, skin=skin)
+    step_and_check(sim, 0.0, "first step")
+    sim.run(40)
+    step_and_check(sim, 0.0, "step 42")
