@@ -61,21 +61,25 @@ static inline void pk_wrap(double *x, double *y, double L, double offset)
     *y = yo;
 }
 
-/* Move a disk from (x, y) by (dx, dy) into the box with offset 'offset'
- * (*xo, *yo); returns its squared displacement from (xr, yr), its position
- * at the last list build (offset offset_ref), in the frame sheared with the
- * box since then by strain = (offset - offset_ref) / L: x - strain * y. In
- * that frame the Lees-Edwards images stand still (those of offset_ref) and
- * only the non-affine motion displaces a disk (neighbors.h). */
-static inline double pk_move(double x, double y, double dx, double dy, double xr,
-                             double yr, double L, double inv_L, double offset,
-                             double strain, double offset_ref, double *xo, double *yo)
+/* Move a disk from (x, y) by (dx, dy) into the box: (*xo, *yo). */
+static inline void pk_move(double x, double y, double dx, double dy, double L,
+                           double offset, double *xo, double *yo)
 {
     double xn = x + dx, yn = y + dy;
     pk_wrap(&xn, &yn, L, offset);
     *xo = xn;
     *yo = yn;
-    double ddx = (xn - xr) - strain * yn, ddy = yn - yr;
+}
+
+/* How far a disk at (x, y) is from (xr, yr), its position at the last list
+ * build (Lees-Edwards offset offset_ref then), once the displacement ax
+ * along x that the list attributes to the flow is taken off: the squared
+ * minimum image of (x - xr - ax, y - yr) (neighbors.h says which ax). */
+static inline double pk_list_displacement2(double x, double y, double xr, double yr,
+                                           double ax, double L, double inv_L,
+                                           double offset_ref)
+{
+    double ddx = (x - xr) - ax, ddy = y - yr;
     pk_min_image(&ddx, &ddy, L, inv_L, offset_ref);
     return ddx * ddx + ddy * ddy;
 }

@@ -8,9 +8,17 @@
 #include "parallel.h"
 #include "status.h"
 typedef struct step_out {
-    double disp2;  /* max squared displacement since the list was built */
+    double disp2;  /* max squared displacement since the list build, less a_i,
+                      of the positions the step started from */
     double step2;  /* max squared displacement in this step (NaN if any is NaN) */
 } step_out;
+
+/* What the list's staleness check takes off each disk's displacement since
+ * the build (neighbors.h): a_i = strain y_i under shear, time u(y_i) under
+ * Kolmogorov flow; and the offset the reference positions were taken at. */
+typedef struct list_frame {
+    double strain, time, offset_ref;
+} list_frame;
 
 /* Maxima of non-negative doubles as integer maxima of their bits with the
  * sign cleared: the order is that of the values, NaNs rank above +inf (so
@@ -65,17 +73,17 @@ block_pairs(size_t base, size_t i0, size_t i1, const pk_half *h, const double *r
 
 /* The Euler update of disks b0 .. b1 (kept out of the OpenMP region so that
  * gcc vectorises it); max2[0], max2[1] are raised to the order bits of the
- * largest squared non-affine step and squared displacement since the list
- * build. */
+ * largest squared non-affine step and of the largest squared displacement
+ * since the list build less a_i, of the positions before the step: the
+ * check that the list was valid for the forces just computed. */
 static inline __attribute__((always_inline)) void
 update_block(size_t b0, size_t b1, const double *restrict x, const double *restrict y,
              const double *restrict xref, const double *restrict yref,
              const double *restrict sfx, const double *restrict sfy,
              double *restrict xn, double *restrict yn, double *restrict vxo,
              double *restrict vyo, int64_t *restrict max2,
-             double L, double off_next, double strain, double off_ref, double dt,
-             double A, double q, double rate,
-             const int FLOW, const int STORE_V)
+             double L, double off_next, list_frame lf, double dt, double A, double q,
+             double rate, const int FLOW, const int STORE_V)
 {
     const double inv_L = 1.0 / L;
     int64_t m_step = max2[0], m_disp = max2[1];
@@ -93,9 +101,11 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
         /* only the non-affine part F/eta can carry a disk through a contact */
         const double fx = sfx[i - b0], fy = sfy[i - b0];
         const int64_t s2 = pk_order_bits(dt * dt * (fx * fx + fy * fy));
-        const int64_t d2 = pk_order_bits(pk_move(xi, yi, dt * vx, dt * vy, xref[i], yref[i],
-                                                 L, inv_L, off_next, strain, off_ref,
-                                                 &xn[i], &yn[i]));
+        const double ax = FLOW == PK_FLOW_KOLMOGOROV ? lf.time * u
+                        : FLOW == PK_FLOW_SHEAR ? lf.strain * yi : 0.0;
+        const int64_t d2 = pk_order_bits(pk_list_displacement2(xi, yi, xref[i], yref[i], ax,
+                                                               L, inv_L, lf.offset_ref));
+        pk_move(xi, yi, dt * vx, dt * vy, L, off_next, &xn[i], &yn[i]);
         m_step = s2 > m_step ? s2 : m_step;
         m_disp = d2 > m_disp ? d2 : m_disp;
     }
@@ -107,14 +117,13 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
     const double *restrict y, const double *restrict xref, const double *restrict yref, \
     const double *restrict sfx, const double *restrict sfy, double *restrict xn,    \
     double *restrict yn, double *restrict vxo, double *restrict vyo,                \
-    int64_t *restrict max2, double L, double off_next, double strain,              \
-    double off_ref, double dt,                                                     \
+    int64_t *restrict max2, double L, double off_next, list_frame lf, double dt,   \
     double A, double q, double rate
 #define DEFINE_UPDATE(F, S)                                                          \
     static PK_SIMD_CLONES __attribute__((noinline)) void update_##F##_##S(UPDATE_ARGS)             \
     {                                                                                \
         update_block(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo, max2,     \
-                     L, off_next, strain, off_ref, dt, A, q, rate, F, S);            \
+                     L, off_next, lf, dt, A, q, rate, F, S);                         \
     }
 DEFINE_UPDATE(0, 0) DEFINE_UPDATE(0, 1) DEFINE_UPDATE(1, 0)
 DEFINE_UPDATE(1, 1) DEFINE_UPDATE(2, 0) DEFINE_UPDATE(2, 1)
@@ -258,8 +267,7 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
            const double *restrict yref, const int32_t *restrict start,
            double *restrict xn, double *restrict yn,
            double *restrict vxo, double *restrict vyo, double L, double off,
-           double off_next, double strain, double off_ref, double dt,
-           const pk_flow *flow, const int FLOW,
+           double off_next, list_frame lf, double dt, const pk_flow *flow, const int FLOW,
            const int STORE_V)
 {
     const double *restrict x = p->x, *restrict y = p->y;
@@ -277,7 +285,7 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
             block_forces(b0, p0, pe, b1, h, start, x, y, L, inv_L, off, sfx, sfy);
             int64_t max2[2] = { step2, disp2 };
             UPDATE(FLOW, STORE_V)(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo,
-                                  max2, L, off_next, strain, off_ref, dt, A, q, rate);
+                                  max2, L, off_next, lf, dt, A, q, rate);
             step2 = max2[0];
             disp2 = max2[1];
         }
@@ -288,14 +296,13 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
 
 static step_out dispatch(const pk_particles *p, const pk_nlist *nl, double *xref,
                          double *yref, double *xn, double *yn, double *vx, double *vy,
-                         double L, double off, double off_next, double strain,
-                         double off_ref, double dt,
+                         double L, double off, double off_next, list_frame lf, double dt,
                          const pk_flow *flow, int store_v)
 {
     const int32_t *start = pk_nlist_start(nl);
     const pk_half *h = pk_nlist_half_(nl);
 #define CALL(F, S) fused_step(p, h, xref, yref, start, xn, yn, vx, vy, L, off, \
-                              off_next, strain, off_ref, dt, flow, F, S)
+                              off_next, lf, dt, flow, F, S)
     switch (flow->kind) {
     case PK_FLOW_KOLMOGOROV:
         return store_v ? CALL(PK_FLOW_KOLMOGOROV, 1) : CALL(PK_FLOW_KOLMOGOROV, 0);
@@ -316,6 +323,9 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
     io->worst_step = 0.0;
     if (!(io->dt > 0.0) || io->steps < 0 || !(io->max_step > 0.0) || io->every < 0)
         return PK_ERR_ARG;
+    /* the list reads the strain since its build off the wrapped offset */
+    if (flow->kind == PK_FLOW_SHEAR && !(fabs(flow->rate) * io->dt <= 0.25))
+        return PK_ERR_ARG;
     if (p->n == 0 || io->steps == 0) return PK_OK;
     if (!io->xbuf || !io->ybuf || !io->vx || !io->vy) return PK_ERR_ARG;
 
@@ -325,26 +335,36 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
     const double L = box->L, dt = io->dt;
     const double shift_per_step = flow->kind == PK_FLOW_SHEAR ? flow->rate * L * dt : 0.0;
     const double max_step2 = io->max_step * io->max_step;
-    int rebuilt, need_rebuild = 0, st = PK_OK;
+    /* the bound on |u'| of the flow's a_i = T u(y_i) (neighbors.h) */
+    const double gradient = flow->kind == PK_FLOW_KOLMOGOROV
+                          ? fabs(flow->amplitude * flow->q) : 0.0;
+    int rebuilt, st = PK_OK;
 
-    /* the list may be stale on entry (new state, changed offset) */
-    if ((st = pk_nlist_update(nl, p, box, extra, 2, &rebuilt))) goto done;
+    /* a list for this n and L; whether it still holds every pair that can
+     * touch is checked by each step, for the positions it starts from */
+    if ((st = pk_nlist_ensure(nl, p, box, extra, 2, &rebuilt))) goto done;
     io->rebuilds += rebuilt;
 
     for (long s = 0; s < io->steps; s++) {
-        if (need_rebuild) {
-            if ((st = pk_nlist_build(nl, p, box, extra, 2))) goto done;
-            io->rebuilds++;
-        }
         long global = io->step0 + s;
         int sample = io->sample && io->every > 0 && global % io->every == 0;
         int store_v = sample || s == io->steps - 1;
         double off_next = box->offset + shift_per_step;
         if (off_next >= 0.5 * L) off_next -= L;
+        list_frame lf = { pk_nlist_strain(nl, box->offset), pk_nlist_time(nl),
+                          pk_nlist_offset_ref_(nl) };
         step_out o = dispatch(p, nl, pk_nlist_xref_(nl), pk_nlist_yref_(nl), xb, yb,
-                              io->vx, io->vy, L, box->offset, off_next,
-                              pk_nlist_strain(nl, off_next), pk_nlist_offset_ref_(nl), dt,
-                              flow, store_v);
+                              io->vx, io->vy, L, box->offset, off_next, lf, dt, flow,
+                              store_v);
+        /* a stale list: the step is taken again on a new one (it wrote
+         * nothing that the new step does not overwrite) */
+        if (pk_nlist_stale(nl, o.disp2, lf.strain, lf.time * gradient)) {
+            if ((st = pk_nlist_build(nl, p, box, extra, 2))) goto done;
+            io->rebuilds++;
+            lf = (list_frame){ 0.0, 0.0, pk_nlist_offset_ref_(nl) };
+            o = dispatch(p, nl, pk_nlist_xref_(nl), pk_nlist_yref_(nl), xb, yb, io->vx,
+                         io->vy, L, box->offset, off_next, lf, dt, flow, store_v);
+        }
         if (!(o.step2 <= max_step2)) {
             io->worst_step = sqrt(o.step2);
             st = o.step2 == o.step2 && !isinf(o.step2) ? PK_ERR_STEP_TOO_LARGE
@@ -358,7 +378,7 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
         t = p->y; p->y = yb; yb = t;
         box->offset = off_next;
         io->steps_done++;
-        need_rebuild = pk_nlist_stale(nl, o.disp2, pk_nlist_strain(nl, off_next));
+        pk_nlist_advance_(nl, dt);
     }
 done:
     if (p->x != x_home) {

@@ -25,7 +25,7 @@ typedef struct pk_flow {
     pk_flow_kind kind;
     double amplitude;   /* Kolmogorov A >= 0 */
     double q;           /* Kolmogorov wave number 2 pi n / L */
-    double rate;        /* shear rate gdot >= 0 */
+    double rate;        /* shear rate gdot >= 0, gdot dt <= 1/4 (neighbors.h) */
 } pk_flow;
 
 /* Called on the steps whose global index 'step' is a multiple of 'every',

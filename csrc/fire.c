@@ -103,8 +103,9 @@ mix_move_range(size_t i0, size_t i1, double alpha, double mix, double dt, double
             const double b = (1.0 - alpha) * vy[i] + mix * fy[i];
             vx[i] = a;
             vy[i] = b;
-            d2b[i - b0] = pk_move(x[i], y[i], dt * a, dt * b, xref[i], yref[i], L, inv_L,
-                                  off, strain, off_ref, &x[i], &y[i]);
+            pk_move(x[i], y[i], dt * a, dt * b, L, off, &x[i], &y[i]);
+            d2b[i - b0] = pk_list_displacement2(x[i], y[i], xref[i], yref[i], strain * y[i],
+                                                L, inv_L, off_ref);
         }
         for (size_t k = 0; k < b1 - b0; k++) {
             const double d2 = d2b[k];
@@ -197,7 +198,7 @@ int pk_fire_minimize(pk_particles *p, const pk_box *box, pk_nlist *nl,
         /* the move also finds the largest displacement since the list build;
          * rebuild exactly when pk_nlist_update would */
         const double d2 = mix_move(p, box, nl, alpha, mix, dt, vx, vy, fx, fy);
-        if (pk_nlist_stale(nl, d2, pk_nlist_strain(nl, box->offset))) {
+        if (pk_nlist_stale(nl, d2, pk_nlist_strain(nl, box->offset), 0.0)) {
             if ((st = pk_nlist_build(nl, p, box, extra, 4))) goto done;
             rep->rebuilds++;
         }

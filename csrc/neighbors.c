@@ -18,6 +18,7 @@ struct pk_nlist {
     double offset_ref;
     double L_ref;
     double sigma_max;    /* largest Ri + Rj at the last build */
+    double time;         /* since the last build (pk_nlist_advance_) */
     /* cell list */
     int ncx, ncy;        /* 0: all-pairs build */
     double inv_cs_x, inv_cs_y;
@@ -447,6 +448,7 @@ static int build_with(pk_nlist *nl, pk_particles *p, const pk_box *box,
     nl->offset_ref = offset_ref;
     nl->L_ref = box->L;
     nl->sigma_max = 2.0 * rmax;
+    nl->time = 0.0;
     nl->n = p->n;
     nl->built = 1;
     nl->builds++;
@@ -489,13 +491,16 @@ double pk_nlist_strain(const pk_nlist *nl, double offset)
     return d_off / L;
 }
 
-int pk_nlist_stale(const pk_nlist *nl, double disp2, double strain)
+int pk_nlist_stale(const pk_nlist *nl, double disp2, double strain, double advection)
 {
     const double g = fabs(strain);
     const double stretch = sqrt(1.0 + 0.25 * g * g) + 0.5 * g - 1.0;
     return !(disp2 == disp2) || g >= 0.25
-        || 2.0 * sqrt(disp2) + nl->sigma_max * stretch >= nl->skin;
+        || 2.0 * sqrt(disp2) + nl->sigma_max * (stretch + advection) >= nl->skin;
 }
+
+double pk_nlist_time(const pk_nlist *nl) { return nl->time; }
+void pk_nlist_advance_(pk_nlist *nl, double dt) { nl->time += dt; }
 
 double pk_nlist_max_displacement2(const pk_nlist *nl, const pk_particles *p,
                                   const pk_box *box)
@@ -504,46 +509,63 @@ double pk_nlist_max_displacement2(const pk_nlist *nl, const pk_particles *p,
     double m = 0.0;
     #pragma omp parallel for schedule(static) reduction(max:m)
     for (size_t i = 0; i < p->n; i++) {
-        double dx = (p->x[i] - nl->xref[i]) - g * p->y[i], dy = p->y[i] - nl->yref[i];
-        pk_min_image(&dx, &dy, L, inv_L, nl->offset_ref);
-        double d2 = dx * dx + dy * dy;
+        const double d2 = pk_list_displacement2(p->x[i], p->y[i], nl->xref[i], nl->yref[i],
+                                                g * p->y[i], L, inv_L, nl->offset_ref);
         if (!(d2 <= m)) m = d2; /* NaN propagates */
     }
     return m;
 }
 
-static int needs_rebuild(const pk_nlist *nl, const pk_particles *p, const pk_box *box)
+static int built_for(const pk_nlist *nl, const pk_particles *p, const pk_box *box)
 {
-    if (!nl->built || nl->n != p->n || nl->L_ref != box->L) return 1;
-    return pk_nlist_stale(nl, pk_nlist_max_displacement2(nl, p, box),
-                          pk_nlist_strain(nl, box->offset));
+    return nl->built && nl->n == p->n && nl->L_ref == box->L;
+}
+
+static int rebuild_if(int need, pk_nlist *nl, pk_particles *p, const pk_box *box,
+                      double **extra, int n_extra, int *rebuilt)
+{
+    if (rebuilt) *rebuilt = need;
+    return need ? pk_nlist_build(nl, p, box, extra, n_extra) : PK_OK;
 }
 
 int pk_nlist_update(pk_nlist *nl, pk_particles *p, const pk_box *box,
                     double **extra, int n_extra, int *rebuilt)
 {
     if (!nl || !p || !box) return PK_ERR_ARG;
-    int need = needs_rebuild(nl, p, box);
-    if (rebuilt) *rebuilt = need;
-    return need ? pk_nlist_build(nl, p, box, extra, n_extra) : PK_OK;
+    const int need = !built_for(nl, p, box)
+        || pk_nlist_stale(nl, pk_nlist_max_displacement2(nl, p, box),
+                          pk_nlist_strain(nl, box->offset), 0.0);
+    return rebuild_if(need, nl, p, box, extra, n_extra, rebuilt);
+}
+
+int pk_nlist_ensure(pk_nlist *nl, pk_particles *p, const pk_box *box,
+                    double **extra, int n_extra, int *rebuilt)
+{
+    if (!nl || !p || !box) return PK_ERR_ARG;
+    return rebuild_if(!built_for(nl, p, box), nl, p, box, extra, n_extra, rebuilt);
 }
 
 int pk_nlist_reference(const pk_nlist *nl, double *xref, double *yref,
-                       double *offset_ref)
+                       double *offset_ref, double *time)
 {
     if (!nl || !nl->built) return PK_ERR_ARG;
     memcpy(xref, nl->xref, nl->n * sizeof *xref);
     memcpy(yref, nl->yref, nl->n * sizeof *yref);
     *offset_ref = nl->offset_ref;
+    *time = nl->time;
     return PK_OK;
 }
 
 int pk_nlist_restore(pk_nlist *nl, const pk_particles *p, const pk_box *box,
-                     const double *xref, const double *yref, double offset_ref)
+                     const double *xref, const double *yref, double offset_ref,
+                     double time)
 {
     if (!nl || !p || !box || (p->n > 0 && (!xref || !yref))) return PK_ERR_ARG;
+    if (!(time >= 0.0) || !isfinite(time)) return PK_ERR_ARG;
     /* no reordering: p is only read */
-    return build(nl, (pk_particles *)p, box, NULL, 0, 0, xref, yref, offset_ref);
+    int st = build(nl, (pk_particles *)p, box, NULL, 0, 0, xref, yref, offset_ref);
+    if (!st) nl->time = time;
+    return st;
 }
 
 double *pk_nlist_xref_(pk_nlist *nl) { return nl->xref; }

@@ -6,17 +6,28 @@
  * configuration only, never on the thread count or on when the list was
  * built (pairs beyond the cutoff contribute an exact +0).
  *
- * The list holds every pair with |r_ij| < Ri + Rj + skin at build time.
- * Displacements are measured in the frame sheared with the box since the
- * build, x~ = x - g y with strain g = (change of the Lees-Edwards offset) / L:
- * there the images stand still and only the non-affine motion moves a disk,
- * so simple shear alone does not age the list. A pair's separation is
- * M r~ with M = [[1, g], [0, 1]], |M r~| >= s_min(g) |r~|, so no pair is
- * missed while 2 max_i |d~_i| + sigma_max (1 / s_min(g) - 1) < skin
- * (sigma_max = the largest Ri + Rj; 1 / s_min = sqrt(1 + g^2/4) + |g|/2), and
- * |g| < 1/4 keeps g unambiguous from the wrapped offset. Without shear this
- * is the usual 2 max |d_i| < skin. pk_nlist_update checks it and rebuilds
- * when needed.
+ * The list holds every pair with |r_ij| < Ri + Rj + skin at build time. How
+ * long it stays valid: each disk's displacement since the build, d_i, is
+ * taken less a displacement a_i along x that the flow accounts for, and the
+ * list is stale once a pair could have closed the skin (sigma_max = the
+ * largest Ri + Rj):
+ *
+ * - Simple shear: a_i = g y_i with g = (change of the Lees-Edwards offset)
+ *   / L, the frame sheared with the box, where the images stand still. A
+ *   pair's separation is M r~ with M = [[1, g], [0, 1]] and |M r~| >=
+ *   s_min(g) |r~|, so no pair is missed while 2 max |d_i - a_i| + sigma_max
+ *   (1 / s_min(g) - 1) < skin, 1 / s_min = sqrt(1 + g^2/4) + |g|/2; and
+ *   |g| < 1/4 keeps g unambiguous from the wrapped offset (with at most 1/4
+ *   of strain per step, g stays below 1/2 between two checks).
+ * - A flow u(y) along x with |u'| <= G (Kolmogorov: G = A q): a_i = T u(y_i),
+ *   T the time since the build. Then r_ij - r_ij(0) = (d_i - a_i) - (d_j -
+ *   a_j) + T (u(y_i) - u(y_j)), the last term at most T G |r_ij|, so no pair
+ *   is missed while 2 max |d_i - a_i| + sigma_max T G < skin.
+ * - No flow: the usual 2 max |d_i| < skin.
+ *
+ * Both bounds hold for any history of the flow (a_i is only a choice), so T
+ * and g need no exactness, only reproducibility. pk_nlist_update checks with
+ * a_i = g y_i (it knows no flow); the run loop (dynamics.c) with its flow's.
  * Boxes with fewer than 4 x 3 cells use an all-pairs build (exact; O(n^2)).
  */
 #ifndef PK_NEIGHBORS_H
@@ -39,22 +50,28 @@ void pk_nlist_destroy(pk_nlist *nl);
 int pk_nlist_build(pk_nlist *nl, pk_particles *p, const pk_box *box,
                    double **extra, int n_extra);
 
-/* Rebuild (as pk_nlist_build) if the skin criterion is violated, or if the
- * list was never built or was built for another n. *rebuilt is set to 1
- * when a rebuild happened (it may be NULL). */
+/* Rebuild (as pk_nlist_build) if the skin criterion is violated (with
+ * a_i = g y_i), or if the list was never built or was built for another n
+ * or L; pk_nlist_ensure only does the latter. *rebuilt is set to 1 when a
+ * rebuild happened (it may be NULL). */
 int pk_nlist_update(pk_nlist *nl, pk_particles *p, const pk_box *box,
                     double **extra, int n_extra, int *rebuilt);
+int pk_nlist_ensure(pk_nlist *nl, pk_particles *p, const pk_box *box,
+                    double **extra, int n_extra, int *rebuilt);
 
-/* Largest squared displacement since the last build, in the sheared frame
- * (above). */
+/* Largest squared displacement since the last build, less a_i = g y_i. */
 double pk_nlist_max_displacement2(const pk_nlist *nl, const pk_particles *p,
                                   const pk_box *box);
 
-/* The strain g since the last build at the box offset 'offset', and whether
- * the list is stale at that strain with largest squared sheared-frame
- * displacement disp2 (the criterion above; a NaN disp2 is stale). */
+/* The strain g since the last build at the box offset 'offset'; whether the
+ * list is stale with largest squared displacement disp2 (less a_i), strain
+ * g and advection bound T G (0 unless a_i includes T u(y_i)): the criteria
+ * above, a NaN disp2 is stale. The time since the build, T, is advanced by
+ * the run loop and kept across runs and checkpoints. */
 double pk_nlist_strain(const pk_nlist *nl, double offset);
-int pk_nlist_stale(const pk_nlist *nl, double disp2, double strain);
+int pk_nlist_stale(const pk_nlist *nl, double disp2, double strain, double advection);
+double pk_nlist_time(const pk_nlist *nl);
+void pk_nlist_advance_(pk_nlist *nl, double dt);
 
 /* Read access for the force kernels: the row of disk i is
  * start[i] .. start[i+1] (see pk_half for what each entry holds). */
@@ -118,13 +135,14 @@ static inline int32_t pk_half_partner(const pk_half *h, uint32_t sl)
 
 const pk_half *pk_nlist_half_(const pk_nlist *nl);
 
-/* Checkpoint support: the reference positions and offset of the last build.
- * pk_nlist_restore rebuilds the list from saved reference positions without
- * reordering, so a restarted run rebuilds at the same steps as the original.
- * xref, yref have length p->n. */
+/* Checkpoint support: the reference positions and offset of the last build
+ * and the time since. pk_nlist_restore rebuilds the list from saved
+ * reference positions without reordering, so a restarted run rebuilds at
+ * the same steps as the original. xref, yref have length p->n. */
 int pk_nlist_reference(const pk_nlist *nl, double *xref, double *yref,
-                       double *offset_ref);
+                       double *offset_ref, double *time);
 int pk_nlist_restore(pk_nlist *nl, const pk_particles *p, const pk_box *box,
-                     const double *xref, const double *yref, double offset_ref);
+                     const double *xref, const double *yref, double offset_ref,
+                     double time);
 
 #endif

@@ -44,9 +44,10 @@ cdef extern from "neighbors.h" nogil:
     long pk_nlist_builds(const pk_nlist *nl)
     size_t pk_nlist_size(const pk_nlist *nl)
     int pk_nlist_reference(const pk_nlist *nl, double *xref, double *yref,
-                           double *offset_ref)
+                           double *offset_ref, double *time)
     int pk_nlist_restore(pk_nlist *nl, const pk_particles *p, const pk_box *box,
-                         const double *xref, const double *yref, double offset_ref)
+                         const double *xref, const double *yref, double offset_ref,
+                         double time)
 
 cdef extern from "contacts.h" nogil:
     ctypedef struct pk_observables:

@@ -241,18 +241,20 @@ cdef class Engine:
                     max_force=rep.max_force, energy=rep.energy, rebuilds=rep.rebuilds)
 
     def reference(self):
-        """(xref, yref, offset_ref) of the last list build, storage order."""
+        """(xref, yref, offset_ref, time) of the last list build (storage
+        order) and the run time since."""
         n = self.n
         xr = np.zeros(max(n, 1))
         yr = np.zeros(max(n, 1))
         cdef double[::1] xv = xr, yv = yr
-        cdef double off = 0.0
-        cdef int st = pk_nlist_reference(self.nl, &xv[0], &yv[0], &off)
+        cdef double off = 0.0, t = 0.0
+        cdef int st = pk_nlist_reference(self.nl, &xv[0], &yv[0], &off, &t)
         raise_on_status(st, "the checkpoint")
-        return xr[:n], yr[:n], off
+        return xr[:n], yr[:n], off, t
 
-    def restore(self, x, y, radius, tag, xref, yref, double offset_ref):
-        """Reinstate a saved storage order and rebuild the list from xref, yref."""
+    def restore(self, x, y, radius, tag, xref, yref, double offset_ref, double time):
+        """Reinstate a saved storage order and rebuild the list from xref, yref,
+        `time` after its build."""
         self.x = np.ascontiguousarray(x, dtype=np.float64).copy()
         self.y = np.ascontiguousarray(y, dtype=np.float64).copy()
         self.radius = np.ascontiguousarray(radius, dtype=np.float64).copy()
@@ -262,7 +264,8 @@ cdef class Engine:
         self.bind()
         cdef int st
         with nogil:
-            st = pk_nlist_restore(self.nl, &self.p, &self.box, &xr[0], &yr[0], offset_ref)
+            st = pk_nlist_restore(self.nl, &self.p, &self.box, &xr[0], &yr[0], offset_ref,
+                                  time)
         raise_on_status(st, "the restart")
 
 

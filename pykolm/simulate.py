@@ -100,10 +100,10 @@ class Simulation:
         """Everything needed to continue bit-identically, as a dict of arrays
         and numbers (storage order, neighbour-list reference positions)."""
         e = self._engine
-        xref, yref, offset_ref = e.reference()
+        xref, yref, offset_ref, list_time = e.reference()
         return dict(x=e.x.copy(), y=e.y.copy(), radius=e.radius.copy(), tag=e.tag.copy(),
                     vx=e.vx.copy(), vy=e.vy.copy(), xref=xref, yref=yref,
-                    offset_ref=offset_ref, L=e.L, offset=e.offset, step=self.step,
+                    offset_ref=offset_ref, list_time=list_time, L=e.L, offset=e.offset, step=self.step,
                     n_rebuilds=self.n_rebuilds, stepped=self._stepped, dt=self.dt,
                     skin=self.skin, max_step=self.max_step)
 
@@ -117,8 +117,11 @@ class Simulation:
                   dt=float(data["dt"]), skin=float(data["skin"]), max_step=float(data["max_step"]))
         e = sim._engine
         e.offset = float(data["offset"])
+        # checkpoints written before list_time existed: the list then ages from
+        # the restart, which changes when it is rebuilt, never the results
         e.restore(data["x"], data["y"], data["radius"], data["tag"], data["xref"],
-                  data["yref"], float(data["offset_ref"]))
+                  data["yref"], float(data["offset_ref"]),
+                  float(data["list_time"]) if "list_time" in data else 0.0)
         e.vx = np.array(data["vx"], dtype=float).reshape(n)
         e.vy = np.array(data["vy"], dtype=float).reshape(n)
         sim.step = int(data["step"])

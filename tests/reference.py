@@ -2,6 +2,8 @@
 every periodic / Lees-Edwards image, and an explicit Euler step."""
 import numpy as np
 
+import pykolm
+
 
 def assert_close_rel(got, want, rtol=1e-12, what=""):
     """max |got - want| <= rtol * max |want| (a relative error on the whole array)."""
@@ -56,3 +58,12 @@ def euler_step(positions, radii, L, ux, dt, offset=0.0):
     v = forces.copy()
     v[:, 0] += ux(positions[:, 1])
     return positions + dt * v, v
+
+
+def ux_of(flow, L):
+    """The imposed velocity u_x(y) of a pykolm flow, written out."""
+    if isinstance(flow, pykolm.KolmogorovFlow):
+        return lambda y: flow.amplitude * np.sin(2 * np.pi * flow.mode * y / L)
+    if isinstance(flow, pykolm.SimpleShear):
+        return lambda y: flow.rate * y
+    return lambda y: np.zeros_like(y)

@@ -1,14 +1,15 @@
-"""The neighbour list's validity criterion under simple shear (csrc/neighbors.h):
-displacements are measured in the frame sheared with the box, so affine motion
-does not age the list, and the strain since the build is bounded instead. These
-tests check that no contact is ever missed, against brute force at every step,
-and that the list is no longer rebuilt for affine motion alone."""
+"""The neighbour list's validity criterion (csrc/neighbors.h): each disk's
+displacement is taken less what the flow accounts for (the frame sheared with
+the box under simple shear, T u(y) under Kolmogorov flow) and the relative
+motion the flow can add is bounded instead. These tests check that no contact
+is ever missed, against brute force at every step, and that affine motion
+alone no longer makes the list be rebuilt."""
 import numpy as np
 import pytest
 
 import pykolm
 
-from reference import all_pairs
+from reference import all_pairs, ux_of
 
 
 def le_wrap_point(x, y, L, offset):
@@ -18,14 +19,15 @@ def le_wrap_point(x, y, L, offset):
     return np.mod(x - k * offset, L), y - k * L
 
 
-def step_and_check(sim, rate, what):
+def step_and_check(sim, what):
     """One step; its velocities must be those of brute-force contact forces at
     the configuration before it (v = u + F with eta = 1): a pair missing from
     the neighbour list would leave its force out. Returns the contact count."""
     before = sim.state
     sim.run(1)
     f, _, nc, _ = all_pairs(before.positions, before.radii, before.L, before.shear_offset)
-    want = f + np.column_stack([rate * before.positions[:, 1], np.zeros(len(f))])
+    u = ux_of(sim.flow, before.L)(before.positions[:, 1])
+    want = f + np.column_stack([u, np.zeros(len(f))])
     # rounding of u + F and of the positions: ~1e-15 of the force scale; a
     # missed contact's force is its overlap, orders of magnitude above
     scale = max(np.max(np.abs(f)), 1e-3)
@@ -51,7 +53,7 @@ def test_worst_case_pair_is_caught(where):
     sim = pykolm.Simulation(st, pykolm.SimpleShear(rate), dt=0.02, skin=skin)
     touching = 0
     for step in range(700):           # strain 0.14
-        touching += step_and_check(sim, rate, f"step {step + 1}") > 0
+        touching += step_and_check(sim, f"step {step + 1}") > 0
     assert touching > 50                  # they did meet, for many steps
     assert 2 <= sim.n_rebuilds <= 6       # the approach was caught by the strain term
 
@@ -64,7 +66,7 @@ def test_dense_shear_contacts_match_brute_force():
     sim = pykolm.Simulation(st, pykolm.SimpleShear(0.04), dt=0.1, skin=0.06)
     for k in range(100):
         sim.run(2)
-        step_and_check(sim, 0.04, f"step {sim.step + 1}")
+        step_and_check(sim, f"step {sim.step + 1}")
     assert sim.strain == pytest.approx(1.2, rel=1e-12)
     assert sim.n_rebuilds > 20
 
@@ -79,7 +81,7 @@ def test_affine_motion_does_not_age_the_list():
     sim.run(1999)
     assert sim.strain == pytest.approx(0.1999, rel=1e-12)
     assert sim.n_rebuilds <= 12
-    step_and_check(sim, 1e-3, "last step")
+    step_and_check(sim, "last step")
 
 
 @pytest.mark.parametrize("skin", [0.01, 0.3, 2.5])
@@ -89,6 +91,86 @@ def test_any_skin_lists_every_contact(skin):
     unrelaxed packing equal brute force, and so does a later step."""
     st = pykolm.random_packing(600, 0.86, seed=13)
     sim = pykolm.Simulation(st, dt=0.05, skin=skin)
-    step_and_check(sim, 0.0, "first step")
+    step_and_check(sim, "first step")
     sim.run(40)
-    step_and_check(sim, 0.0, "step 42")
+    step_and_check(sim, "step 42")
+
+
+@pytest.mark.parametrize("where", ["node", "across_edge"])
+def test_worst_case_pair_in_kolmogorov_flow_is_caught(where):
+    """Two free disks just outside the list where the Kolmogorov flow shears
+    most (|u'| = A q at y = L/2 and at the periodic edge y = 0), on the
+    compressive diagonal: they touch at a local strain of ~0.1, which the bound
+    sigma_max T A q must see coming. Checked against brute force every step."""
+    R, skin, L, A = 0.5, 0.05, 20.0, 0.05
+    flow = pykolm.KolmogorovFlow(A, 1)
+    a = (2 * R + skin + 1e-6) / np.sqrt(2)
+    y_mid = L / 2 if where == "node" else 0.0
+    sign = np.cos(2 * np.pi * y_mid / L)        # sign of the local shear rate u'
+    xi, yi = le_wrap_point(8.0, y_mid - a / 2, L, 0.0)
+    xj, yj = le_wrap_point(8.0 - sign * a, y_mid + a / 2, L, 0.0)
+    sim = pykolm.Simulation(pykolm.State([[xi, yi], [xj, yj]], [R, R], L), flow,
+                            dt=0.02, skin=skin)
+    touching = 0
+    for step in range(700):           # local strain A q t = 0.22
+        touching += step_and_check(sim, f"step {step + 1}") > 0
+    assert touching > 50
+    assert 2 <= sim.n_rebuilds <= 8
+
+
+def test_dense_kolmogorov_contacts_match_brute_force():
+    """A strong Kolmogorov flow on a relaxed packing with a thin skin: every
+    third step's forces equal brute force."""
+    st = pykolm.fire_minimize(pykolm.random_packing(300, 0.84, seed=14)).state
+    sim = pykolm.Simulation(st, pykolm.KolmogorovFlow(0.2, 2), dt=0.1, skin=0.06)
+    for k in range(100):
+        sim.run(2)
+        step_and_check(sim, f"step {sim.step + 1}")
+    assert sim.n_rebuilds > 20
+
+
+def expected_rebuilds(steps, skin, sigma_max, aging):
+    """Rebuilds of a run of free disks (no non-affine motion): the initial
+    build, then one whenever sigma_max * aging(time since the build) reaches
+    the skin."""
+    rebuilds, since = 1, 0
+    for _ in range(steps):
+        if sigma_max * aging(since) >= skin:
+            rebuilds, since = rebuilds + 1, 0
+        since += 1
+    return rebuilds
+
+
+@pytest.mark.parametrize("flow", [pykolm.KolmogorovFlow(0.05, 1), pykolm.SimpleShear(0.004)],
+                         ids=["kolmogorov", "shear"])
+def test_affine_motion_alone_does_not_age_the_list(flow):
+    """Free disks on rows 2 apart carried by the flow only: the list is
+    rebuilt exactly when the flow's bound reaches the skin (sigma_max T A q
+    for Kolmogorov flow, sigma_max (1/s_min(g) - 1) or g = 1/4 under shear),
+    not every skin / (2 |u| dt) = 30 steps as counting the advection would."""
+    N, L, R, dt, skin, steps = 20, 40.0, 0.5, 0.1, 0.3, 2000
+    rng = np.random.default_rng(16)
+    pos = np.column_stack([rng.uniform(0, L, N), (np.arange(N) + 0.5) * L / N])
+    sim = pykolm.Simulation(pykolm.State(pos, np.full(N, R), L), flow, dt=dt, skin=skin)
+    sim.run(steps)
+    if isinstance(flow, pykolm.KolmogorovFlow):
+        gradient = flow.amplitude * 2 * np.pi * flow.mode / L
+        aging = lambda k: k * dt * gradient
+    else:
+        def aging(k):
+            g = k * dt * flow.rate
+            return np.inf if g >= 0.25 else np.sqrt(1 + g * g / 4) + g / 2 - 1
+    want = expected_rebuilds(steps, skin, 2 * R, aging)
+    assert 3 <= want <= 12
+    assert abs(sim.n_rebuilds - want) <= 1, (sim.n_rebuilds, want)
+    assert sim.contacts().n_contacts == 0
+
+
+def test_dense_kolmogorov_rebuilds_less_than_advection_would():
+    """A = 0.05 on a relaxed packing: the flow's bound and the non-affine
+    motion leave ~25 rebuilds in 2000 steps (counting the advection gave 68)."""
+    st = pykolm.fire_minimize(pykolm.random_packing(2000, 0.82, seed=15)).state
+    sim = pykolm.Simulation(st, pykolm.KolmogorovFlow(0.05, 1), dt=0.1)
+    sim.run(1999)
+    assert sim.n_rebuilds <= 40
+    step_and_check(sim, "last step")

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import pykolm
-from reference import all_pairs, assert_close_rel, euler_step
+from reference import all_pairs, assert_close_rel, euler_step, ux_of
 
 DL, DS = 2.8 / 2.4, 2.0 / 2.4
 
@@ -37,14 +37,6 @@ def le_min_image(d, L, off):
 
 def wrap_offset(off, L):
     return off - L * np.floor(off / L + 0.5)
-
-
-def ux_of(flow, L):
-    if isinstance(flow, pykolm.KolmogorovFlow):
-        return lambda y: flow.amplitude * np.sin(2 * np.pi * flow.mode * y / L)
-    if isinstance(flow, pykolm.SimpleShear):
-        return lambda y: flow.rate * y
-    return lambda y: np.zeros_like(y)
 
 
 def reference_step(state, flow, dt):
