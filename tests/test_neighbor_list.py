@@ -37,7 +37,7 @@ def step_and_check(sim, what):
 
 
 @pytest.mark.parametrize("where", ["middle", "across_edge"])
-def test_worst_case_pair_is_caught(where):
+def test_worst_case_pair_under_shear_is_caught(where):
     """Two free disks just outside the list, on the compressive diagonal of the
     shear: their distance shrinks as fast as the list criterion allows
     (|r| = s_min(strain) |r~|), and they touch at a strain of ~0.1 (the strain
