@@ -20,6 +20,13 @@ typedef struct list_frame {
     double strain, time, offset_ref;
 } list_frame;
 
+static list_frame frame_of(const pk_nlist *nl, double offset)
+{
+    list_frame lf = { pk_nlist_strain(nl, offset), pk_nlist_time(nl),
+                      pk_nlist_offset_ref_(nl) };
+    return lf;
+}
+
 /* Maxima of non-negative doubles as integer maxima of their bits with the
  * sign cleared: the order is that of the values, NaNs rank above +inf (so
  * one NaN makes the maximum a NaN), and unlike IEEE max reductions gcc
@@ -351,8 +358,7 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
         int store_v = sample || s == io->steps - 1;
         double off_next = box->offset + shift_per_step;
         if (off_next >= 0.5 * L) off_next -= L;
-        list_frame lf = { pk_nlist_strain(nl, box->offset), pk_nlist_time(nl),
-                          pk_nlist_offset_ref_(nl) };
+        list_frame lf = frame_of(nl, box->offset);
         step_out o = dispatch(p, nl, pk_nlist_xref_(nl), pk_nlist_yref_(nl), xb, yb,
                               io->vx, io->vy, L, box->offset, off_next, lf, dt, flow,
                               store_v);
@@ -361,7 +367,7 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
         if (pk_nlist_stale(nl, o.disp2, lf.strain, lf.time * gradient)) {
             if ((st = pk_nlist_build(nl, p, box, extra, 2))) goto done;
             io->rebuilds++;
-            lf = (list_frame){ 0.0, 0.0, pk_nlist_offset_ref_(nl) };
+            lf = frame_of(nl, box->offset);
             o = dispatch(p, nl, pk_nlist_xref_(nl), pk_nlist_yref_(nl), xb, yb, io->vx,
                          io->vy, L, box->offset, off_next, lf, dt, flow, store_v);
         }
