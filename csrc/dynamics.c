@@ -196,13 +196,9 @@ static inline void thread_range(size_t n, const pk_half *h, const double *x,
                                 size_t *s_out, size_t *e_out, size_t *head_out,
                                 size_t *tail_out)
 {
-#ifdef _OPENMP
-    const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
-#else
-    const size_t nt = 1, t = 0;
-#endif
-    const size_t nb = (n + PK_BLOCK - 1) / PK_BLOCK;
-    const size_t s = nb * t / nt * PK_BLOCK, e0 = nb * (t + 1) / nt * PK_BLOCK;
+    size_t blo, bhi;
+    const size_t nt = pk_thread_share((n + PK_BLOCK - 1) / PK_BLOCK, &blo, &bhi);
+    const size_t s = blo * PK_BLOCK, e0 = bhi * PK_BLOCK;
     const size_t e = e0 < n ? e0 : n;
     size_t head = s < e ? s : e, tail = e;
     if (nt > 1) {

@@ -126,12 +126,9 @@ static double mix_move(pk_particles *p, const pk_box *box, pk_nlist *nl, double 
     int nan = 0;
     #pragma omp parallel reduction(max:m) reduction(|:nan) if(n >= PK_PARALLEL_MIN)
     {
-#ifdef _OPENMP
-        const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
-#else
-        const size_t nt = 1, t = 0;
-#endif
-        double r = mix_move_range(n * t / nt, n * (t + 1) / nt, alpha, mix, dt, box->L,
+        size_t lo, hi;
+        pk_thread_share(n, &lo, &hi);
+        double r = mix_move_range(lo, hi, alpha, mix, dt, box->L,
                                   box->offset, pk_nlist_strain(nl, box->offset),
                                   pk_nlist_offset_ref_(nl), p->x, p->y, vx, vy, fx, fy,
                                   xref, yref);

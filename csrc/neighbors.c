@@ -250,12 +250,8 @@ static int fill_list(pk_nlist *nl, const pk_particles *p, const pk_box *box,
     nl->start[0] = 0;
     #pragma omp parallel
     {
-#ifdef _OPENMP
-        const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
-#else
-        const size_t nt = 1, t = 0;
-#endif
-        const size_t s = n * t / nt, e = n * (t + 1) / nt;
+        size_t s, e;
+        pk_thread_share(n, &s, &e);
         size_t cap = (e - s) * 12 + 64, len = 0;
         int32_t *buf = malloc(cap * sizeof *buf);
         int my_err = buf ? PK_OK : PK_ERR_ALLOC;

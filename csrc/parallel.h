@@ -21,6 +21,21 @@
 
 static inline size_t pk_n_chunks(size_t n) { return (n + PK_CHUNK - 1) / PK_CHUNK; }
 
+/* Inside a parallel region: this thread's contiguous share [*lo, *hi) of
+ * 0 .. n, the shares in thread order (all of it without OpenMP); returns
+ * the number of threads. */
+static inline size_t pk_thread_share(size_t n, size_t *lo, size_t *hi)
+{
+#ifdef _OPENMP
+    const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
+#else
+    const size_t nt = 1, t = 0;
+#endif
+    *lo = n * t / nt;
+    *hi = n * (t + 1) / nt;
+    return nt;
+}
+
 /* Set / get the number of OpenMP threads used by the core (1 without OpenMP). */
 void pk_set_num_threads(int n);
 int pk_get_num_threads(void);

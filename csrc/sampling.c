@@ -318,7 +318,6 @@ int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_
         s->chunk_acc = q;
         s->chunk_cap = nchunk * stride;
     }
-    memset(s->chunk_acc, 0, nchunk * stride * sizeof *s->chunk_acc);
     /* each pair once: the half list, with the forces the step computed */
     const pk_half *half = pk_nlist_half_(nl);
     const double h = s->h, inv_h = 1.0 / h;
@@ -328,6 +327,7 @@ int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_
         pair_batch b;   /* ~40 KB of stack per thread */
         disk_batch db;
         double *acc = s->chunk_acc + c * stride, *g = acc + nb * PK_BIN_NQ;
+        memset(acc, 0, stride * sizeof *acc);
         size_t i0 = c * SAMPLE_CHUNK, i1 = (c + 1) * SAMPLE_CHUNK < n ? (c + 1) * SAMPLE_CHUNK : n;
         add_disks(acc, (int32_t)nb, h, inv_h, p, vx, i0, i1, &db);
         add_pairs(acc, g, (int32_t)nb, h, inv_h, half, p, box, i0, i1, &b);
