@@ -14,8 +14,9 @@ typedef struct step_out {
 } step_out;
 
 /* What the list's staleness check takes off each disk's displacement since
- * the build (neighbors.h): a_i = strain y_i under shear, time u(y_i) under
- * Kolmogorov flow; and the offset the reference positions were taken at. */
+ * the build (neighbors.h): a_i = strain y_i (non-zero whenever the offset
+ * moved since, whatever the flow now), plus time u(y_i) under Kolmogorov
+ * flow; and the offset the reference positions were taken at. */
 typedef struct list_frame {
     double strain, time, offset_ref;
 } list_frame;
@@ -108,8 +109,7 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
         /* only the non-affine part F/eta can carry a disk through a contact */
         const double fx = sfx[i - b0], fy = sfy[i - b0];
         const int64_t s2 = pk_order_bits(dt * dt * (fx * fx + fy * fy));
-        const double ax = FLOW == PK_FLOW_KOLMOGOROV ? lf.time * u
-                        : FLOW == PK_FLOW_SHEAR ? lf.strain * yi : 0.0;
+        const double ax = lf.strain * yi + (FLOW == PK_FLOW_KOLMOGOROV ? lf.time * u : 0.0);
         const int64_t d2 = pk_order_bits(pk_list_displacement2(xi, yi, xref[i], yref[i], ax,
                                                                L, inv_L, lf.offset_ref));
         pk_move(xi, yi, dt * vx, dt * vy, L, off_next, &xn[i], &yn[i]);

@@ -185,6 +185,26 @@ static inline int within(const pk_particles *p, const pk_box *box, double inv_L,
     return dx * dx + dy * dy < s * s;
 }
 
+/* In a box of fewer than 3 cells the cutoff can exceed L/2, and with a
+ * Lees-Edwards offset the image that pk_min_image picks (nearest row, then
+ * nearest x) need not be the one within reach: try the rows above and below
+ * as well. (Contacts are shorter than L/2, so the forces' minimum image is
+ * right for them.) */
+static int within_any_image(const pk_particles *p, const pk_box *box, double inv_L,
+                            double skin, size_t i, size_t j, const double *xs,
+                            const double *ys)
+{
+    const double L = box->L, s = p->radius[i] + p->radius[j] + skin;
+    const double dx0 = xs[i] - xs[j], dy0 = ys[i] - ys[j];
+    const double row = pk_nearest(dy0 * inv_L);
+    for (int k = -1; k <= 1; k++) {
+        const double iy = row + k, dy = dy0 - iy * L, sx = dx0 - iy * box->offset;
+        const double dx = sx - L * pk_nearest(sx * inv_L);
+        if (dx * dx + dy * dy < s * s) return 1;
+    }
+    return 0;
+}
+
 /* Candidates of disk i from positions (xs, ys); the first cap of them are
  * written to out. Returns the count. */
 static size_t scan(const pk_nlist *nl, const pk_particles *p, const pk_box *box,
@@ -195,7 +215,7 @@ static size_t scan(const pk_nlist *nl, const pk_particles *p, const pk_box *box,
     size_t count = 0;
     if (nl->ncx == 0) {
         for (size_t j = 0; j < p->n; j++) {
-            if (j != i && within(p, box, inv_L, skin, i, j, xs, ys)) {
+            if (j != i && within_any_image(p, box, inv_L, skin, i, j, xs, ys)) {
                 if (count < cap) out[count] = (int32_t)j;
                 count++;
             }

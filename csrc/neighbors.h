@@ -12,22 +12,25 @@
  * list is stale once a pair could have closed the skin (sigma_max = the
  * largest Ri + Rj):
  *
- * - Simple shear: a_i = g y_i with g = (change of the Lees-Edwards offset)
- *   / L, the frame sheared with the box, where the images stand still. A
- *   pair's separation is M r~ with M = [[1, g], [0, 1]] and |M r~| >=
- *   s_min(g) |r~|, so no pair is missed while 2 max |d_i - a_i| + sigma_max
- *   (1 / s_min(g) - 1) < skin, 1 / s_min = sqrt(1 + g^2/4) + |g|/2; and
- *   |g| < 1/4 keeps g unambiguous from the wrapped offset (with at most 1/4
- *   of strain per step, g stays below 1/2 between two checks).
- * - A flow u(y) along x with |u'| <= G (Kolmogorov: G = A q): a_i = T u(y_i),
- *   T the time since the build. Then r_ij - r_ij(0) = (d_i - a_i) - (d_j -
- *   a_j) + T (u(y_i) - u(y_j)), the last term at most T G |r_ij|, so no pair
- *   is missed while 2 max |d_i - a_i| + sigma_max T G < skin.
- * - No flow: the usual 2 max |d_i| < skin.
+ * - A moved Lees-Edwards offset (simple shear, or any earlier shear since
+ *   the build): a_i = g y_i with g = (change of the offset) / L, the frame
+ *   sheared with the box, where the images stand still. A pair's separation
+ *   is M r~ with M = [[1, g], [0, 1]] and |M r~| >= s_min(g) |r~|, so no pair
+ *   is missed while 2 max |d_i - a_i| + sigma_max (1 / s_min(g) - 1) < skin,
+ *   1 / s_min = sqrt(1 + g^2/4) + |g|/2; and |g| < 1/4 keeps g unambiguous
+ *   from the wrapped offset (with at most 1/4 of strain per step, g stays
+ *   below 1/2 between two checks).
+ * - A flow u(y) along x with |u'| <= G (Kolmogorov: G = A q): a_i also
+ *   holds T u(y_i), T the time since the build. In the sheared frame r~_ij -
+ *   r~_ij(0) = (d_i - a_i) - (d_j - a_j) + T (u(y_i) - u(y_j)), the last term
+ *   at most T G |r_ij|, so no pair is missed while 2 max |d_i - a_i| +
+ *   sigma_max (1 / s_min(g) - 1 + T G) < skin.
+ * - No flow and no moved offset: the usual 2 max |d_i| < skin.
  *
- * Both bounds hold for any history of the flow (a_i is only a choice), so T
- * and g need no exactness, only reproducibility. pk_nlist_update checks with
- * a_i = g y_i (it knows no flow); the run loop (dynamics.c) with its flow's.
+ * The bounds hold for any history of the flow (a_i is only a choice), so T
+ * and g need no exactness, only reproducibility. pk_nlist_update checks
+ * without the T u(y_i) part (it knows no flow); the run loop (dynamics.c)
+ * with its flow's.
  * Boxes with fewer than 4 x 3 cells use an all-pairs build (exact; O(n^2)).
  */
 #ifndef PK_NEIGHBORS_H

@@ -174,3 +174,43 @@ def test_dense_kolmogorov_rebuilds_less_than_advection_would():
     sim.run(1999)
     assert sim.n_rebuilds <= 40
     step_and_check(sim, "last step")
+
+
+def test_moved_offset_still_counts_after_the_shear_stops():
+    """A pair across the periodic edge is carried towards contact by a
+    Kolmogorov flow, one shear step then moves one disk back by g y while the
+    offset moves by g L (the pair's true approach stays), and a flow without
+    shear follows on the same list. The criterion must keep the sheared frame
+    (a_i = g y_i) whatever the flow now; two overlapping neighbours then push
+    the pair together (reviewer's reproducer)."""
+    L, R, skin, dt = 20.0, 0.5, 0.3, 0.001
+    yi, sy, xi = L - 0.49, 0.5, 10.0
+    xj, yj = le_wrap_point(xi - np.sqrt((2 * R + skin + 1e-4) ** 2 - sy ** 2), yi + sy, L, 0.0)
+    push = 0.27
+    pos = [[xi, yi], [xj, yj], [xi + 1 - push, yi], [xj - (1 - push), yj]]
+    amplitude = 0.14 / (10 * dt * np.sin(2 * np.pi * 0.49 / L))
+    sim = pykolm.Simulation(pykolm.State(pos, [R] * 4, L), pykolm.KolmogorovFlow(amplitude, 1),
+                            dt=dt, skin=skin)
+    for step in range(10):
+        step_and_check(sim, f"Kolmogorov step {step + 1}")
+    sim = pykolm.Simulation.from_checkpoint(sim.checkpoint(), pykolm.SimpleShear(0.14 / yi / dt))
+    step_and_check(sim, "the shear step")
+    for flow in (pykolm.NoFlow(), pykolm.KolmogorovFlow(0.0, 1)):
+        after = pykolm.Simulation.from_checkpoint(sim.checkpoint(), flow)
+        touching = 0
+        for step in range(1000):
+            touching += step_and_check(after, f"{flow}, step {step + 1}") > 0
+        assert touching > 100
+
+
+def test_small_box_lists_the_image_within_reach():
+    """L = 2.1 (all-pairs build: the cutoff exceeds L/2) at offset -L/2: the
+    image in reach is in the row the minimum image does not pick; a small disk
+    pushes the pair into contact through it."""
+    L = 2.1
+    st = pykolm.State([[0.5, 0.6], [0.5, 1.7], [0.5, 0.15]], [0.5, 0.5, 0.2], L, -L / 2)
+    sim = pykolm.Simulation(st, pykolm.NoFlow(), dt=0.01, skin=0.3)
+    touching = 0
+    for step in range(600):
+        touching += step_and_check(sim, f"step {step + 1}") > 1
+    assert touching > 100
