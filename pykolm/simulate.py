@@ -100,6 +100,8 @@ class Simulation:
         """Everything needed to continue bit-identically, as a dict of arrays
         and numbers (storage order, neighbour-list reference positions)."""
         e = self._engine
+        if e.builds == 0:   # before any step: the list (and storage order) a run would build
+            self.n_rebuilds += e.update_list()
         xref, yref, offset_ref, list_time = e.reference()
         return dict(x=e.x.copy(), y=e.y.copy(), radius=e.radius.copy(), tag=e.tag.copy(),
                     vx=e.vx.copy(), vy=e.vy.copy(), xref=xref, yref=yref,

@@ -366,6 +366,17 @@ def test_checkpoint_restart_bit_identical(flow, through_file):
     assert full.n_rebuilds > rebuilds_at_checkpoint   # rebuilds happened after the restart
 
 
+def test_checkpoint_before_the_first_step():
+    st = pykolm.random_packing(300, 0.84, seed=9)
+    flow = pykolm.KolmogorovFlow(0.05, 1)
+    full = pykolm.Simulation(st, flow, dt=0.1).run(300)
+    resumed = pykolm.Simulation.from_checkpoint(pykolm.Simulation(st, flow, dt=0.1).checkpoint(),
+                                                flow).run(300)
+    assert np.array_equal(resumed.state.positions, full.state.positions)
+    assert np.array_equal(resumed.velocities, full.velocities)
+    assert resumed.n_rebuilds == full.n_rebuilds
+
+
 # ------------------------------------------------ energy balance identity
 
 @pytest.mark.parametrize("flow", [pykolm.SimpleShear(0.05), pykolm.KolmogorovFlow(0.1, 2),
