@@ -28,10 +28,11 @@
  * - No flow and no moved offset: the usual 2 max |d_i| < skin.
  *
  * The bounds hold for any history of the flow (a_i is only a choice), so T
- * and g need no exactness, only reproducibility. pk_nlist_update checks
- * without the T u(y_i) part (it knows no flow); the run loop (dynamics.c)
- * with its flow's.
- * Boxes with fewer than 4 x 3 cells use an all-pairs build (exact; O(n^2)).
+ * needs no exactness, only reproducibility. pk_nlist_update checks without
+ * the T u(y_i) part (it knows no flow); the run loop (dynamics.c) with its
+ * flow's.
+ * Boxes with fewer than 3 x 3 cells use an all-pairs build (exact; O(n^2)),
+ * which lists a pair when any Lees-Edwards row image is within reach.
  */
 #ifndef PK_NEIGHBORS_H
 #define PK_NEIGHBORS_H
