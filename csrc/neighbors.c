@@ -1,6 +1,9 @@
 /* neighbors.c - cell list + Verlet list; see neighbors.h for the contract. */
 #include <stdlib.h>
 #include <string.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include "neighbors.h"
 #include "parallel.h"
@@ -487,6 +490,11 @@ static int build(pk_nlist *nl, pk_particles *p, const pk_box *box,
     nl->inverse = nl->order + n;
     int st = build_with(nl, p, box, extra, n_extra, reorder, xs, ys, offset_ref);
     free(work);
+#if defined(__GLIBC__)
+    /* glibc would keep the freed scratch resident (about 15 B/disk at
+     * N = 16384) once its mmap threshold has grown past it */
+    malloc_trim(0);
+#endif
     nl->scratch = NULL;
     nl->cell_of = nl->order = nl->inverse = NULL;
     return st;
