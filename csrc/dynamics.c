@@ -28,24 +28,6 @@ static list_frame frame_of(const pk_nlist *nl, double offset)
     return lf;
 }
 
-/* Maxima of non-negative doubles as integer maxima of their bits with the
- * sign cleared: the order is that of the values, NaNs rank above +inf (so
- * one NaN makes the maximum a NaN), and unlike IEEE max reductions gcc
- * vectorises it. */
-static inline int64_t pk_order_bits(double v)
-{
-    int64_t b;
-    memcpy(&b, &v, sizeof b);
-    return b & INT64_MAX;
-}
-
-static inline double pk_from_order_bits(int64_t b)
-{
-    double v;
-    memcpy(&v, &b, sizeof v);
-    return v;
-}
-
 #define PK_BLOCK PK_HALF_BLOCK
 
 /* two-lane vectors (GCC/Clang vector extensions; SSE2 registers on x86-64) */

@@ -1,4 +1,5 @@
-/* fastmath.h - a vectorisable sine and arcsine accurate to ~1e-16 absolute.
+/* fastmath.h - a vectorisable sine and arcsine accurate to ~1e-16 absolute,
+ * and vectorisable maxima.
  *
  * libm's sin() and asin() are scalar calls that block vectorisation of the
  * loops using them. pk_sin: reduce theta to r in [-pi, pi] by Cody-Waite subtraction of
@@ -9,6 +10,9 @@
  */
 #ifndef PK_FASTMATH_H
 #define PK_FASTMATH_H
+
+#include <stdint.h>
+#include <string.h>
 
 #include "box.h"
 
@@ -55,6 +59,24 @@ static inline double pk_asin(double x)
     const double den = 1.0 + z * (qS1 + z * (qS2 + z * (qS3 + z * qS4)));
     const double s = small ? a : sqrt(z), w = s + s * (num / den);
     return copysign(small ? w : half_pi - 2.0 * w, x);
+}
+
+/* Maxima of non-negative doubles as integer maxima of their bits with the
+ * sign cleared: the order is that of the values, NaNs rank above +inf (so
+ * one NaN makes the maximum a NaN), and unlike IEEE max reductions gcc
+ * vectorises it. */
+static inline int64_t pk_order_bits(double v)
+{
+    int64_t b;
+    memcpy(&b, &v, sizeof b);
+    return b & INT64_MAX;
+}
+
+static inline double pk_from_order_bits(int64_t b)
+{
+    double v;
+    memcpy(&v, &b, sizeof v);
+    return v;
 }
 
 #endif

@@ -6,8 +6,9 @@
 
 #include "contacts.h"
 #include "dynamics.h"
-#include "pair.h"
+#include "fastmath.h"
 #include "fire.h"
+#include "pair.h"
 #include "parallel.h"
 #include "status.h"
 
@@ -82,10 +83,10 @@ static double kick(size_t n, double dt, double *restrict vx, double *restrict vy
     return out;
 }
 
-/* FIRE mixing and the position update, wrapped; returns the largest squared
- * displacement since the list build (NaN if any is NaN), as
- * pk_nlist_max_displacement2 would. */
-static PK_SIMD_CLONES __attribute__((noinline)) double
+/* FIRE mixing and the position update, wrapped; returns the order bits
+ * (fastmath.h) of the largest squared displacement since the list build, as
+ * pk_nlist_max_displacement2 would find it. */
+static PK_SIMD_CLONES __attribute__((noinline)) int64_t
 mix_move_range(size_t i0, size_t i1, double alpha, double mix, double dt, double L,
                double off, double strain, double off_ref, double *restrict x,
                double *restrict y,
@@ -94,26 +95,19 @@ mix_move_range(size_t i0, size_t i1, double alpha, double mix, double dt, double
                const double *restrict yref)
 {
     const double inv_L = 1.0 / L;
-    double d2b[256], m = 0.0;
-    int nan = 0;
-    for (size_t b0 = i0; b0 < i1; b0 += 256) {
-        const size_t b1 = b0 + 256 < i1 ? b0 + 256 : i1;
-        for (size_t i = b0; i < b1; i++) {
-            const double a = (1.0 - alpha) * vx[i] + mix * fx[i];
-            const double b = (1.0 - alpha) * vy[i] + mix * fy[i];
-            vx[i] = a;
-            vy[i] = b;
-            pk_move(x[i], y[i], dt * a, dt * b, L, off, &x[i], &y[i]);
-            d2b[i - b0] = pk_list_displacement2(x[i], y[i], xref[i], yref[i], strain * y[i],
-                                                L, inv_L, off_ref);
-        }
-        for (size_t k = 0; k < b1 - b0; k++) {
-            const double d2 = d2b[k];
-            nan |= d2 != d2;
-            if (d2 > m) m = d2;
-        }
+    int64_t m = 0;
+    for (size_t i = i0; i < i1; i++) {
+        const double a = (1.0 - alpha) * vx[i] + mix * fx[i];
+        const double b = (1.0 - alpha) * vy[i] + mix * fy[i];
+        vx[i] = a;
+        vy[i] = b;
+        pk_move(x[i], y[i], dt * a, dt * b, L, off, &x[i], &y[i]);
+        const int64_t d2 = pk_order_bits(pk_list_displacement2(x[i], y[i], xref[i], yref[i],
+                                                               strain * y[i], L, inv_L,
+                                                               off_ref));
+        m = d2 > m ? d2 : m;
     }
-    return nan ? NAN : m;
+    return m;
 }
 
 static double mix_move(pk_particles *p, const pk_box *box, pk_nlist *nl, double alpha,
@@ -122,20 +116,18 @@ static double mix_move(pk_particles *p, const pk_box *box, pk_nlist *nl, double 
 {
     const size_t n = p->n;
     const double *xref = pk_nlist_xref_(nl), *yref = pk_nlist_yref_(nl);
-    double m = 0.0;
-    int nan = 0;
-    #pragma omp parallel reduction(max:m) reduction(|:nan) if(n >= PK_PARALLEL_MIN)
+    int64_t m = 0;
+    #pragma omp parallel reduction(max:m) if(n >= PK_PARALLEL_MIN)
     {
         size_t lo, hi;
         pk_thread_share(n, &lo, &hi);
-        double r = mix_move_range(lo, hi, alpha, mix, dt, box->L,
-                                  box->offset, pk_nlist_strain(nl, box->offset),
-                                  pk_nlist_offset_ref_(nl), p->x, p->y, vx, vy, fx, fy,
-                                  xref, yref);
-        nan |= r != r;
-        if (r > m) m = r;
+        const int64_t r = mix_move_range(lo, hi, alpha, mix, dt, box->L, box->offset,
+                                         pk_nlist_strain(nl, box->offset),
+                                         pk_nlist_offset_ref_(nl), p->x, p->y, vx, vy, fx,
+                                         fy, xref, yref);
+        m = r > m ? r : m;
     }
-    return nan ? NAN : m;
+    return pk_from_order_bits(m);
 }
 
 int pk_fire_minimize(pk_particles *p, const pk_box *box, pk_nlist *nl,
