@@ -178,34 +178,40 @@ static void reorder_along_cells(pk_nlist *nl, pk_particles *p, double **extra,
     for (size_t k = 0; k < n; k++) nl->order[k] = (int32_t)k;
 }
 
+/* Whether disk j is within Ri + Rj + skin of disk i, at the image of j in
+ * the row pk_min_image picks (nearest row, then nearest x) or up to 'rows'
+ * rows above and below it. rows = 0 serves the cell build (its cutoff is at
+ * most L/3). In a box of fewer than 3 cells the cutoff can exceed L/2, and
+ * with a Lees-Edwards offset the image within reach need not be the one
+ * pk_min_image picks: the all-pairs build tries rows = 1. (Contacts are
+ * shorter than L/2, so the forces' minimum image is right for them.) */
 static inline int within(const pk_particles *p, const pk_box *box, double inv_L,
                          double skin, size_t i, size_t j, const double *xs,
-                         const double *ys)
-{
-    double dx = xs[i] - xs[j], dy = ys[i] - ys[j];
-    pk_min_image(&dx, &dy, box->L, inv_L, box->offset);
-    double s = p->radius[i] + p->radius[j] + skin;
-    return dx * dx + dy * dy < s * s;
-}
-
-/* In a box of fewer than 3 cells the cutoff can exceed L/2, and with a
- * Lees-Edwards offset the image that pk_min_image picks (nearest row, then
- * nearest x) need not be the one within reach: try the rows above and below
- * as well. (Contacts are shorter than L/2, so the forces' minimum image is
- * right for them.) */
-static int within_any_image(const pk_particles *p, const pk_box *box, double inv_L,
-                            double skin, size_t i, size_t j, const double *xs,
-                            const double *ys)
+                         const double *ys, const int rows)
 {
     const double L = box->L, s = p->radius[i] + p->radius[j] + skin;
     const double dx0 = xs[i] - xs[j], dy0 = ys[i] - ys[j];
     const double row = pk_nearest(dy0 * inv_L);
-    for (int k = -1; k <= 1; k++) {
+    int in = 0;
+    for (int k = -rows; k <= rows; k++) {
         const double iy = row + k, dy = dy0 - iy * L, sx = dx0 - iy * box->offset;
         const double dx = sx - L * pk_nearest(sx * inv_L);
-        if (dx * dx + dy * dy < s * s) return 1;
+        in |= dx * dx + dy * dy < s * s;
     }
-    return 0;
+    return in;
+}
+
+/* Append each candidate j of disk i that is within reach to out (the first
+ * cap of them; the count returned counts them all): stored without a branch on whether
+ * it is within (unpredictable), so a candidate out of reach is overwritten
+ * by the next one. */
+static inline size_t append_within(const pk_particles *p, const pk_box *box, double inv_L,
+                                   double skin, size_t i, size_t j, const double *xs,
+                                   const double *ys, const int rows, int32_t *out,
+                                   size_t cap, size_t count)
+{
+    if (count < cap) out[count] = (int32_t)j;
+    return count + (j != i && within(p, box, inv_L, skin, i, j, xs, ys, rows));
 }
 
 /* Candidates of disk i from positions (xs, ys); the first cap of them are
@@ -217,12 +223,8 @@ static size_t scan(const pk_nlist *nl, const pk_particles *p, const pk_box *box,
     double L = box->L, inv_L = 1.0 / L, skin = nl->skin;
     size_t count = 0;
     if (nl->ncx == 0) {
-        for (size_t j = 0; j < p->n; j++) {
-            if (j != i && within_any_image(p, box, inv_L, skin, i, j, xs, ys)) {
-                if (count < cap) out[count] = (int32_t)j;
-                count++;
-            }
-        }
+        for (size_t j = 0; j < p->n; j++)
+            count = append_within(p, box, inv_L, skin, i, j, xs, ys, 1, out, cap, count);
         return count;
     }
     double rc = 2.0 * max_radius + skin;
@@ -239,24 +241,9 @@ static size_t scan(const pk_nlist *nl, const pk_particles *p, const pk_box *box,
         for (int c = c_lo; c <= c_hi;) {
             const int w = wrap_index(c, nl->ncx);
             const int run = c_hi - c + 1 < nl->ncx - w ? c_hi - c + 1 : nl->ncx - w;
-            const int32_t k0 = row[w], k1 = row[w + run];
-            if (count + (size_t)(k1 - k0) <= cap) {
-                /* room for every candidate: appended without branches (whether
-                 * a candidate is within reach is unpredictable) */
-                for (int32_t k = k0; k < k1; k++) {
-                    const int32_t j = nl->order[k];
-                    out[count] = j;
-                    count += (size_t)j != i && within(p, box, inv_L, skin, i, (size_t)j, xs, ys);
-                }
-            } else {
-                for (int32_t k = k0; k < k1; k++) {
-                    const int32_t j = nl->order[k];
-                    if ((size_t)j != i && within(p, box, inv_L, skin, i, (size_t)j, xs, ys)) {
-                        if (count < cap) out[count] = j;
-                        count++;
-                    }
-                }
-            }
+            for (int32_t k = row[w]; k < row[w + run]; k++)
+                count = append_within(p, box, inv_L, skin, i, (size_t)nl->order[k], xs, ys,
+                                      0, out, cap, count);
             c += run;
         }
     }
