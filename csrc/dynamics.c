@@ -11,6 +11,7 @@ typedef struct step_out {
     double disp2;  /* max squared displacement since the list build, less a_i,
                       of the positions the step started from */
     double step2;  /* max squared displacement in this step (NaN if any is NaN) */
+    int stale;     /* the list was stale for those positions (dispatch) */
 } step_out;
 
 /* What the list's staleness check takes off each disk's displacement since
@@ -20,13 +21,6 @@ typedef struct step_out {
 typedef struct list_frame {
     double strain, time, offset_ref;
 } list_frame;
-
-static list_frame frame_of(const pk_nlist *nl, double offset)
-{
-    list_frame lf = { pk_nlist_strain(nl, offset), pk_nlist_time(nl),
-                      pk_nlist_offset_ref_(nl) };
-    return lf;
-}
 
 #define PK_BLOCK PK_HALF_BLOCK
 
@@ -275,28 +269,41 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
             disp2 = max2[1];
         }
     }
-    step_out out = { pk_from_order_bits(disp2), pk_from_order_bits(step2) };
+    step_out out = { pk_from_order_bits(disp2), pk_from_order_bits(step2), 0 };
     return out;
 }
 
-static step_out dispatch(const pk_particles *p, const pk_nlist *nl, double *xref,
-                         double *yref, double *xn, double *yn, double *vx, double *vy,
-                         double L, double off, double off_next, list_frame lf, double dt,
-                         const pk_flow *flow, int store_v)
+/* One step from p (in box, on list nl) into (xn, yn), and whether nl was
+ * stale for p's positions (neighbors.h) */
+static step_out dispatch(const pk_particles *p, const pk_box *box, pk_nlist *nl,
+                         double *xn, double *yn, double *vx, double *vy, double off_next,
+                         double dt, const pk_flow *flow, int store_v)
 {
     const int32_t *start = pk_nlist_start(nl);
     const pk_half *h = pk_nlist_half_(nl);
+    const double *xref = pk_nlist_xref_(nl), *yref = pk_nlist_yref_(nl);
+    const double L = box->L, off = box->offset;
+    const list_frame lf = { pk_nlist_strain(nl, off), pk_nlist_time(nl),
+                            pk_nlist_offset_ref_(nl) };
+    /* the bound on |u'| of the flow's a_i = T u(y_i) */
+    const double gradient = flow->kind == PK_FLOW_KOLMOGOROV
+                          ? fabs(flow->amplitude * flow->q) : 0.0;
+    step_out o;
 #define CALL(F, S) fused_step(p, h, xref, yref, start, xn, yn, vx, vy, L, off, \
                               off_next, lf, dt, flow, F, S)
     switch (flow->kind) {
     case PK_FLOW_KOLMOGOROV:
-        return store_v ? CALL(PK_FLOW_KOLMOGOROV, 1) : CALL(PK_FLOW_KOLMOGOROV, 0);
+        o = store_v ? CALL(PK_FLOW_KOLMOGOROV, 1) : CALL(PK_FLOW_KOLMOGOROV, 0);
+        break;
     case PK_FLOW_SHEAR:
-        return store_v ? CALL(PK_FLOW_SHEAR, 1) : CALL(PK_FLOW_SHEAR, 0);
+        o = store_v ? CALL(PK_FLOW_SHEAR, 1) : CALL(PK_FLOW_SHEAR, 0);
+        break;
     default:
-        return store_v ? CALL(PK_FLOW_NONE, 1) : CALL(PK_FLOW_NONE, 0);
+        o = store_v ? CALL(PK_FLOW_NONE, 1) : CALL(PK_FLOW_NONE, 0);
     }
 #undef CALL
+    o.stale = pk_nlist_stale(nl, o.disp2, lf.strain, lf.time * gradient);
+    return o;
 }
 
 int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
@@ -320,9 +327,6 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
     const double L = box->L, dt = io->dt;
     const double shift_per_step = flow->kind == PK_FLOW_SHEAR ? flow->rate * L * dt : 0.0;
     const double max_step2 = io->max_step * io->max_step;
-    /* the bound on |u'| of the flow's a_i = T u(y_i) (neighbors.h) */
-    const double gradient = flow->kind == PK_FLOW_KOLMOGOROV
-                          ? fabs(flow->amplitude * flow->q) : 0.0;
     int rebuilt, st = PK_OK;
 
     /* a list for this n and L; whether it still holds every pair that can
@@ -336,18 +340,14 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
         int store_v = sample || s == io->steps - 1;
         double off_next = box->offset + shift_per_step;
         if (off_next >= 0.5 * L) off_next -= L;
-        list_frame lf = frame_of(nl, box->offset);
-        step_out o = dispatch(p, nl, pk_nlist_xref_(nl), pk_nlist_yref_(nl), xb, yb,
-                              io->vx, io->vy, L, box->offset, off_next, lf, dt, flow,
+        step_out o = dispatch(p, box, nl, xb, yb, io->vx, io->vy, off_next, dt, flow,
                               store_v);
         /* a stale list: the step is taken again on a new one (it wrote
          * nothing that the new step does not overwrite) */
-        if (pk_nlist_stale(nl, o.disp2, lf.strain, lf.time * gradient)) {
+        if (o.stale) {
             if ((st = pk_nlist_build(nl, p, box, extra, 2))) goto done;
             io->rebuilds++;
-            lf = frame_of(nl, box->offset);
-            o = dispatch(p, nl, pk_nlist_xref_(nl), pk_nlist_yref_(nl), xb, yb, io->vx,
-                         io->vy, L, box->offset, off_next, lf, dt, flow, store_v);
+            o = dispatch(p, box, nl, xb, yb, io->vx, io->vy, off_next, dt, flow, store_v);
         }
         if (!(o.step2 <= max_step2)) {
             io->worst_step = sqrt(o.step2);
