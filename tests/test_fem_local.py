@@ -163,3 +163,16 @@ def test_bad_parameters_refused(kwargs, match):
     with pytest.raises(ValueError, match="eta_s"):
         solve_local_balance(2.0, LocalLaw(phi_J=PHI_J, **NORMAL), amplitude=1e-3, mode=1, L=20.0,
                             phi_mean=0.8)
+
+
+def test_non_finite_normal_stress_at_a_phi_bound_is_refused():
+    """The pressure bisection needs a finite bracket: an eta_c that diverges at
+    the upper phi bound must give an error, not a bisection that never ends."""
+    law = LocalLaw(phi_J=PHI_J, **NORMAL)
+
+    def eta_c(phi, G):
+        return np.where(phi >= 1.0, np.inf, law.viscosity(phi, G))
+
+    with pytest.raises(ValueError, match="non-finite normal stress at phi = 1.0"):
+        solve_local_balance(LocalLaw(phi_J=PHI_J, **SHEAR), eta_c, amplitude=1e-3, mode=1,
+                            L=20.0, phi_mean=0.83, eps=1e-3)
