@@ -29,7 +29,6 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--amplitudes", type=float, nargs="+", default=[1e-3, 1e-2, 5e-2])
     ap.add_argument("--rates", type=float, nargs="+", default=[1e-4, 1e-3, 1e-2])
-    ap.add_argument("--seed", type=int, default=0)
     bu.add_workload_arguments(ap)
     a = ap.parse_args(argv)
 

@@ -32,7 +32,6 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--pre", type=int, default=20)
     bu.add_workload_arguments(ap)
-    ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--ftol", type=float, default=1e-12, help="FIRE tolerance of the scaling configurations")
     ap.add_argument("--fire-n", type=int, default=131072)
     ap.add_argument("--fire-ftol", type=float, default=1e-12)

@@ -68,10 +68,9 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--steps", type=int, default=3000,
-                    help="timed steps per run (several neighbour-list rebuilds: ~1 per 1500 steps)")
+                    help="timed steps per run (at A = 1e-3 the list is rebuilt about once per 3000 steps)")
     ap.add_argument("--pre", type=int, default=20, help="untimed pykolm steps before timing")
     bu.add_workload_arguments(ap)
-    ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--skin", type=float, default=0.3, help="LAMMPS neighbor skin")
     ap.add_argument("--check-steps", type=int, default=100)
     ap.add_argument("--tol", type=float, default=1e-10)

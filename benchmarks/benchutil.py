@@ -144,11 +144,10 @@ def state_arrays(state):
 def save_state(path: Path, state, **meta) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     pos, rad, L = state_arrays(state)
-    tmp = path.with_suffix(".tmp")
-    with open(tmp, "wb") as f:
+    from pykolm.io import atomic_path
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
         pickle.dump({"state": state, "positions": pos, "radii": rad, "L": L, "meta": meta}, f,
                     protocol=pickle.HIGHEST_PROTOCOL)
-    os.replace(tmp, path)
 
 
 def load_state(path: Path) -> dict:
@@ -218,6 +217,7 @@ def add_workload_arguments(ap) -> None:
     ap.add_argument("--amplitude", type=float, default=1e-3)
     ap.add_argument("--mode", type=int, default=2)
     ap.add_argument("--dt", type=float, default=0.1)
+    ap.add_argument("--seed", type=int, default=0, help="random_packing seed")
 
 
 def recorder():

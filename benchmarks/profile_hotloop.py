@@ -87,7 +87,7 @@ def main(argv=None) -> int:
     log(bu.machine_markdown(bu.machine_info()))
     use_perf = shutil.which("perf") and not a.callgrind
     n, steps = (a.n, a.steps) if use_perf else (a.callgrind_n, a.callgrind_steps)
-    cfg = bu.warm_config(n, a.phi, 0, a.amplitude, a.mode, a.dt, a.warm, log=log)
+    cfg = bu.warm_config(n, a.phi, a.seed, a.amplitude, a.mode, a.dt, a.warm, log=log)
     task = {"config": str(cfg), "amplitude": a.amplitude, "mode": a.mode, "dt": a.dt,
             "pre": 20, "steps": steps, "threads": a.threads}
     prefix = bu.WORK / "profile" / f"pykolm_N{n}_T{a.threads}"

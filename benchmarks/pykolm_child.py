@@ -62,8 +62,8 @@ def main() -> None:
     n = len(state.positions)
     res = {"seconds": sec, "steps": steps, "n": n, "threads": threads,
            "particle_steps_per_s": n * steps / sec,
-           "cpu_seconds": cpu, "cpu_pct_per_thread": 100 * cpu / sec / max(threads or 1, 1),
-           "rebuilds": getattr(sim, "n_rebuilds", None),
+           "cpu_seconds": cpu, "cpu_pct_per_thread": 100 * cpu / sec / threads,
+           "rebuilds": sim.n_rebuilds,
            "rss_before_state": rss0, "rss_state": rss1, "rss_after_pre": rss2,
            "rss_after_run": rss3,
            "maxrss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}

@@ -38,9 +38,6 @@ cdef extern from "neighbors.h" nogil:
                        double **extra, int n_extra)
     int pk_nlist_update(pk_nlist *nl, pk_particles *p, const pk_box *box,
                         double **extra, int n_extra, int *rebuilt)
-    double pk_nlist_max_displacement2(const pk_nlist *nl, const pk_particles *p,
-                                      const pk_box *box)
-    const int32_t *pk_nlist_start(const pk_nlist *nl)
     long pk_nlist_builds(const pk_nlist *nl)
     size_t pk_nlist_size(const pk_nlist *nl)
     int pk_nlist_reference(const pk_nlist *nl, double *xref, double *yref,

@@ -309,7 +309,6 @@ cdef class BinSampler:
         velocities of its last step (engine.vx, engine.vy); `step` labels
         its series row."""
         engine.update_list()
-        engine.bind()
         cdef double[::1] vx = engine.vx, vy = engine.vy
         cdef int st
         if engine.p.n == 0:

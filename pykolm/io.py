@@ -75,7 +75,7 @@ def write_result(path, result):
         f.attrs["steady_details"] = result.steady["details"]
         f.attrs["momentum_residual"] = result.momentum_residual
         f.attrs["momentum_residual_mop"] = result.momentum_residual_mop
-        f.attrs["config_json"] = json.dumps(result.config.to_dict())
+        f.attrs["config_json"] = json.dumps(config)
         g = f.create_group("profiles")
         for k, v in result.profiles.items():
             g[k] = v

@@ -172,7 +172,7 @@ class _Run:
         s = self.series
         series = {name: s[:, k] for k, name in enumerate(_core.SERIES_COLUMNS)}
         series["time"] = series["step"] * cfg.dt
-        series["strain"] = series["time"] * cfg.amplitude
+        series["strain"] = series["time"] * self.flow.strain_rate
         # what the run measured or chose; the parameters are in cfg
         metadata = dict(pykolm_version=__version__, wall_time=self.wall,
                         threads_used=_core.get_num_threads(), L=L, q_n=self.flow.wavenumber(L),

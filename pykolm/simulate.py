@@ -44,7 +44,9 @@ class Simulation:
         self.max_step = (default_step if max_step is None
                          else _validate.real("max_step", max_step, low=0.0, low_open=True))
         self.step = 0
-        self.n_rebuilds = 0
+        # the list (and the storage order) a first step would build, so that
+        # checkpoint() has one to save
+        self.n_rebuilds = int(self._engine.update_list())
         self._stepped = False
 
     @property
@@ -100,8 +102,6 @@ class Simulation:
         """Everything needed to continue bit-identically, as a dict of arrays
         and numbers (storage order, neighbour-list reference positions)."""
         e = self._engine
-        if e.builds == 0:   # before any step: the list (and storage order) a run would build
-            self.n_rebuilds += e.update_list()
         xref, yref, offset_ref, list_time = e.reference()
         return dict(x=e.x.copy(), y=e.y.copy(), radius=e.radius.copy(), tag=e.tag.copy(),
                     vx=e.vx.copy(), vy=e.vy.copy(), xref=xref, yref=yref,
