@@ -67,3 +67,14 @@ def ux_of(flow, L):
     if isinstance(flow, pykolm.SimpleShear):
         return lambda y: flow.rate * y
     return lambda y: np.zeros_like(y)
+
+
+def le_wrap(pos, L, off):
+    """Wrap into [0, L)^2; each box crossed in y shifts x by -/+ off."""
+    p = np.array(pos, dtype=float)
+    ky = np.floor(p[:, 1] / L)
+    p[:, 1] -= ky * L
+    p[:, 0] -= ky * off
+    p[:, 0] = np.mod(p[:, 0], L)
+    p[p >= L] -= L
+    return p

@@ -94,7 +94,7 @@ def test_sigkill_then_resume_is_bit_identical(tmp_path):
     cfg = dict(TINY, checkpoint_every=200)
     whole = pykolm.run_kolmogorov(cfg, output=tmp_path / "a", progress=False)
     mid = _run_until_checkpoint(cfg, tmp_path / "c", step=int(whole.metadata["steps"]) // 2)
-    assert int(np.load(mid / CHECKPOINT)["sim_step"]) < whole.metadata["steps"]  # complete file
+    assert int(np.load(mid / CHECKPOINT)["sim_step"]) < whole.metadata["steps"]
     assert not (mid / "result.h5").exists()  # killed before the end: no partial result
     resumed = pykolm.run_kolmogorov(cfg, output=mid, resume=True, progress=False)
     assert resumed.metadata["resumed"] == 1
@@ -132,3 +132,23 @@ def test_central_derivative_option(tmp_path):
     assert np.allclose(result.profiles["shear_rate"], expected, rtol=0, atol=1e-15)
     with pytest.raises(pykolm.ConfigError, match="derivative='fft'"):
         pykolm.KolmogorovConfig(derivative="fft")
+
+
+def test_a_checkpoint_write_that_fails_keeps_the_previous_one(tmp_path, monkeypatch):
+    """A write that dies half-way (here: np.savez raising after part of the
+    file) leaves the last complete checkpoint in place and no temporary file."""
+    from pykolm import io as pio
+    path = tmp_path / CHECKPOINT
+    pio.write_checkpoint(path, {"sim_step": np.int64(100), "x": np.arange(5.0)})
+
+    def savez_then_die(fh, **arrays):
+        fh.write(b"PK\x03\x04 half a zip")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pio.np, "savez", savez_then_die)
+    with pytest.raises(KeyboardInterrupt):
+        pio.write_checkpoint(path, {"sim_step": np.int64(200), "x": np.arange(7.0)})
+    monkeypatch.undo()
+    kept = pio.read_checkpoint(path)
+    assert int(kept["sim_step"]) == 100 and np.array_equal(kept["x"], np.arange(5.0))
+    assert [f.name for f in tmp_path.iterdir()] == [CHECKPOINT]

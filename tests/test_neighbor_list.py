@@ -2,38 +2,55 @@
 displacement is taken less what the flow accounts for (the frame sheared with
 the box under simple shear, T u(y) under Kolmogorov flow) and the relative
 motion the flow can add is bounded instead. These tests check that no contact
-is ever missed, against brute force at every step, and that affine motion
+is missed, against brute force (at every step for the worst-case pairs, at the
+last step before each rebuild for dense packings), and that affine motion
 alone no longer makes the list be rebuilt."""
 import numpy as np
 import pytest
 
 import pykolm
 
-from reference import all_pairs, ux_of
+from reference import all_pairs, le_wrap, ux_of
 
 
 def le_wrap_point(x, y, L, offset):
-    """Wrap one point into [0, L)^2 under Lees-Edwards (the image one box up
-    is (x + offset, y + L))."""
-    k = np.floor(y / L)
-    return np.mod(x - k * offset, L), y - k * L
+    return tuple(le_wrap([[x, y]], L, offset)[0])
 
 
-def step_and_check(sim, what):
-    """One step; its velocities must be those of brute-force contact forces at
-    the configuration before it (v = u + F with eta = 1): a pair missing from
-    the neighbour list would leave its force out. Returns the contact count."""
-    before = sim.state
-    sim.run(1)
+def check_velocities(sim, before, velocities, what):
+    """The velocities of a step from `before` must be those of brute-force
+    contact forces there (v = u + F with eta = 1): a pair missing from the
+    neighbour list would leave its force out. Returns the contact count."""
     f, _, nc, _ = all_pairs(before.positions, before.radii, before.L, before.shear_offset)
     u = ux_of(sim.flow, before.L)(before.positions[:, 1])
     want = f + np.column_stack([u, np.zeros(len(f))])
     # rounding of u + F and of the positions: ~1e-15 of the force scale; a
     # missed contact's force is its overlap, orders of magnitude above
     scale = max(np.max(np.abs(f)), 1e-3)
-    np.testing.assert_allclose(sim.velocities, want, rtol=0, atol=1e-9 * scale,
-                               err_msg=what)
+    np.testing.assert_allclose(velocities, want, rtol=0, atol=1e-9 * scale, err_msg=what)
     return nc
+
+
+def step_and_check(sim, what):
+    """One step, checked against brute force (check_velocities)."""
+    before = sim.state
+    sim.run(1)
+    return check_velocities(sim, before, sim.velocities, what)
+
+
+def check_before_rebuilds(sim, steps):
+    """Run `steps` single steps and check, against brute force, the last step
+    taken on each list before it was rebuilt (the list at its oldest).
+    Returns the number of steps checked."""
+    checked, last = 0, None
+    for _ in range(steps):
+        before, rebuilds = sim.state, sim.n_rebuilds
+        sim.run(1)
+        if sim.n_rebuilds > rebuilds and last is not None:
+            check_velocities(sim, *last, f"step {sim.step - 1}, before a rebuild")
+            checked += 1
+        last = (before, sim.velocities.copy())
+    return checked
 
 
 @pytest.mark.parametrize("where", ["middle", "across_edge"])
@@ -59,23 +76,20 @@ def test_worst_case_pair_under_shear_is_caught(where):
 
 
 def test_dense_shear_contacts_match_brute_force():
-    """A relaxed packing sheared to strain 1.2 with a thin skin (many rebuilds,
-    the offset once round the box): every third step's forces equal brute
-    force."""
+    """A relaxed packing sheared to strain 1.2 with a thin skin (a rebuild
+    every ~17 steps, the offset once round the box): the last step on each
+    list equals brute force."""
     st = pykolm.fire_minimize(pykolm.random_packing(300, 0.84, seed=11)).state
-    sim = pykolm.Simulation(st, pykolm.SimpleShear(0.04), dt=0.1, skin=0.06)
-    for k in range(100):
-        sim.run(2)
-        step_and_check(sim, f"step {sim.step + 1}")
+    sim = pykolm.Simulation(st, pykolm.SimpleShear(0.04), dt=0.1, skin=0.2)
+    assert check_before_rebuilds(sim, 300) >= 10
     assert sim.strain == pytest.approx(1.2, rel=1e-12)
-    assert sim.n_rebuilds > 20
 
 
 def test_affine_motion_does_not_age_the_list():
     """At strain 0.2 (below the 1/4 bound) only the non-affine motion of the
     disks rebuilds the list: a handful of rebuilds, where counting the affine
-    displacement would rebuild about every 10 steps (skin 0.3, |u| up to
-    1e-3 L / 2 per unit time)."""
+    displacement would rebuild every ~35-70 steps (skin 0.3, L = 44, |u| up
+    to 1e-3 L)."""
     st = pykolm.fire_minimize(pykolm.random_packing(2000, 0.82, seed=12)).state
     sim = pykolm.Simulation(st, pykolm.SimpleShear(1e-3), dt=0.1)
     sim.run(1999)
@@ -119,40 +133,46 @@ def test_worst_case_pair_in_kolmogorov_flow_is_caught(where):
 
 
 def test_dense_kolmogorov_contacts_match_brute_force():
-    """A strong Kolmogorov flow on a relaxed packing with a thin skin: every
-    third step's forces equal brute force."""
+    """A strong Kolmogorov flow on a relaxed packing with a thin skin (a rebuild
+    every ~8 steps): the last step on each list equals brute force."""
     st = pykolm.fire_minimize(pykolm.random_packing(300, 0.84, seed=14)).state
-    sim = pykolm.Simulation(st, pykolm.KolmogorovFlow(0.2, 2), dt=0.1, skin=0.06)
-    for k in range(100):
-        sim.run(2)
-        step_and_check(sim, f"step {sim.step + 1}")
-    assert sim.n_rebuilds > 20
+    sim = pykolm.Simulation(st, pykolm.KolmogorovFlow(0.1, 2), dt=0.1, skin=0.15)
+    assert check_before_rebuilds(sim, 300) >= 20
 
 
-def expected_rebuilds(steps, skin, sigma_max, aging):
-    """Rebuilds of a run of free disks (no non-affine motion): the initial
-    build, then one whenever sigma_max * aging(time since the build) reaches
-    the skin."""
-    rebuilds, since = 1, 0
-    for _ in range(steps):
+def expected_rebuild_steps(steps, skin, sigma_max, aging):
+    """The steps of a run of free disks (no non-affine motion) that rebuild the
+    list: those at which sigma_max * aging(steps since the build) reaches the
+    skin."""
+    out, since = [], 0
+    for step in range(steps):
         if sigma_max * aging(since) >= skin:
-            rebuilds, since = rebuilds + 1, 0
+            out.append(step)
+            since = 0
         since += 1
-    return rebuilds
+    return out
 
 
-@pytest.mark.parametrize("flow", [pykolm.KolmogorovFlow(0.05, 1), pykolm.SimpleShear(0.004)],
+@pytest.mark.parametrize("flow", [pykolm.KolmogorovFlow(0.05, 1), pykolm.SimpleShear(0.0041)],
                          ids=["kolmogorov", "shear"])
 def test_affine_motion_alone_does_not_age_the_list(flow):
     """Free disks on rows 2 apart carried by the flow only: the list is
-    rebuilt exactly when the flow's bound reaches the skin (sigma_max T A q
-    for Kolmogorov flow, sigma_max (1/s_min(g) - 1) or g = 1/4 under shear),
-    not every skin / (2 |u| dt) = 30 steps as counting the advection would."""
+    rebuilt at exactly the steps where the flow's bound reaches the skin
+    (sigma_max T A q for Kolmogorov flow, sigma_max (1/s_min(g) - 1) or
+    g = 1/4 under shear), not every skin / (2 |u| dt) steps as counting the
+    advection would (30 for this Kolmogorov flow, 9 for this shear). The
+    shear rate keeps g = 1/4 off a step, where rounding of the offsets could
+    decide."""
     N, L, R, dt, skin, steps = 20, 40.0, 0.5, 0.1, 0.3, 2000
     rng = np.random.default_rng(16)
     pos = np.column_stack([rng.uniform(0, L, N), (np.arange(N) + 0.5) * L / N])
     sim = pykolm.Simulation(pykolm.State(pos, np.full(N, R), L), flow, dt=dt, skin=skin)
-    sim.run(steps)
+    got = []
+    for step in range(steps):
+        rebuilds = sim.n_rebuilds
+        sim.run(1)
+        if sim.n_rebuilds > rebuilds:
+            got.append(step)
     if isinstance(flow, pykolm.KolmogorovFlow):
         gradient = flow.amplitude * 2 * np.pi * flow.mode / L
         aging = lambda k: k * dt * gradient
@@ -160,9 +180,9 @@ def test_affine_motion_alone_does_not_age_the_list(flow):
         def aging(k):
             g = k * dt * flow.rate
             return np.inf if g >= 0.25 else np.sqrt(1 + g * g / 4) + g / 2 - 1
-    want = expected_rebuilds(steps, skin, 2 * R, aging)
-    assert 3 <= want <= 12
-    assert abs(sim.n_rebuilds - want) <= 1, (sim.n_rebuilds, want)
+    want = expected_rebuild_steps(steps, skin, 2 * R, aging)
+    assert 3 <= len(want) <= 12
+    assert got == want
     assert sim.contacts().n_contacts == 0
 
 

@@ -8,23 +8,12 @@ import numpy as np
 import pytest
 
 import pykolm
-from reference import all_pairs, assert_close_rel, euler_step, ux_of
+from reference import all_pairs, assert_close_rel, euler_step, le_wrap, ux_of
 
 DL, DS = 2.8 / 2.4, 2.0 / 2.4
 
 
 # ------------------------------------------------------ independent helpers
-
-def le_wrap(pos, L, off):
-    """Wrap into [0, L)^2; each box crossed in y shifts x by -/+ off."""
-    p = np.array(pos, dtype=float)
-    ky = np.floor(p[:, 1] / L)
-    p[:, 1] -= ky * L
-    p[:, 0] -= ky * off
-    p[:, 0] = np.mod(p[:, 0], L)
-    p[p >= L] -= L
-    return p
-
 
 def le_min_image(d, L, off):
     d = np.array(d, dtype=float)
