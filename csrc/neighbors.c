@@ -5,6 +5,7 @@
 #include <malloc.h>
 #endif
 
+#include "fastmath.h"
 #include "neighbors.h"
 #include "parallel.h"
 #include "status.h"
@@ -517,14 +518,14 @@ double pk_nlist_max_displacement2(const pk_nlist *nl, const pk_particles *p,
                                   const pk_box *box)
 {
     const double L = box->L, inv_L = 1.0 / L, g = pk_nlist_strain(nl, box->offset);
-    double m = 0.0;
+    int64_t m = 0;
     #pragma omp parallel for schedule(static) reduction(max:m)
     for (size_t i = 0; i < p->n; i++) {
-        const double d2 = pk_list_displacement2(p->x[i], p->y[i], nl->xref[i], nl->yref[i],
-                                                g * p->y[i], L, inv_L, nl->offset_ref);
-        if (!(d2 <= m)) m = d2; /* NaN propagates */
+        const int64_t d2 = pk_order_bits(pk_list_displacement2(
+            p->x[i], p->y[i], nl->xref[i], nl->yref[i], g * p->y[i], L, inv_L, nl->offset_ref));
+        m = d2 > m ? d2 : m;
     }
-    return m;
+    return pk_from_order_bits(m); /* a NaN if any is NaN */
 }
 
 static int built_for(const pk_nlist *nl, const pk_particles *p, const pk_box *box)
