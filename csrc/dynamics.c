@@ -55,6 +55,11 @@ block_pairs(size_t base, size_t i0, size_t i1, const pk_half *h, const double *r
     }
 }
 
+/* What a step stores besides the new positions (the last step of a run and
+ * sample steps): the velocities, and for a sampler each disk's contact force
+ * F_x as well (it bins the drag from it). */
+enum { STORE_NONE, STORE_VELOCITY, STORE_VELOCITY_FORCE };
+
 /* The Euler update of disks b0 .. b1 (kept out of the OpenMP region so that
  * gcc vectorises it); max2[0], max2[1] are raised to the order bits of the
  * largest squared non-affine step and of the largest squared displacement
@@ -65,9 +70,9 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
              const double *restrict xref, const double *restrict yref,
              const double *restrict sfx, const double *restrict sfy,
              double *restrict xn, double *restrict yn, double *restrict vxo,
-             double *restrict vyo, int64_t *restrict max2,
+             double *restrict vyo, double *restrict fxo, int64_t *restrict max2,
              double L, double off_next, list_frame lf, double dt, double A, double q,
-             double rate, const int FLOW, const int STORE_V)
+             double rate, const int FLOW, const int STORE)
 {
     const double inv_L = 1.0 / L;
     int64_t m_step = max2[0], m_disp = max2[1];
@@ -81,7 +86,8 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
         const double u = FLOW == PK_FLOW_KOLMOGOROV ? ub[i - b0]
                        : FLOW == PK_FLOW_SHEAR ? rate * yi : 0.0;
         const double vx = u + sfx[i - b0], vy = sfy[i - b0];
-        if (STORE_V) { vxo[i] = vx; vyo[i] = vy; }
+        if (STORE >= STORE_VELOCITY) { vxo[i] = vx; vyo[i] = vy; }
+        if (STORE == STORE_VELOCITY_FORCE) fxo[i] = sfx[i - b0];
         /* only the non-affine part F/eta can carry a disk through a contact */
         const double fx = sfx[i - b0], fy = sfy[i - b0];
         const int64_t s2 = pk_order_bits(dt * dt * (fx * fx + fy * fy));
@@ -100,19 +106,19 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
     const double *restrict y, const double *restrict xref, const double *restrict yref, \
     const double *restrict sfx, const double *restrict sfy, double *restrict xn,    \
     double *restrict yn, double *restrict vxo, double *restrict vyo,                \
-    int64_t *restrict max2, double L, double off_next, list_frame lf, double dt,   \
-    double A, double q, double rate
+    double *restrict fxo, int64_t *restrict max2, double L, double off_next,       \
+    list_frame lf, double dt, double A, double q, double rate
 #define DEFINE_UPDATE(F, S)                                                          \
     static PK_SIMD_CLONES __attribute__((noinline)) void update_##F##_##S(UPDATE_ARGS)             \
     {                                                                                \
-        update_block(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo, max2,     \
-                     L, off_next, lf, dt, A, q, rate, F, S);                         \
+        update_block(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo, fxo,      \
+                     max2, L, off_next, lf, dt, A, q, rate, F, S);                   \
     }
-DEFINE_UPDATE(0, 0) DEFINE_UPDATE(0, 1) DEFINE_UPDATE(1, 0)
-DEFINE_UPDATE(1, 1) DEFINE_UPDATE(2, 0) DEFINE_UPDATE(2, 1)
-#define UPDATE(F, S) (F == 1 ? (S ? update_1_1 : update_1_0)                         \
-                    : F == 2 ? (S ? update_2_1 : update_2_0)                         \
-                             : (S ? update_0_1 : update_0_0))
+#define DEFINE_UPDATES(F) DEFINE_UPDATE(F, 0) DEFINE_UPDATE(F, 1) DEFINE_UPDATE(F, 2)
+DEFINE_UPDATES(0) DEFINE_UPDATES(1) DEFINE_UPDATES(2)
+#define UPDATES_OF(F, S) (S == 2 ? update_##F##_2 : S == 1 ? update_##F##_1 : update_##F##_0)
+#define UPDATE(F, S) (F == 1 ? UPDATES_OF(1, S) : F == 2 ? UPDATES_OF(2, S)        \
+                             : UPDATES_OF(0, S))
 
 /* Pair forces owned by disks p0 .. pe, then the force sums of disks b0 .. b1
  * into sfx, sfy. */
@@ -217,19 +223,7 @@ int pk_half_forces_(const pk_particles *p, const pk_box *box, const pk_nlist *nl
     return PK_OK;
 }
 
-int pk_half_pairs_(const pk_particles *p, const pk_box *box, const pk_nlist *nl)
-{
-    const pk_half *h = pk_nlist_half_(nl);
-    if (p->n == 0 || h->nh == 0) return PK_OK;
-    const double L = box->L, inv_L = 1.0 / L, off = box->offset;
-    const size_t n = p->n;
-    #pragma omp parallel for schedule(static) if(n >= PK_PARALLEL_MIN)
-    for (size_t b0 = 0; b0 < n; b0 += PK_BLOCK)
-        pairs_only(b0, b0 + PK_BLOCK < n ? b0 + PK_BLOCK : n, h, p->x, p->y, L, inv_L, off);
-    return PK_OK;
-}
-
-/* One fused force + Euler step. FLOW and STORE_V are compile-time constants
+/* One fused force + Euler step. FLOW and STORE are compile-time constants
  * at each call site, so the compiler emits a specialised loop for each.
  *
  * Each thread takes a contiguous range [s, e) of disks. Pairs are computed
@@ -245,9 +239,9 @@ static inline __attribute__((always_inline)) step_out
 fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
            const double *restrict yref, const int32_t *restrict start,
            double *restrict xn, double *restrict yn,
-           double *restrict vxo, double *restrict vyo, double L, double off,
-           double off_next, list_frame lf, double dt, const pk_flow *flow, const int FLOW,
-           const int STORE_V)
+           double *restrict vxo, double *restrict vyo, double *restrict fxo, double L,
+           double off, double off_next, list_frame lf, double dt, const pk_flow *flow,
+           const int FLOW, const int STORE)
 {
     const double *restrict x = p->x, *restrict y = p->y;
     const double inv_L = 1.0 / L, A = flow->amplitude, q = flow->q, rate = flow->rate;
@@ -263,8 +257,8 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
             const size_t p0 = b0 > head ? b0 : head, pe = b1 < tail ? b1 : tail;
             block_forces(b0, p0, pe, b1, h, start, x, y, L, inv_L, off, sfx, sfy);
             int64_t max2[2] = { step2, disp2 };
-            UPDATE(FLOW, STORE_V)(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo,
-                                  max2, L, off_next, lf, dt, A, q, rate);
+            UPDATE(FLOW, STORE)(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo, fxo,
+                                max2, L, off_next, lf, dt, A, q, rate);
             step2 = max2[0];
             disp2 = max2[1];
         }
@@ -273,11 +267,12 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
     return out;
 }
 
-/* One step from p (in box, on list nl) into (xn, yn), and whether nl was
- * stale for p's positions (neighbors.h) */
+/* One step from p (in box, on list nl) into (xn, yn), storing what 'store'
+ * says into vx, vy, fx, and whether nl was stale for p's positions
+ * (neighbors.h) */
 static step_out dispatch(const pk_particles *p, const pk_box *box, pk_nlist *nl,
-                         double *xn, double *yn, double *vx, double *vy, double off_next,
-                         double dt, const pk_flow *flow, int store_v)
+                         double *xn, double *yn, double *vx, double *vy, double *fx,
+                         double off_next, double dt, const pk_flow *flow, int store)
 {
     const int32_t *start = pk_nlist_start(nl);
     const pk_half *h = pk_nlist_half_(nl);
@@ -289,18 +284,17 @@ static step_out dispatch(const pk_particles *p, const pk_box *box, pk_nlist *nl,
     const double gradient = flow->kind == PK_FLOW_KOLMOGOROV
                           ? fabs(flow->amplitude * flow->q) : 0.0;
     step_out o;
-#define CALL(F, S) fused_step(p, h, xref, yref, start, xn, yn, vx, vy, L, off, \
+#define CALL(F, S) fused_step(p, h, xref, yref, start, xn, yn, vx, vy, fx, L, off, \
                               off_next, lf, dt, flow, F, S)
+#define CALL_STORING(F) (store == STORE_VELOCITY_FORCE ? CALL(F, STORE_VELOCITY_FORCE)   \
+                         : store == STORE_VELOCITY ? CALL(F, STORE_VELOCITY)              \
+                                                   : CALL(F, STORE_NONE))
     switch (flow->kind) {
-    case PK_FLOW_KOLMOGOROV:
-        o = store_v ? CALL(PK_FLOW_KOLMOGOROV, 1) : CALL(PK_FLOW_KOLMOGOROV, 0);
-        break;
-    case PK_FLOW_SHEAR:
-        o = store_v ? CALL(PK_FLOW_SHEAR, 1) : CALL(PK_FLOW_SHEAR, 0);
-        break;
-    default:
-        o = store_v ? CALL(PK_FLOW_NONE, 1) : CALL(PK_FLOW_NONE, 0);
+    case PK_FLOW_KOLMOGOROV: o = CALL_STORING(PK_FLOW_KOLMOGOROV); break;
+    case PK_FLOW_SHEAR: o = CALL_STORING(PK_FLOW_SHEAR); break;
+    default: o = CALL_STORING(PK_FLOW_NONE);
     }
+#undef CALL_STORING
 #undef CALL
     o.stale = pk_nlist_stale(nl, o.disp2, lf.strain, lf.time * gradient);
     return o;
@@ -320,6 +314,7 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
         return PK_ERR_ARG;
     if (p->n == 0 || io->steps == 0) return PK_OK;
     if (!io->xbuf || !io->ybuf || !io->vx || !io->vy) return PK_ERR_ARG;
+    if (io->sample && io->every > 0 && !io->force_x) return PK_ERR_ARG;
 
     double *const x_home = p->x, *const y_home = p->y;
     double *xb = io->xbuf, *yb = io->ybuf;
@@ -337,17 +332,19 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
     for (long s = 0; s < io->steps; s++) {
         long global = io->step0 + s;
         int sample = io->sample && io->every > 0 && global % io->every == 0;
-        int store_v = sample || s == io->steps - 1;
+        int store = sample ? STORE_VELOCITY_FORCE
+                  : s == io->steps - 1 ? STORE_VELOCITY : STORE_NONE;
         double off_next = box->offset + shift_per_step;
         if (off_next >= 0.5 * L) off_next -= L;
-        step_out o = dispatch(p, box, nl, xb, yb, io->vx, io->vy, off_next, dt, flow,
-                              store_v);
+        step_out o = dispatch(p, box, nl, xb, yb, io->vx, io->vy, io->force_x, off_next, dt,
+                              flow, store);
         /* a stale list: the step is taken again on a new one (it wrote
          * nothing that the new step does not overwrite) */
         if (o.stale) {
             if ((st = pk_nlist_build(nl, p, box, extra, 2))) goto done;
             io->rebuilds++;
-            o = dispatch(p, box, nl, xb, yb, io->vx, io->vy, off_next, dt, flow, store_v);
+            o = dispatch(p, box, nl, xb, yb, io->vx, io->vy, io->force_x, off_next, dt, flow,
+                         store);
         }
         if (!(o.step2 <= max_step2)) {
             io->worst_step = sqrt(o.step2);
@@ -355,7 +352,8 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
                                                         : PK_ERR_NONFINITE;
             goto done;
         }
-        if (sample && (st = io->sample(io->sample_ctx, global, p, box, nl, io->vx, io->vy)))
+        if (sample && (st = io->sample(io->sample_ctx, global, p, box, nl, io->vx, io->vy,
+                                       io->force_x)))
             goto done;
         double *t;
         t = p->x; p->x = xb; xb = t;

@@ -29,11 +29,13 @@ typedef struct pk_flow {
 } pk_flow;
 
 /* Called on the steps whose global index 'step' is a multiple of 'every',
- * with the state *before* that step's update, the step's velocities (storage
- * order) and the list's pair forces (pk_half fxy) of that state; a non-zero
- * return stops the run and is passed on. */
+ * with the state *before* that step's update, the step's velocities and each
+ * disk's net contact force F_x (storage order), and the list's pair forces
+ * (pk_half fxy) of that state; a non-zero return stops the run and is passed
+ * on. */
 typedef int (*pk_sample_fn)(void *ctx, long step, const pk_particles *p, const pk_box *box,
-                            const pk_nlist *nl, const double *vx, const double *vy);
+                            const pk_nlist *nl, const double *vx, const double *vy,
+                            const double *force_x);
 
 typedef struct pk_run_io {
     /* in */
@@ -46,6 +48,7 @@ typedef struct pk_run_io {
     void *sample_ctx;
     double *xbuf, *ybuf;    /* scratch, length n */
     double *vx, *vy;        /* out: velocities of the last step, length n */
+    double *force_x;        /* scratch for the sampler, length n; needed with 'sample' */
     /* out */
     long steps_done;
     long rebuilds;
@@ -61,12 +64,9 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
 
 /* Core-internal: the net contact force on every disk (fx, fy: length p->n),
  * bit for bit that of pk_contact_forces, from the half list of a list valid
- * for the current positions. */
+ * for the current positions; the pair forces (pk_half fxy) are left as a run
+ * step leaves them for its sampler. */
 int pk_half_forces_(const pk_particles *p, const pk_box *box, const pk_nlist *nl,
                     double *fx, double *fy);
-
-/* Core-internal: only the pair forces (pk_half fxy) of the current positions,
- * as a run step leaves them for its sampler. */
-int pk_half_pairs_(const pk_particles *p, const pk_box *box, const pk_nlist *nl);
 
 #endif

@@ -147,9 +147,10 @@ static PK_SIMD_CLONES void second_edge(disk_batch *restrict b, size_t m2,
     }
 }
 
-/* Count, v_x and area of disks i0 .. i1 into their bins. */
+/* Count, v_x, contact force F_x and area of disks i0 .. i1 into their bins. */
 static void add_disks(double *acc, int32_t nb, double h, double inv_h, const pk_particles *p,
-                      const double *vx, size_t i0, size_t i1, disk_batch *b)
+                      const double *vx, const double *force_x, size_t i0, size_t i1,
+                      disk_batch *b)
 {
     for (size_t d0 = i0; d0 < i1; d0 += DISK_BATCH) {
         const size_t m = d0 + DISK_BATCH < i1 ? DISK_BATCH : i1 - d0;
@@ -165,6 +166,7 @@ static void add_disks(double *acc, int32_t nb, double h, double inv_h, const pk_
             double *a = acc + wrap_bin(b->kc[t], nb) * PK_BIN_NQ;
             a[PK_BIN_COUNT] += 1.0;
             a[PK_BIN_VX] += vx[d0 + t];
+            a[PK_BIN_FX] += force_x[d0 + t];
             const int32_t edges = b->edges[t];
             if (edges > 2 || nb < 3) {
                 add_area_by_edges(acc, nb, h, inv_h, p->y[d0 + t], p->radius[d0 + t]);
@@ -188,17 +190,14 @@ static void add_disks(double *acc, int32_t nb, double h, double inv_h, const pk_
  * that the loop computing it vectorises; then the (scalar) bin additions. */
 typedef struct pair_batch {
     double cxx[PAIR_BATCH], cxy[PAIR_BATCH], cyy[PAIR_BATCH], mop[PAIR_BATCH];
-    double f0[PAIR_BATCH], lo[PAIR_BATCH], hi[PAIR_BATCH], fx[PAIR_BATCH];
-    double energy[PAIR_BATCH];
-    int32_t e[PAIR_BATCH], i[PAIR_BATCH], k0[PAIR_BATCH], k1[PAIR_BATCH], bi[PAIR_BATCH];
-    int32_t bj[PAIR_BATCH];
+    double f0[PAIR_BATCH], lo[PAIR_BATCH], hi[PAIR_BATCH], energy[PAIR_BATCH];
+    int32_t e[PAIR_BATCH], i[PAIR_BATCH], k0[PAIR_BATCH], k1[PAIR_BATCH];
 } pair_batch;
 
 /* For the m pairs b->e[0 .. m) of owners b->i[0 .. m): the stress (cxx, cxy,
  * cyy) = (f_x dx, -f_x dy, f_y dy), the segment y_j = y_i - dy .. y_i as
- * lo .. hi in bins k0 .. k1 (not wrapped), f0 = the fraction of the segment below the first edge, the
- * force -f_x sgn(dy) on the edges inside it, and the wrapped bins of the two
- * centres. */
+ * lo .. hi in bins k0 .. k1 (not wrapped), f0 = the fraction of the segment
+ * below the first edge, and the force -f_x sgn(dy) on the edges inside it. */
 static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m,
                                          const pk_half *half, const pk_particles *p,
                                          const pk_box *box, int32_t nb, double h,
@@ -223,23 +222,20 @@ static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m,
         b->cxy[t] = -fx * dy;
         b->cyy[t] = fy * dy;
         b->mop[t] = dy > 0.0 ? -fx : fx;
-        b->fx[t] = fx;
         b->energy[t] = 0.5 * (fx * fx + fy * fy); /* unit stiffness: |f| = overlap */
         b->lo[t] = lo;
         b->hi[t] = hi;
         b->k0[t] = k0;
         b->k1[t] = k1;
-        b->bi[t] = wrap_bin(floor_index(yi, inv_h), nb);
-        b->bj[t] = wrap_bin(floor_index(y[j], inv_h), nb);
     }
 }
 
 /* The pairs owned by disks i0 .. i1, from the list's pair forces: per batch,
  * the pairs in contact (non-zero force) are picked without branches, their
  * geometry computed in one vector loop, and their stress split along the
- * segment between the bins it crosses (Irving-Kirkwood), their force added
- * on the bin edges inside it (method of planes) and to the bins of the two
- * centres (drag). g: the chunk's global sums. */
+ * segment between the bins it crosses (Irving-Kirkwood) and their force
+ * added on the bin edges inside it (method of planes). g: the chunk's
+ * global sums. */
 static void add_pairs(double *acc, double *g, int32_t nb, double h, double inv_h,
                       const pk_half *half, const pk_particles *p, const pk_box *box,
                       size_t i0, size_t i1, pair_batch *b)
@@ -288,9 +284,6 @@ static void add_pairs(double *acc, double *g, int32_t nb, double h, double inv_h
                         if (k > k0) a[PK_BIN_MOP] += b->mop[t];
                     }
                 }
-                /* net contact force of each bin's disks: F_x = eta (v_x - u) */
-                acc[(size_t)b->bi[t] * PK_BIN_NQ + PK_BIN_FX] += b->fx[t];
-                acc[(size_t)b->bj[t] * PK_BIN_NQ + PK_BIN_FX] -= b->fx[t];
                 sxx += cxx;
                 sxy += cxy;
                 syy += cyy;
@@ -304,11 +297,12 @@ static void add_pairs(double *acc, double *g, int32_t nb, double h, double inv_h
 }
 
 int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_box *box,
-                          const pk_nlist *nl, const double *vx, const double *vy)
+                          const pk_nlist *nl, const double *vx, const double *vy,
+                          const double *force_x)
 {
     (void)vy;
     pk_sampler *s = ctx;
-    if (!s || !p || !box || !nl) return PK_ERR_ARG;
+    if (!s || !p || !box || !nl || (p->n && (!vx || !force_x))) return PK_ERR_ARG;
     if (box->L != s->L) return PK_ERR_ARG;
     size_t n = p->n, nb = s->n_bins, stride = nb * PK_BIN_NQ + G_NQ;
     size_t nchunk = (n + SAMPLE_CHUNK - 1) / SAMPLE_CHUNK;
@@ -329,7 +323,7 @@ int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_
         double *acc = s->chunk_acc + c * stride, *g = acc + nb * PK_BIN_NQ;
         memset(acc, 0, stride * sizeof *acc);
         size_t i0 = c * SAMPLE_CHUNK, i1 = (c + 1) * SAMPLE_CHUNK < n ? (c + 1) * SAMPLE_CHUNK : n;
-        add_disks(acc, (int32_t)nb, h, inv_h, p, vx, i0, i1, &db);
+        add_disks(acc, (int32_t)nb, h, inv_h, p, vx, force_x, i0, i1, &db);
         add_pairs(acc, g, (int32_t)nb, h, inv_h, half, p, box, i0, i1, &b);
     }
     double glob[G_NQ] = {0};

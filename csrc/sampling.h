@@ -4,7 +4,7 @@
  * [k h, (k+1) h). Every sample adds, per bin:
  *   COUNT  number of disk centres in the bin
  *   VX     sum of v_x of those disks
- *   FX     sum of their contact forces F_x = eta (v_x - u(y_i)): the drag
+ *   FX     sum of their net contact forces F_x = eta (v_x - u(y_i)): the drag
  *   AREA   disk area inside the bin (exact circular segments; a disk spans
  *          several bins and wraps around y = 0 / L)
  *   SXX, SXY, SYY  virial stress times the bin area L h (DESIGN.md signs):
@@ -15,8 +15,9 @@
  *          = -sum over pairs whose segment crosses the plane of f_ij,x sgn(y_ij)
  * and the global observables of the sample to a time series.
  *
- * Exact identity for one configuration: MOP[k+1] - MOP[k] = FX[k], the
- * slab momentum balance (FX and MOP come from the same pair forces).
+ * Identity for one configuration: MOP[k+1] - MOP[k] = FX[k], the slab
+ * momentum balance, to rounding (FX and MOP sum the same pair forces, FX per
+ * disk and MOP per plane).
  * Sums are taken in fixed chunks of disks, so results do not depend on the
  * thread count.
  */
@@ -47,10 +48,11 @@ pk_sampler *pk_sampler_create(size_t n_bins, double L, size_t series_cap);
 void pk_sampler_destroy(pk_sampler *s);
 
 /* A pk_sample_fn (ctx is the pk_sampler): one sample of p's positions, the
- * list (valid for them, with their pair forces) and the velocities of the
- * same step; 'step' labels its series row. */
+ * list (valid for them, with their pair forces), and the velocities and
+ * contact forces of the same step; 'step' labels its series row. */
 int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_box *box,
-                          const pk_nlist *nl, const double *vx, const double *vy);
+                          const pk_nlist *nl, const double *vx, const double *vy,
+                          const double *force_x);
 
 /* Copy out the accumulated bins (n_bins * PK_BIN_NQ, bin-major), the number
  * of samples, and the series rows (*rows <= series_cap; *overflow counts rows

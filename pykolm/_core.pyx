@@ -213,8 +213,9 @@ cdef class Engine:
         io.every = every
         io.sample = NULL
         io.sample_ctx = NULL
+        io.force_x = NULL
         if sampler is not None:
-            (<BinSampler?>sampler).attach(&io)
+            (<BinSampler?>sampler).attach(&io, self.n)
         if self.p.n:
             io.xbuf = &xb[0]
             io.ybuf = &yb[0]
@@ -275,6 +276,7 @@ cdef class BinSampler:
     cdef readonly size_t n_bins
     cdef readonly double L
     cdef readonly size_t series_cap
+    cdef object force_x  # each disk's contact force F_x of a sampled step
 
     def __cinit__(self, size_t n_bins, double L, size_t series_cap):
         self.s = pk_sampler_create(n_bins, L, series_cap)
@@ -287,9 +289,16 @@ cdef class BinSampler:
     def __dealloc__(self):
         pk_sampler_destroy(self.s)
 
-    cdef void attach(self, pk_run_io *io):
+    cdef double *force_buffer(self, size_t n):
+        if self.force_x is None or len(self.force_x) < n + 1:
+            self.force_x = np.zeros(n + 1)
+        cdef double[::1] f = self.force_x
+        return &f[0]
+
+    cdef void attach(self, pk_run_io *io, size_t n):
         io.sample = pk_sampler_accumulate
         io.sample_ctx = self.s
+        io.force_x = self.force_buffer(n)
 
     def reset(self):
         pk_sampler_reset(self.s)
@@ -313,11 +322,14 @@ cdef class BinSampler:
         cdef int st
         if engine.p.n == 0:
             return
+        fy = np.zeros(engine.n)
+        cdef double *fx = self.force_buffer(engine.n)
+        cdef double[::1] fyv = fy
         with nogil:
-            st = pk_half_pairs_(&engine.p, &engine.box, engine.nl)
+            st = pk_half_forces_(&engine.p, &engine.box, engine.nl, fx, &fyv[0])
             if st == PK_OK:
                 st = pk_sampler_accumulate(self.s, step, &engine.p, &engine.box, engine.nl,
-                                           &vx[0], &vy[0])
+                                           &vx[0], &vy[0], fx)
         raise_on_status(st, "the sampler")
 
 
