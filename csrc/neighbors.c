@@ -61,6 +61,7 @@ void pk_nlist_destroy(pk_nlist *nl)
 
 const int32_t *pk_nlist_start(const pk_nlist *nl) { return nl->start; }
 double pk_nlist_skin(const pk_nlist *nl) { return nl->skin; }
+double pk_nlist_sigma_max(const pk_nlist *nl) { return nl->sigma_max; }
 long pk_nlist_builds(const pk_nlist *nl) { return nl->builds; }
 size_t pk_nlist_size(const pk_nlist *nl) { return nl->built ? (size_t)nl->start[nl->n] : 0; }
 

@@ -81,6 +81,8 @@ void pk_nlist_advance_(pk_nlist *nl, double dt);
  * start[i] .. start[i+1] (see pk_half for what each entry holds). */
 const int32_t *pk_nlist_start(const pk_nlist *nl);
 double pk_nlist_skin(const pk_nlist *nl);
+/* The largest Ri + Rj at the last build. */
+double pk_nlist_sigma_max(const pk_nlist *nl);
 long pk_nlist_builds(const pk_nlist *nl);
 /* Total stored (directed) pairs. */
 size_t pk_nlist_size(const pk_nlist *nl);

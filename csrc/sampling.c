@@ -22,7 +22,7 @@ struct pk_sampler {
     long n_samples;
     double *series;        /* series_cap * PK_SERIES_NQ */
     size_t series_cap, rows, overflow;
-    double *chunk_acc;     /* per chunk: n_bins * PK_BIN_NQ + G_NQ */
+    double *chunk_acc;     /* per chunk: (n_bins + 2 ghosts) * PK_BIN_NQ + G_NQ */
     size_t chunk_cap;
 };
 
@@ -73,10 +73,15 @@ static inline int32_t floor_index(double v, double inv_h)
     return (int32_t)(v * inv_h + 1073741824.0) - 1073741824;
 }
 
-/* Bin of index k in -nb <= k < 2 nb (positions are within L of the box). */
-static inline int32_t wrap_bin(int32_t k, int32_t nb)
+/* A chunk's accumulators hold ghost bins below 0 and from n_bins up, for the
+ * parts of disks and contact segments beyond the box's edges y = 0, L: the
+ * inner loops then index bins without wrapping them, and the ghosts are
+ * folded onto their periodic images when the chunks are summed. Disk centres
+ * lie in [0, L) and a contact's |y_ij| < sigma_max, so bins
+ * floor(-sigma_max / h) - 1 .. n_bins + floor(sigma_max / h) suffice. */
+static int32_t ghost_bins(double sigma_max, double inv_h)
 {
-    return k < 0 ? k + nb : k >= nb ? k - nb : k;
+    return (int32_t)ceil(sigma_max * inv_h) + 2;
 }
 
 /* Area of a disk of radius R below height t = tau R above its centre, per
@@ -91,17 +96,16 @@ static inline double area_below(double t, double R) { return area_fraction(t / R
 
 /* The area of a disk split at every bin edge that cuts it (used for disks
  * cut by more than two edges). */
-static void add_area_by_edges(double *acc, int32_t nb, double h, double inv_h, double y,
-                              double R)
+static void add_area_by_edges(double *acc, double h, double inv_h, double y, double R)
 {
     const int32_t k0 = floor_index(y - R, inv_h), k1 = floor_index(y + R, inv_h);
     double below = 0.0, full = PK_PI; /* cumulative area / R^2 */
     for (int32_t k = k0; k < k1; k++) {
         double cum = area_below((double)(k + 1) * h - y, R);
-        acc[wrap_bin(k, nb) * PK_BIN_NQ + PK_BIN_AREA] += (cum - below) * R * R;
+        acc[k * PK_BIN_NQ + PK_BIN_AREA] += (cum - below) * R * R;
         below = cum;
     }
-    acc[wrap_bin(k1, nb) * PK_BIN_NQ + PK_BIN_AREA] += (full - below) * R * R;
+    acc[k1 * PK_BIN_NQ + PK_BIN_AREA] += (full - below) * R * R;
 }
 
 #define DISK_BATCH 256
@@ -148,7 +152,7 @@ static PK_SIMD_CLONES void second_edge(disk_batch *restrict b, size_t m2,
 }
 
 /* Count, v_x, contact force F_x and area of disks i0 .. i1 into their bins. */
-static void add_disks(double *acc, int32_t nb, double h, double inv_h, const pk_particles *p,
+static void add_disks(double *acc, double h, double inv_h, const pk_particles *p,
                       const double *vx, const double *force_x, size_t i0, size_t i1,
                       disk_batch *b)
 {
@@ -163,22 +167,23 @@ static void add_disks(double *acc, int32_t nb, double h, double inv_h, const pk_
         second_edge(b, m2, p->y + d0, p->radius + d0, h);
         size_t u = 0;
         for (size_t t = 0; t < m; t++) {
-            double *a = acc + wrap_bin(b->kc[t], nb) * PK_BIN_NQ;
+            double *a = acc + b->kc[t] * PK_BIN_NQ;
             a[PK_BIN_COUNT] += 1.0;
             a[PK_BIN_VX] += vx[d0 + t];
             a[PK_BIN_FX] += force_x[d0 + t];
             const int32_t edges = b->edges[t];
-            if (edges > 2 || nb < 3) {
-                add_area_by_edges(acc, nb, h, inv_h, p->y[d0 + t], p->radius[d0 + t]);
+            if (edges > 2) {
+                add_area_by_edges(acc, h, inv_h, p->y[d0 + t], p->radius[d0 + t]);
                 continue;
             }
             /* without branches on the edge count: zeros where there is no
              * second edge (s1[m2], s2[m2] exist and are not used) */
             const int two = edges == 2;
             const int32_t k0 = b->k0[t];
-            acc[wrap_bin(k0, nb) * PK_BIN_NQ + PK_BIN_AREA] += b->a0[t];
-            acc[wrap_bin(k0 + 1, nb) * PK_BIN_NQ + PK_BIN_AREA] += two ? b->s1[u] : b->a1[t];
-            acc[wrap_bin(k0 + 2, nb) * PK_BIN_NQ + PK_BIN_AREA] += two ? b->s2[u] : 0.0;
+            double *a0 = acc + k0 * PK_BIN_NQ + PK_BIN_AREA;
+            a0[0] += b->a0[t];
+            a0[PK_BIN_NQ] += two ? b->s1[u] : b->a1[t];
+            a0[2 * PK_BIN_NQ] += two ? b->s2[u] : 0.0;
             u += (size_t)two;
         }
     }
@@ -200,7 +205,7 @@ typedef struct pair_batch {
  * below the first edge, and the force -f_x sgn(dy) on the edges inside it. */
 static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m,
                                          const pk_half *half, const pk_particles *p,
-                                         const pk_box *box, int32_t nb, double h,
+                                         const pk_box *box, double h,
                                          double inv_h)
 {
     const double L = box->L, inv_L = 1.0 / L, off = box->offset;
@@ -236,7 +241,7 @@ static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m,
  * segment between the bins it crosses (Irving-Kirkwood) and their force
  * added on the bin edges inside it (method of planes). g: the chunk's
  * global sums. */
-static void add_pairs(double *acc, double *g, int32_t nb, double h, double inv_h,
+static void add_pairs(double *acc, double *g, double h, double inv_h,
                       const pk_half *half, const pk_particles *p, const pk_box *box,
                       size_t i0, size_t i1, pair_batch *b)
 {
@@ -259,7 +264,7 @@ static void add_pairs(double *acc, double *g, int32_t nb, double h, double inv_h
                 b->i[m] = (int32_t)base + half->ui[e];
                 m += ((fx | fy) << 1) != 0;
             }
-            pair_geometry(b, m, half, p, box, nb, h, inv_h);
+            pair_geometry(b, m, half, p, box, h, inv_h);
             for (size_t t = 0; t < m; t++) {
                 const double cxx = b->cxx[t], cxy = b->cxy[t], cyy = b->cyy[t];
                 const int32_t k0 = b->k0[t], k1 = b->k1[t];
@@ -267,8 +272,7 @@ static void add_pairs(double *acc, double *g, int32_t nb, double h, double inv_h
                     /* at most one edge crossed (always when h exceeds the largest
                      * contact distance): the fractions sum to exactly 1 */
                     const double f0 = b->f0[t], f1 = 1.0 - f0;
-                    double *a0 = acc + wrap_bin(k0, nb) * PK_BIN_NQ;
-                    double *a1 = acc + wrap_bin(k1, nb) * PK_BIN_NQ;
+                    double *a0 = acc + k0 * PK_BIN_NQ, *a1 = acc + k1 * PK_BIN_NQ;
                     a0[PK_BIN_SXX] += f0 * cxx; a0[PK_BIN_SXY] += f0 * cxy; a0[PK_BIN_SYY] += f0 * cyy;
                     a1[PK_BIN_SXX] += f1 * cxx; a1[PK_BIN_SXY] += f1 * cxy; a1[PK_BIN_SYY] += f1 * cyy;
                     a1[PK_BIN_MOP] += k1 > k0 ? b->mop[t] : 0.0;
@@ -278,7 +282,7 @@ static void add_pairs(double *acc, double *g, int32_t nb, double h, double inv_h
                         double top = (k + 1) * h < hi ? (k + 1) * h : hi;
                         double bottom = k * h > lo ? k * h : lo;
                         double frac = (top - bottom) * inv_len;
-                        double *a = acc + wrap_bin(k, nb) * PK_BIN_NQ;
+                        double *a = acc + k * PK_BIN_NQ;
                         a[PK_BIN_SXX] += frac * cxx; a[PK_BIN_SXY] += frac * cxy;
                         a[PK_BIN_SYY] += frac * cyy;
                         if (k > k0) a[PK_BIN_MOP] += b->mop[t];
@@ -304,7 +308,10 @@ int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_
     pk_sampler *s = ctx;
     if (!s || !p || !box || !nl || (p->n && (!vx || !force_x))) return PK_ERR_ARG;
     if (box->L != s->L) return PK_ERR_ARG;
-    size_t n = p->n, nb = s->n_bins, stride = nb * PK_BIN_NQ + G_NQ;
+    const double h = s->h, inv_h = 1.0 / h;
+    const int32_t ghost = ghost_bins(pk_nlist_sigma_max(nl), inv_h);
+    const size_t n = p->n, nb = s->n_bins, padded = nb + 2 * (size_t)ghost;
+    const size_t stride = padded * PK_BIN_NQ + G_NQ;
     size_t nchunk = (n + SAMPLE_CHUNK - 1) / SAMPLE_CHUNK;
     if (nchunk * stride > s->chunk_cap) {
         double *q = realloc(s->chunk_acc, nchunk * stride * sizeof *q);
@@ -314,23 +321,28 @@ int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_
     }
     /* each pair once: the half list, with the forces the step computed */
     const pk_half *half = pk_nlist_half_(nl);
-    const double h = s->h, inv_h = 1.0 / h;
 
     #pragma omp parallel for schedule(dynamic, 1) if(nchunk > 1)
     for (size_t c = 0; c < nchunk; c++) {
         pair_batch b;   /* ~40 KB of stack per thread */
         disk_batch db;
-        double *acc = s->chunk_acc + c * stride, *g = acc + nb * PK_BIN_NQ;
-        memset(acc, 0, stride * sizeof *acc);
+        double *chunk = s->chunk_acc + c * stride, *g = chunk + padded * PK_BIN_NQ;
+        double *acc = chunk + (size_t)ghost * PK_BIN_NQ; /* bin 0 */
+        memset(chunk, 0, stride * sizeof *chunk);
         size_t i0 = c * SAMPLE_CHUNK, i1 = (c + 1) * SAMPLE_CHUNK < n ? (c + 1) * SAMPLE_CHUNK : n;
-        add_disks(acc, (int32_t)nb, h, inv_h, p, vx, force_x, i0, i1, &db);
-        add_pairs(acc, g, (int32_t)nb, h, inv_h, half, p, box, i0, i1, &b);
+        add_disks(acc, h, inv_h, p, vx, force_x, i0, i1, &db);
+        add_pairs(acc, g, h, inv_h, half, p, box, i0, i1, &b);
     }
     double glob[G_NQ] = {0};
     for (size_t c = 0; c < nchunk; c++) {
-        const double *acc = s->chunk_acc + c * stride;
-        for (size_t q = 0; q < nb * PK_BIN_NQ; q++) s->bins[q] += acc[q];
-        for (int q = 0; q < G_NQ; q++) glob[q] += acc[nb * PK_BIN_NQ + q];
+        const double *chunk = s->chunk_acc + c * stride;
+        for (size_t k = 0; k < padded; k++) {
+            /* padded bin k is bin k - ghost, wrapped */
+            const size_t into = (k + nb - (size_t)ghost % nb) % nb;
+            for (int q = 0; q < PK_BIN_NQ; q++)
+                s->bins[into * PK_BIN_NQ + q] += chunk[k * PK_BIN_NQ + q];
+        }
+        for (int q = 0; q < G_NQ; q++) glob[q] += chunk[padded * PK_BIN_NQ + q];
     }
     s->n_samples++;
     if (s->rows < s->series_cap) {

@@ -28,7 +28,7 @@ def dense():
     return pykolm.State(state.positions, state.radii, state.L, shear_offset=1.3)
 
 
-@pytest.mark.parametrize("n_bins", [7, 31, 64])
+@pytest.mark.parametrize("n_bins", [1, 2, 7, 31, 64])
 def test_bin_stresses_sum_to_the_global_virial(dense, n_bins):
     flow = pykolm.KolmogorovFlow(0.1, 2)
     bins, series, obs, e = sampled(dense, flow, n_bins)
@@ -40,7 +40,7 @@ def test_bin_stresses_sum_to_the_global_virial(dense, n_bins):
     assert series[0, 5] == obs["n_contacts"]
 
 
-@pytest.mark.parametrize("n_bins", [5, 40])
+@pytest.mark.parametrize("n_bins", [2, 5, 40])
 def test_method_of_planes_momentum_balance_is_exact(dense, n_bins):
     """L (sigma_mop(top) - sigma_mop(bottom)) = sum over the slab of F_x = v_x - u."""
     flow = pykolm.KolmogorovFlow(0.1, 3)
@@ -90,11 +90,12 @@ def test_sample_inside_a_run_equals_a_direct_sample(dense):
     assert np.allclose(series[0, 1:], direct_series[0, 1:], rtol=1e-12, atol=0)
 
 
-@pytest.mark.parametrize("n_bins", [3, 23, 80])
+@pytest.mark.parametrize("n_bins", [1, 2, 3, 23, 80])
 def test_bin_areas_equal_exact_circular_segments(dense, n_bins):
     """Per bin, the sum of exact segment areas R^2 (asin t + t sqrt(1 - t^2) + pi/2)
     between the bin's edges (numpy's arcsin, periodic images), to 1e-12. 80 bins are
-    narrower than a radius: disks cut by more than two edges."""
+    narrower than a radius: disks cut by more than two edges; with 1 and 2 bins a
+    disk's parts beyond y = 0, L fold back onto the bins it is in."""
     bins, _, _, e = sampled(dense, pykolm.NoFlow(), n_bins)
     h = e.L / n_bins
     y, r = dense.positions[:, 1], dense.radii
