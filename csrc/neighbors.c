@@ -11,7 +11,9 @@
 #include "status.h"
 
 struct pk_nlist {
-    double skin;
+    double skin;         /* of the next build */
+    int adaptive;        /* the run loop picks the skin at each rebuild */
+    double built_skin;   /* of the last build: what staleness is judged by */
     size_t n;            /* disks at the last build; 0 and !built: never built */
     int built;
     long builds;
@@ -59,8 +61,28 @@ void pk_nlist_destroy(pk_nlist *nl)
     free(nl);
 }
 
+int pk_nlist_set_skin(pk_nlist *nl, double skin, int adaptive)
+{
+    if (!nl || !(skin > 0.0) || !isfinite(skin)) return PK_ERR_ARG;
+    nl->skin = skin;
+    nl->adaptive = adaptive != 0;
+    return PK_OK;
+}
+
+int pk_nlist_adaptive(const pk_nlist *nl) { return nl->adaptive; }
+
+void pk_nlist_adapt_skin_(pk_nlist *nl, double dt)
+{
+    if (!nl->adaptive) return;
+    const double skin = nl->built_skin, lived = nl->time / dt; /* steps on this list */
+    double next = lived >= 1.0 ? sqrt(PK_SKIN_COST_RATIO * skin / lived) : 2.0 * skin;
+    next = next > 2.0 * skin ? 2.0 * skin : next;
+    nl->skin = next < PK_SKIN_MIN ? PK_SKIN_MIN : next > PK_SKIN_MAX ? PK_SKIN_MAX : next;
+}
+
 const int32_t *pk_nlist_start(const pk_nlist *nl) { return nl->start; }
 double pk_nlist_skin(const pk_nlist *nl) { return nl->skin; }
+double pk_nlist_built_skin(const pk_nlist *nl) { return nl->built_skin; }
 double pk_nlist_sigma_max(const pk_nlist *nl) { return nl->sigma_max; }
 long pk_nlist_builds(const pk_nlist *nl) { return nl->builds; }
 size_t pk_nlist_size(const pk_nlist *nl) { return nl->built ? (size_t)nl->start[nl->n] : 0; }
@@ -456,6 +478,7 @@ static int build_with(pk_nlist *nl, pk_particles *p, const pk_box *box,
     nl->offset_ref = offset_ref;
     nl->L_ref = box->L;
     nl->sigma_max = 2.0 * rmax;
+    nl->built_skin = nl->skin;
     nl->time = 0.0;
     nl->n = p->n;
     nl->built = 1;
@@ -509,7 +532,7 @@ int pk_nlist_stale(const pk_nlist *nl, double disp2, double strain, double advec
     const double g = fabs(strain);
     const double stretch = sqrt(1.0 + 0.25 * g * g) + 0.5 * g - 1.0;
     return !(disp2 == disp2) || g >= 0.25
-        || 2.0 * sqrt(disp2) + nl->sigma_max * (stretch + advection) >= nl->skin;
+        || 2.0 * sqrt(disp2) + nl->sigma_max * (stretch + advection) >= nl->built_skin;
 }
 
 double pk_nlist_time(const pk_nlist *nl) { return nl->time; }

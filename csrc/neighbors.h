@@ -47,6 +47,25 @@ typedef struct pk_nlist pk_nlist;
 pk_nlist *pk_nlist_create(double skin);
 void pk_nlist_destroy(pk_nlist *nl);
 
+/* The skin of the next build (skin > 0, else PK_ERR_ARG), and whether the run
+ * loop adapts it (adaptive != 0): before rebuilding a stale list it sets
+ *   skin' = sqrt(PK_SKIN_COST_RATIO * skin / steps),
+ * steps = the steps the stale list lived, at most 2 skin, within
+ * [PK_SKIN_MIN, PK_SKIN_MAX]. Why: a list whose criterion grows by v per
+ * step lives skin / v steps, so a step costs about p0 + beta skin (its
+ * pairs) + b v / skin (its share of a build), least at skin = sqrt((b /
+ * beta) v); v is read off the stale list as skin / steps. b / beta =
+ * PK_SKIN_COST_RATIO was measured (benchmarks/RESULTS.md: a build costs ~13
+ * steps, and each d0 of skin ~0.6 of a step). Results never depend on the
+ * skin (the forces are the list's only use); the skins taken depend on the
+ * trajectory alone, so runs, and resumed runs, rebuild at the same steps. */
+#define PK_SKIN_COST_RATIO 22.0
+#define PK_SKIN_MIN 0.03
+#define PK_SKIN_MAX 1.0
+int pk_nlist_set_skin(pk_nlist *nl, double skin, int adaptive);
+int pk_nlist_adaptive(const pk_nlist *nl);
+void pk_nlist_adapt_skin_(pk_nlist *nl, double dt);
+
 /* Build from scratch: reorders p (and the n_extra arrays in extra, each of
  * length p->n) along the cell order, then builds the list.
  * Errors: PK_ERR_BOX_TOO_SMALL when L <= 2 * (2 * max radius),
@@ -80,7 +99,10 @@ void pk_nlist_advance_(pk_nlist *nl, double dt);
 /* Read access for the force kernels: the row of disk i is
  * start[i] .. start[i+1] (see pk_half for what each entry holds). */
 const int32_t *pk_nlist_start(const pk_nlist *nl);
+/* The skin of the next build, and the one the list was built with (its
+ * staleness is judged by that one). */
 double pk_nlist_skin(const pk_nlist *nl);
+double pk_nlist_built_skin(const pk_nlist *nl);
 /* The largest Ri + Rj at the last build. */
 double pk_nlist_sigma_max(const pk_nlist *nl);
 long pk_nlist_builds(const pk_nlist *nl);

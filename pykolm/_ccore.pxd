@@ -34,6 +34,10 @@ cdef extern from "neighbors.h" nogil:
         pass
     pk_nlist *pk_nlist_create(double skin)
     void pk_nlist_destroy(pk_nlist *nl)
+    int pk_nlist_set_skin(pk_nlist *nl, double skin, int adaptive)
+    int pk_nlist_adaptive(const pk_nlist *nl)
+    double pk_nlist_built_skin(const pk_nlist *nl)
+    double PK_SKIN_COST_RATIO, PK_SKIN_MIN, PK_SKIN_MAX
     int pk_nlist_build(pk_nlist *nl, pk_particles *p, const pk_box *box,
                        double **extra, int n_extra)
     int pk_nlist_update(pk_nlist *nl, pk_particles *p, const pk_box *box,

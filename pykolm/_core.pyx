@@ -16,6 +16,10 @@ cnp.import_array()
 FLOW_NONE = PK_FLOW_NONE
 FLOW_KOLMOGOROV = PK_FLOW_KOLMOGOROV
 FLOW_SHEAR = PK_FLOW_SHEAR
+# the adaptive skin's rule (csrc/neighbors.h)
+SKIN_COST_RATIO = PK_SKIN_COST_RATIO
+SKIN_MIN = PK_SKIN_MIN
+SKIN_MAX = PK_SKIN_MAX
 
 
 class StepTooLargeError(RuntimeError):
@@ -92,12 +96,15 @@ cdef class Engine:
     cdef public object x, y, radius, tag, vx, vy
     cdef object xbuf, ybuf
 
-    def __cinit__(self, positions, radii, double L, double offset, double skin):
+    def __cinit__(self, positions, radii, double L, double offset, double skin,
+                  bint adaptive=False):
         self.nl = pk_nlist_create(skin)
         if self.nl is NULL:
             raise ValueError(f"skin={skin!r} is invalid: expected a finite number > 0")
+        pk_nlist_set_skin(self.nl, skin, adaptive)
 
-    def __init__(self, positions, radii, double L, double offset, double skin):
+    def __init__(self, positions, radii, double L, double offset, double skin,
+                 bint adaptive=False):
         pos = np.asarray(positions, dtype=np.float64)
         n = pos.shape[0]
         self.x = np.ascontiguousarray(pos[:, 0]).copy()
@@ -146,6 +153,15 @@ cdef class Engine:
     @property
     def list_size(self):
         return pk_nlist_size(self.nl)
+
+    @property
+    def list_skin(self):
+        """The skin the current list was built with."""
+        return pk_nlist_built_skin(self.nl)
+
+    @property
+    def adaptive_skin(self):
+        return bool(pk_nlist_adaptive(self.nl))
 
     def update_list(self):
         """Rebuild the neighbour list if the skin criterion requires it."""
@@ -253,9 +269,10 @@ cdef class Engine:
         raise_on_status(st, "the checkpoint")
         return xr[:n], yr[:n], off, t
 
-    def restore(self, x, y, radius, tag, xref, yref, double offset_ref, double time):
-        """Reinstate a saved storage order and rebuild the list from xref, yref,
-        `time` after its build."""
+    def restore(self, x, y, radius, tag, xref, yref, double offset_ref, double time,
+                double skin):
+        """Reinstate a saved storage order and rebuild the list from xref, yref
+        with `skin`, `time` after its build."""
         self.x = np.ascontiguousarray(x, dtype=np.float64).copy()
         self.y = np.ascontiguousarray(y, dtype=np.float64).copy()
         self.radius = np.ascontiguousarray(radius, dtype=np.float64).copy()
@@ -263,7 +280,8 @@ cdef class Engine:
         cdef double[::1] xr = np.append(np.asarray(xref, dtype=np.float64), 0.0)
         cdef double[::1] yr = np.append(np.asarray(yref, dtype=np.float64), 0.0)
         self.bind()
-        cdef int st
+        cdef int st = pk_nlist_set_skin(self.nl, skin, pk_nlist_adaptive(self.nl))
+        raise_on_status(st, "the restart", f"list skin {skin!r}: expected a finite number > 0")
         with nogil:
             st = pk_nlist_restore(self.nl, &self.p, &self.box, &xr[0], &yr[0], offset_ref,
                                   time)

@@ -43,3 +43,16 @@ def array(name, value, shape):
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} contains non-finite values: expected finite numbers")
     return a
+
+
+def skin(value):
+    """A Verlet skin: "auto" (adapted by the run loop, csrc/neighbors.h) or a
+    finite number > 0 in d0."""
+    if isinstance(value, str):
+        if value == "auto":
+            return value
+        raise ValueError(f"skin={value!r} is invalid: expected 'auto' or a finite number > 0 (d0)")
+    try:
+        return real("skin", value, low=0.0, low_open=True)
+    except TypeError:
+        raise TypeError(f"skin={value!r} is invalid: expected 'auto' or a finite number > 0 (d0)") from None

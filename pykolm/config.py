@@ -31,7 +31,8 @@ class KolmogorovConfig:
     about 1% of the run); n_blocks: blocks of the window for standard errors
     and the steady-state check (even, >= 2); fire_ftol: FIRE max-force
     tolerance; threads: OpenMP threads (None: OMP_NUM_THREADS or all cores);
-    skin: Verlet skin in d0; derivative: how shear_rate = dv_x/dy is taken,
+    skin: Verlet skin in d0, or "auto" (adapted to the flow; never changes
+    results); derivative: how shear_rate = dv_x/dy is taken,
     'spectral' (FFT, the profile is periodic) or 'central' (finite differences).
     """
 
@@ -50,7 +51,7 @@ class KolmogorovConfig:
     n_blocks: int = 10
     fire_ftol: float = 1e-12
     threads: int | None = None
-    skin: float = 0.3
+    skin: float | str = "auto"
     derivative: str = "spectral"
 
     def __post_init__(self):
@@ -151,7 +152,6 @@ _RULES = {
     "n_blocks": ("int", 2, None, False, False),
     "fire_ftol": ("real", 0.0, None, True, False),
     "threads": ("int", 1, None, False, True),
-    "skin": ("real", 0.0, None, True, False),
 }
 
 
@@ -160,6 +160,11 @@ def _check(key, value):
         if not isinstance(value, str) or not value:
             raise ConfigError(f"output={value!r}: expected a non-empty directory path string")
         return value
+    if key == "skin":
+        try:
+            return _validate.skin(value)
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(str(exc)) from None
     if key == "derivative":
         if value not in ("spectral", "central"):
             raise ConfigError(f"derivative={value!r}: expected 'spectral' or 'central'")

@@ -1,21 +1,28 @@
 """Bridge between user-ordered States and the core's storage order."""
 import numpy as np
 
-from . import _core
+from . import _core, _validate
 from .state import State
 
-DEFAULT_SKIN = 0.3
+DEFAULT_SKIN = "auto"
+# where an adaptive skin starts: its first list then lives a few hundred steps
+# under the flows we measured, and the rule takes over from there
+AUTO_SKIN_START = 0.1
 
 
 def make_engine(state, skin=DEFAULT_SKIN):
-    """A core Engine holding a copy of `state` (storage order = user order)."""
+    """A core Engine holding a copy of `state` (storage order = user order);
+    skin "auto" starts at AUTO_SKIN_START and is adapted by each run."""
     if not isinstance(state, State):
         raise TypeError(f"state={state!r} is invalid: expected a pykolm.State")
     if state.N and not state.L > 4 * state.radii.max():
         raise _core.BoxTooSmallError(
             f"box too small: L must exceed 2 * (largest Ri + Rj) for the minimum-image convention "
             f"(L={state.L:.6g}, 2 * (largest Ri + Rj) = {4 * state.radii.max():.6g}); use more disks or a lower phi")
-    return _core.Engine(state.positions, state.radii, state.L, state.shear_offset, skin)
+    skin = _validate.skin(skin)
+    adaptive = skin == "auto"
+    return _core.Engine(state.positions, state.radii, state.L, state.shear_offset,
+                        AUTO_SKIN_START if adaptive else skin, adaptive)
 
 
 def to_user_order(engine, *arrays):

@@ -5,6 +5,10 @@ from . import _validate
 from .engine import DEFAULT_SKIN, engine_state, make_engine
 from .state import State
 
+# FIRE's skin: relaxing a random packing moves disks far, and 0.3 d0 was
+# measured the fastest (benchmarks/RESULTS.md)
+FIRE_SKIN = 0.3
+
 @dataclass(frozen=True)
 class FireResult:
     """Outcome of fire_minimize.
@@ -33,7 +37,9 @@ def fire_minimize(state, *, ftol=1e-12, max_steps=1_000_000, dt_init=0.1, dt_max
     dt_min (time steps in t0); n_min (N_delay: steps with P = F.v > 0 before dt grows and
     alpha shrinks); f_inc, f_dec (dt factors); alpha0, f_alpha (velocity
     mixing); n_negative_max (give up after that many consecutive P <= 0);
-    initial_delay (no dt decrease during the first n_min steps).
+    initial_delay (no dt decrease during the first n_min steps). skin: the
+    Verlet skin in d0; "auto" is FIRE_SKIN (the adaptive rule is the run
+    loop's, for steps of a fixed dt).
 
     Returns a FireResult with a new State. Non-convergence is reported by
     `converged=False`, never raised or hidden.
@@ -52,7 +58,8 @@ def fire_minimize(state, *, ftol=1e-12, max_steps=1_000_000, dt_init=0.1, dt_max
         n_negative_max=_validate.positive_int("n_negative_max", n_negative_max),
         initial_delay=bool(initial_delay),
     )
-    engine = make_engine(state, skin)
+    skin = _validate.skin(skin)
+    engine = make_engine(state, FIRE_SKIN if skin == "auto" else skin)
     report = engine.fire(params)
     return FireResult(state=engine_state(engine), converged=report["converged"],
                       steps=report["steps"], max_force=report["max_force"],

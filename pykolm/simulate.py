@@ -17,7 +17,9 @@ class Simulation:
     """Overdamped disks driven by `flow` (NoFlow, KolmogorovFlow, SimpleShear).
 
     dt: time step in t0 (> 0; 0.1 is the usual choice below jamming).
-    skin: Verlet skin in d0. max_step: largest non-affine displacement
+    skin: Verlet skin in d0, or "auto" (the default): adapted at each
+    rebuild to the flow (csrc/neighbors.h), which never changes results,
+    only speed. max_step: largest non-affine displacement
     dt |F_i|/eta of a disk in one step before the run stops as unstable
     (default: the smallest radius, a step that could carry a disk through a
     contact; advection by u is exact and never limited).
@@ -34,7 +36,7 @@ class Simulation:
             raise TypeError(f"flow={flow!r} is invalid: expected NoFlow, KolmogorovFlow or SimpleShear")
         self.flow = flow
         self.dt = _validate.real("dt", dt, low=0.0, low_open=True)
-        self.skin = _validate.real("skin", skin, low=0.0, low_open=True)
+        self.skin = _validate.skin(skin)
         self._engine = make_engine(state, self.skin)
         advection = self.flow.max_speed(state.L) * self.dt
         if advection > state.L / 4:
@@ -107,7 +109,7 @@ class Simulation:
                     vx=e.vx.copy(), vy=e.vy.copy(), xref=xref, yref=yref,
                     offset_ref=offset_ref, list_time=list_time, L=e.L, offset=e.offset, step=self.step,
                     n_rebuilds=self.n_rebuilds, stepped=self._stepped, dt=self.dt,
-                    skin=self.skin, max_step=self.max_step)
+                    skin=self.skin, list_skin=e.list_skin, max_step=self.max_step)
 
     @classmethod
     def from_checkpoint(cls, data, flow):
@@ -115,15 +117,18 @@ class Simulation:
         from .state import State
         n = len(data["x"])
         pos = np.column_stack([data["x"], data["y"]])
+        skin = np.asarray(data["skin"]).item()  # "auto" or a number (npz: 0-d arrays)
+        skin = skin if isinstance(skin, str) else float(skin)
         sim = cls(State(pos, data["radius"], float(data["L"]), float(data["offset"])), flow,
-                  dt=float(data["dt"]), skin=float(data["skin"]), max_step=float(data["max_step"]))
+                  dt=float(data["dt"]), skin=skin, max_step=float(data["max_step"]))
         e = sim._engine
         e.offset = float(data["offset"])
         # checkpoints written before list_time existed: the list then ages from
         # the restart, which changes when it is rebuilt, never the results
         e.restore(data["x"], data["y"], data["radius"], data["tag"], data["xref"],
                   data["yref"], float(data["offset_ref"]),
-                  float(data["list_time"]) if "list_time" in data else 0.0)
+                  float(data["list_time"]) if "list_time" in data else 0.0,
+                  float(data["list_skin"]) if "list_skin" in data else e.list_skin)
         e.vx = np.array(data["vx"], dtype=float).reshape(n)
         e.vy = np.array(data["vy"], dtype=float).reshape(n)
         sim.step = int(data["step"])

@@ -134,6 +134,18 @@ def test_central_derivative_option(tmp_path):
         pykolm.KolmogorovConfig(derivative="fft")
 
 
+def test_config_skin_is_auto_or_a_number(tmp_path):
+    assert pykolm.KolmogorovConfig().skin == "auto"
+    cfg = pykolm.KolmogorovConfig(N=128, skin=0.2)
+    path = tmp_path / "c.toml"
+    path.write_text(cfg.to_toml())
+    assert pykolm.KolmogorovConfig.from_toml(path).skin == 0.2
+    with pytest.raises(pykolm.ConfigError, match="skin='fast' is invalid: expected 'auto'"):
+        pykolm.KolmogorovConfig(skin="fast")
+    with pytest.raises(pykolm.ConfigError, match="skin=0 is invalid"):
+        pykolm.KolmogorovConfig(skin=0)
+
+
 def test_a_checkpoint_write_that_fails_keeps_the_previous_one(tmp_path, monkeypatch):
     """A write that dies half-way (here: np.savez raising after part of the
     file) leaves the last complete checkpoint in place and no temporary file."""

@@ -91,7 +91,7 @@ def test_affine_motion_does_not_age_the_list():
     displacement would rebuild every ~35-70 steps (skin 0.3, L = 44, |u| up
     to 1e-3 L)."""
     st = pykolm.fire_minimize(pykolm.random_packing(2000, 0.82, seed=12)).state
-    sim = pykolm.Simulation(st, pykolm.SimpleShear(1e-3), dt=0.1)
+    sim = pykolm.Simulation(st, pykolm.SimpleShear(1e-3), dt=0.1, skin=0.3)
     sim.run(1999)
     assert sim.strain == pytest.approx(0.1999, rel=1e-12)
     assert sim.n_rebuilds <= 12
@@ -190,7 +190,7 @@ def test_dense_kolmogorov_rebuilds_less_than_advection_would():
     """A = 0.05 on a relaxed packing: the flow's bound and the non-affine
     motion leave ~25 rebuilds in 2000 steps (counting the advection gave 68)."""
     st = pykolm.fire_minimize(pykolm.random_packing(2000, 0.82, seed=15)).state
-    sim = pykolm.Simulation(st, pykolm.KolmogorovFlow(0.05, 1), dt=0.1)
+    sim = pykolm.Simulation(st, pykolm.KolmogorovFlow(0.05, 1), dt=0.1, skin=0.3)
     sim.run(1999)
     assert sim.n_rebuilds <= 40
     step_and_check(sim, "last step")

@@ -329,12 +329,15 @@ def roundtrip_npz(data):
 @pytest.mark.parametrize("flow", [pykolm.KolmogorovFlow(0.05, 1), pykolm.SimpleShear(0.01)],
                          ids=["kolmogorov", "shear"])
 @pytest.mark.parametrize("through_file", [False, True])
-def test_checkpoint_restart_bit_identical(flow, through_file):
+@pytest.mark.parametrize("skin", ["auto", 0.3])
+def test_checkpoint_restart_bit_identical(flow, through_file, skin):
+    """Also the adaptive skin: the resumed list has the skin the run had
+    reached, and later rebuilds pick the same skins at the same steps."""
     M = 700
     st = pykolm.random_packing(400, 0.84, seed=8)
-    full = pykolm.Simulation(st, flow, dt=0.1).run(2 * M)
+    full = pykolm.Simulation(st, flow, dt=0.1, skin=skin).run(2 * M)
 
-    first = pykolm.Simulation(st, flow, dt=0.1).run(M)
+    first = pykolm.Simulation(st, flow, dt=0.1, skin=skin).run(M)
     data = first.checkpoint()
     if through_file:
         data = roundtrip_npz(data)
@@ -353,6 +356,7 @@ def test_checkpoint_restart_bit_identical(flow, through_file):
         assert other.time == full.time and other.strain == full.strain
     assert resumed.n_rebuilds == full.n_rebuilds
     assert full.n_rebuilds > rebuilds_at_checkpoint   # rebuilds happened after the restart
+    assert resumed._engine.list_skin == full._engine.list_skin
 
 
 def test_checkpoint_before_the_first_step():
