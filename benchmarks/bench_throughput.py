@@ -7,6 +7,8 @@ as a LAMMPS data file, and both codes are timed from it, in alternating repeats:
 
 * pykolm: sim.run(--steps) timed with perf_counter, in a fresh interpreter per
   measurement with OMP_NUM_THREADS = T (after --pre untimed steps: list build, first touch);
+  with its default adaptive skin ("pykolm") and with LAMMPS's skin ("pykolm-skin": the
+  same list, so the like-for-like ratio; results are the same bits either way);
 * LAMMPS (PyPI wheel, benchmarks/setup_lammps.sh): its own "Loop time" (setup excluded);
   T threads = T MPI ranks (the issue's anchors), or with --lammps-omp also the OPENMP
   package with T threads.
@@ -71,7 +73,8 @@ def main(argv=None) -> int:
                     help="timed steps per run (at A = 1e-3 the list is rebuilt about once per 3000 steps)")
     ap.add_argument("--pre", type=int, default=20, help="untimed pykolm steps before timing")
     bu.add_workload_arguments(ap)
-    ap.add_argument("--skin", type=float, default=0.3, help="LAMMPS neighbor skin")
+    ap.add_argument("--skin", type=float, default=0.3,
+                    help="LAMMPS neighbor skin (and pykolm's in the pykolm-skin runs)")
     ap.add_argument("--check-steps", type=int, default=100)
     ap.add_argument("--tol", type=float, default=1e-10)
     ap.add_argument("--lammps-omp", action="store_true",
@@ -110,6 +113,7 @@ def main(argv=None) -> int:
         ld.write_data(data, c["positions"], c["radii"], c["L"])
 
         variants = [("pykolm", t) for t in a.threads] + [("lammps-mpi", t) for t in a.threads]
+        variants += [("pykolm-skin", t) for t in a.threads]
         if a.lammps_omp:
             variants += [("lammps-omp", t) for t in a.threads if t > 1]
         if a.no_flow:
@@ -132,7 +136,8 @@ def main(argv=None) -> int:
                     res = bu.run_child({"config": str(cfg), "amplitude": a.amplitude,
                                         "mode": a.mode, "dt": a.dt, "pre": a.pre,
                                         "steps": a.steps,
-                                        "sample_every": a.sample_every if code == "pykolm-sampled" else 0},
+                                        "sample_every": a.sample_every if code == "pykolm-sampled" else 0,
+                                        "skin": a.skin if code == "pykolm-skin" else "auto"},
                                        t)
                     pss, cpu, nb = res["particle_steps_per_s"], res["cpu_pct_per_thread"], res["rebuilds"]
                 else:
@@ -173,9 +178,13 @@ def main(argv=None) -> int:
                 f"{bu.fmt_spread(bu.summary(l), 1e6)} M | {rm:.2f} | {rp:.2f} |")
             case["variants"][f"ratio/{t}"] = {"of_medians": rm, "median_of_paired": rp}
         for (code, t), xs in meas.items():
-            if code not in ("pykolm", "lammps-mpi"):
-                log(f"| {n} | {t} | | {code}: {bu.fmt_spread(bu.summary(xs), 1e6)} M | "
-                    f"{statistics.median(meas[('pykolm', t)]) / statistics.median(xs):.2f} | |")
+            if code == "pykolm-skin":  # like for like: this run over LAMMPS
+                ratio = statistics.median(xs) / statistics.median(meas[("lammps-mpi", t)])
+            elif code not in ("pykolm", "lammps-mpi"):  # pykolm over this run
+                ratio = statistics.median(meas[("pykolm", t)]) / statistics.median(xs)
+            else:
+                continue
+            log(f"| {n} | {t} | | {code}: {bu.fmt_spread(bu.summary(xs), 1e6)} M | {ratio:.2f} | |")
         if contended:
             log(f"  excluded as contended (CPU < {a.min_cpu:.0f}%/thread, someone else's job): "
                 + ", ".join(f"{k[0]} T={k[1]}: {v}" for k, v in contended.items()))

@@ -3,7 +3,8 @@
 argv[1] is a JSON task:
   {"config": pickle path, "amplitude", "mode", "dt", "pre": untimed steps,
    "steps": timed steps, "threads", "dump": optional .npy path for final positions,
-   "sample_every": optional, run with a bin sampler (bins of width ~1) every this many steps}
+   "sample_every": optional, run with a bin sampler (bins of width ~1) every this many steps,
+   "skin": optional, the Verlet skin (default pykolm's, "auto")}
 or {"kind": "fire", "n", "phi", "seed", "ftol", "max_steps"}: time random_packing and
 fire_minimize of a fresh packing.
 Prints one line 'RESULT {json}'. OMP_NUM_THREADS is set by the parent before start.
@@ -41,7 +42,7 @@ def main() -> None:
         state = pickle.load(f)["state"]
     rss1 = rss_bytes()
     sim = pykolm.Simulation(state, pykolm.KolmogorovFlow(task["amplitude"], task["mode"]),
-                            dt=task["dt"])
+                            dt=task["dt"], skin=task.get("skin", "auto"))
     pre = int(task.get("pre", 0))
     if pre:
         sim.run(pre)
@@ -63,7 +64,7 @@ def main() -> None:
     res = {"seconds": sec, "steps": steps, "n": n, "threads": threads,
            "particle_steps_per_s": n * steps / sec,
            "cpu_seconds": cpu, "cpu_pct_per_thread": 100 * cpu / sec / threads,
-           "rebuilds": sim.n_rebuilds,
+           "rebuilds": sim.n_rebuilds, "list_skin": sim._engine.list_skin,
            "rss_before_state": rss0, "rss_state": rss1, "rss_after_pre": rss2,
            "rss_after_run": rss3,
            "maxrss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}
