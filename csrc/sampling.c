@@ -336,11 +336,12 @@ int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_
     double glob[G_NQ] = {0};
     for (size_t c = 0; c < nchunk; c++) {
         const double *chunk = s->chunk_acc + c * stride;
+        /* padded bin k is bin k - ghost, wrapped */
+        size_t into = (nb - (size_t)ghost % nb) % nb;
         for (size_t k = 0; k < padded; k++) {
-            /* padded bin k is bin k - ghost, wrapped */
-            const size_t into = (k + nb - (size_t)ghost % nb) % nb;
             for (int q = 0; q < PK_BIN_NQ; q++)
                 s->bins[into * PK_BIN_NQ + q] += chunk[k * PK_BIN_NQ + q];
+            into = into + 1 == nb ? 0 : into + 1;
         }
         for (int q = 0; q < G_NQ; q++) glob[q] += chunk[padded * PK_BIN_NQ + q];
     }
