@@ -58,7 +58,11 @@ void pk_nlist_destroy(pk_nlist *nl);
  * PK_SKIN_COST_RATIO was measured (benchmarks/RESULTS.md: a build costs ~13
  * steps, and each d0 of skin ~0.6 of a step). Results never depend on the
  * skin (the forces are the list's only use); the skins taken depend on the
- * trajectory alone, so runs, and resumed runs, rebuild at the same steps. */
+ * trajectory alone, so runs, and resumed runs, rebuild at the same steps.
+ * A list ended by the strain bound |g| = 1/4 rather than by its skin reads
+ * as a faster criterion; the doubling cap keeps that from running away.
+ * Only the run loop adapts: pk_nlist_update and pk_nlist_ensure build with
+ * the skin as it is. */
 #define PK_SKIN_COST_RATIO 22.0
 #define PK_SKIN_MIN 0.03
 #define PK_SKIN_MAX 1.0
