@@ -341,7 +341,7 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
         /* a stale list: the step is taken again on a new one (it wrote
          * nothing that the new step does not overwrite) */
         if (o.stale) {
-            pk_nlist_adapt_skin_(nl, dt);
+            pk_nlist_adapt_skin_(nl, dt, o.stale);
             if ((st = pk_nlist_build(nl, p, box, extra, 2))) goto done;
             io->rebuilds++;
             o = dispatch(p, box, nl, xb, yb, io->vx, io->vy, io->force_x, off_next, dt, flow,

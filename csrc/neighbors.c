@@ -71,9 +71,9 @@ int pk_nlist_set_skin(pk_nlist *nl, double skin, int adaptive)
 
 int pk_nlist_adaptive(const pk_nlist *nl) { return nl->adaptive; }
 
-void pk_nlist_adapt_skin_(pk_nlist *nl, double dt)
+void pk_nlist_adapt_skin_(pk_nlist *nl, double dt, int stale)
 {
-    if (!nl->adaptive) return;
+    if (!nl->adaptive || stale != PK_STALE_SKIN) return;
     const double skin = nl->built_skin, lived = nl->time / dt; /* steps on this list */
     double next = lived >= 1.0 ? sqrt(PK_SKIN_COST_RATIO * skin / lived) : 2.0 * skin;
     next = next > 2.0 * skin ? 2.0 * skin : next;
@@ -531,8 +531,9 @@ int pk_nlist_stale(const pk_nlist *nl, double disp2, double strain, double advec
 {
     const double g = fabs(strain);
     const double stretch = sqrt(1.0 + 0.25 * g * g) + 0.5 * g - 1.0;
-    return !(disp2 == disp2) || g >= 0.25
-        || 2.0 * sqrt(disp2) + nl->sigma_max * (stretch + advection) >= nl->built_skin;
+    if (!(disp2 == disp2) || g >= 0.25) return PK_STALE_BOUND;
+    return 2.0 * sqrt(disp2) + nl->sigma_max * (stretch + advection) >= nl->built_skin
+         ? PK_STALE_SKIN : 0;
 }
 
 double pk_nlist_time(const pk_nlist *nl) { return nl->time; }

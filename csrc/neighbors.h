@@ -59,8 +59,8 @@ void pk_nlist_destroy(pk_nlist *nl);
  * steps, and each d0 of skin ~0.6 of a step). Results never depend on the
  * skin (the forces are the list's only use); the skins taken depend on the
  * trajectory alone, so runs, and resumed runs, rebuild at the same steps.
- * A list ended by the strain bound |g| = 1/4 rather than by its skin reads
- * as a faster criterion; the doubling cap keeps that from running away.
+ * 'stale' is pk_nlist_stale's verdict: a list ended by the strain bound
+ * |g| = 1/4 (or a NaN) says nothing about the skin, which is then kept.
  * Only the run loop adapts: pk_nlist_update and pk_nlist_ensure build with
  * the skin as it is. */
 #define PK_SKIN_COST_RATIO 22.0
@@ -68,7 +68,7 @@ void pk_nlist_destroy(pk_nlist *nl);
 #define PK_SKIN_MAX 1.0
 int pk_nlist_set_skin(pk_nlist *nl, double skin, int adaptive);
 int pk_nlist_adaptive(const pk_nlist *nl);
-void pk_nlist_adapt_skin_(pk_nlist *nl, double dt);
+void pk_nlist_adapt_skin_(pk_nlist *nl, double dt, int stale);
 
 /* Build from scratch: reorders p (and the n_extra arrays in extra, each of
  * length p->n) along the cell order, then builds the list.
@@ -93,8 +93,11 @@ double pk_nlist_max_displacement2(const pk_nlist *nl, const pk_particles *p,
 /* The strain g since the last build at the box offset 'offset'; whether the
  * list is stale with largest squared displacement disp2 (less a_i), strain
  * g and advection bound T G (0 unless a_i includes T u(y_i)): the criteria
- * above, a NaN disp2 is stale. The time since the build, T, is advanced by
- * the run loop and kept across runs and checkpoints. */
+ * above, 0 when fresh, PK_STALE_SKIN when a pair could have closed the
+ * skin, PK_STALE_BOUND at |g| >= 1/4 or a NaN disp2. The time since the
+ * build, T, is advanced by the run loop and kept across runs and
+ * checkpoints. */
+enum { PK_STALE_SKIN = 1, PK_STALE_BOUND = 2 };
 double pk_nlist_strain(const pk_nlist *nl, double offset);
 int pk_nlist_stale(const pk_nlist *nl, double disp2, double strain, double advection);
 double pk_nlist_time(const pk_nlist *nl);

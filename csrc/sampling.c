@@ -1,4 +1,5 @@
 /* sampling.c - see sampling.h. */
+#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -22,7 +23,7 @@ struct pk_sampler {
     long n_samples;
     double *series;        /* series_cap * PK_SERIES_NQ */
     size_t series_cap, rows, overflow;
-    double *chunk_acc;     /* per chunk: (n_bins + 2 ghosts) * PK_BIN_NQ + G_NQ */
+    double *chunk_acc;     /* per chunk: (n_bins + 2 ghost) * PK_BIN_NQ + G_NQ */
     size_t chunk_cap;
 };
 
@@ -102,10 +103,10 @@ static void add_area_by_edges(double *acc, double h, double inv_h, double y, dou
     double below = 0.0, full = PK_PI; /* cumulative area / R^2 */
     for (int32_t k = k0; k < k1; k++) {
         double cum = area_below((double)(k + 1) * h - y, R);
-        acc[k * PK_BIN_NQ + PK_BIN_AREA] += (cum - below) * R * R;
+        acc[(ptrdiff_t)k * PK_BIN_NQ + PK_BIN_AREA] += (cum - below) * R * R;
         below = cum;
     }
-    acc[k1 * PK_BIN_NQ + PK_BIN_AREA] += (full - below) * R * R;
+    acc[(ptrdiff_t)k1 * PK_BIN_NQ + PK_BIN_AREA] += (full - below) * R * R;
 }
 
 #define DISK_BATCH 256
@@ -151,10 +152,15 @@ static PK_SIMD_CLONES void second_edge(disk_batch *restrict b, size_t m2,
     }
 }
 
-/* Count, v_x, contact force F_x and area of disks i0 .. i1 into their bins. */
-static void add_disks(double *acc, double h, double inv_h, const pk_particles *p,
-                      const double *vx, const double *force_x, size_t i0, size_t i1,
-                      disk_batch *b)
+/* The bins a chunk's accumulators hold: lo <= k < hi (ghosts included). */
+typedef struct bin_range { int32_t lo, hi; } bin_range;
+
+/* Count, v_x, contact force F_x and area of disks i0 .. i1 into their bins;
+ * 1 if a disk reaches beyond the ghost bins (radii larger than the list's,
+ * positions outside the box: nothing is written for it), else 0. */
+static int add_disks(double *acc, bin_range r, double h, double inv_h, const pk_particles *p,
+                     const double *vx, const double *force_x, size_t i0, size_t i1,
+                     disk_batch *b)
 {
     for (size_t d0 = i0; d0 < i1; d0 += DISK_BATCH) {
         const size_t m = d0 + DISK_BATCH < i1 ? DISK_BATCH : i1 - d0;
@@ -167,11 +173,12 @@ static void add_disks(double *acc, double h, double inv_h, const pk_particles *p
         second_edge(b, m2, p->y + d0, p->radius + d0, h);
         size_t u = 0;
         for (size_t t = 0; t < m; t++) {
-            double *a = acc + b->kc[t] * PK_BIN_NQ;
+            const int32_t k0 = b->k0[t], edges = b->edges[t];
+            if (k0 < r.lo || k0 + (edges > 2 ? edges : 2) >= r.hi) return 1;
+            double *a = acc + (ptrdiff_t)b->kc[t] * PK_BIN_NQ;
             a[PK_BIN_COUNT] += 1.0;
             a[PK_BIN_VX] += vx[d0 + t];
             a[PK_BIN_FX] += force_x[d0 + t];
-            const int32_t edges = b->edges[t];
             if (edges > 2) {
                 add_area_by_edges(acc, h, inv_h, p->y[d0 + t], p->radius[d0 + t]);
                 continue;
@@ -179,14 +186,14 @@ static void add_disks(double *acc, double h, double inv_h, const pk_particles *p
             /* without branches on the edge count: zeros where there is no
              * second edge (s1[m2], s2[m2] exist and are not used) */
             const int two = edges == 2;
-            const int32_t k0 = b->k0[t];
-            double *a0 = acc + k0 * PK_BIN_NQ + PK_BIN_AREA;
+            double *a0 = acc + (ptrdiff_t)k0 * PK_BIN_NQ + PK_BIN_AREA;
             a0[0] += b->a0[t];
             a0[PK_BIN_NQ] += two ? b->s1[u] : b->a1[t];
             a0[2 * PK_BIN_NQ] += two ? b->s2[u] : 0.0;
             u += (size_t)two;
         }
     }
+    return 0;
 }
 
 #define PAIR_BATCH 256
@@ -240,8 +247,8 @@ static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m,
  * geometry computed in one vector loop, and their stress split along the
  * segment between the bins it crosses (Irving-Kirkwood) and their force
  * added on the bin edges inside it (method of planes). g: the chunk's
- * global sums. */
-static void add_pairs(double *acc, double *g, double h, double inv_h,
+ * global sums. 1 if a contact's segment reaches beyond the ghost bins, else 0. */
+static int add_pairs(double *acc, bin_range r, double *g, double h, double inv_h,
                       const pk_half *half, const pk_particles *p, const pk_box *box,
                       size_t i0, size_t i1, pair_batch *b)
 {
@@ -268,11 +275,13 @@ static void add_pairs(double *acc, double *g, double h, double inv_h,
             for (size_t t = 0; t < m; t++) {
                 const double cxx = b->cxx[t], cxy = b->cxy[t], cyy = b->cyy[t];
                 const int32_t k0 = b->k0[t], k1 = b->k1[t];
+                if (k0 < r.lo || k1 >= r.hi) return 1;
                 if (k1 - k0 <= 1) {
                     /* at most one edge crossed (always when h exceeds the largest
                      * contact distance): the fractions sum to exactly 1 */
                     const double f0 = b->f0[t], f1 = 1.0 - f0;
-                    double *a0 = acc + k0 * PK_BIN_NQ, *a1 = acc + k1 * PK_BIN_NQ;
+                    double *a0 = acc + (ptrdiff_t)k0 * PK_BIN_NQ;
+                    double *a1 = acc + (ptrdiff_t)k1 * PK_BIN_NQ;
                     a0[PK_BIN_SXX] += f0 * cxx; a0[PK_BIN_SXY] += f0 * cxy; a0[PK_BIN_SYY] += f0 * cyy;
                     a1[PK_BIN_SXX] += f1 * cxx; a1[PK_BIN_SXY] += f1 * cxy; a1[PK_BIN_SYY] += f1 * cyy;
                     a1[PK_BIN_MOP] += k1 > k0 ? b->mop[t] : 0.0;
@@ -282,7 +291,7 @@ static void add_pairs(double *acc, double *g, double h, double inv_h,
                         double top = (k + 1) * h < hi ? (k + 1) * h : hi;
                         double bottom = k * h > lo ? k * h : lo;
                         double frac = (top - bottom) * inv_len;
-                        double *a = acc + k * PK_BIN_NQ;
+                        double *a = acc + (ptrdiff_t)k * PK_BIN_NQ;
                         a[PK_BIN_SXX] += frac * cxx; a[PK_BIN_SXY] += frac * cxy;
                         a[PK_BIN_SYY] += frac * cyy;
                         if (k > k0) a[PK_BIN_MOP] += b->mop[t];
@@ -298,6 +307,7 @@ static void add_pairs(double *acc, double *g, double h, double inv_h,
     }
     g[G_SXX] += sxx; g[G_SXY] += sxy; g[G_SYY] += syy;
     g[G_ENERGY] += energy; g[G_CONTACTS] += contacts;
+    return 0;
 }
 
 int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_box *box,
@@ -322,7 +332,9 @@ int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_
     /* each pair once: the half list, with the forces the step computed */
     const pk_half *half = pk_nlist_half_(nl);
 
-    #pragma omp parallel for schedule(dynamic, 1) if(nchunk > 1)
+    const bin_range range = { -ghost, (int32_t)nb + ghost };
+    int beyond = 0;
+    #pragma omp parallel for schedule(dynamic, 1) reduction(|:beyond) if(nchunk > 1)
     for (size_t c = 0; c < nchunk; c++) {
         pair_batch b;   /* ~40 KB of stack per thread */
         disk_batch db;
@@ -330,9 +342,11 @@ int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_
         double *acc = chunk + (size_t)ghost * PK_BIN_NQ; /* bin 0 */
         memset(chunk, 0, stride * sizeof *chunk);
         size_t i0 = c * SAMPLE_CHUNK, i1 = (c + 1) * SAMPLE_CHUNK < n ? (c + 1) * SAMPLE_CHUNK : n;
-        add_disks(acc, h, inv_h, p, vx, force_x, i0, i1, &db);
-        add_pairs(acc, g, h, inv_h, half, p, box, i0, i1, &b);
+        beyond |= add_disks(acc, range, h, inv_h, p, vx, force_x, i0, i1, &db)
+               || add_pairs(acc, range, g, h, inv_h, half, p, box, i0, i1, &b);
     }
+    /* the list's sigma_max bounds what a consistent state reaches */
+    if (beyond) return PK_ERR_ARG;
     double glob[G_NQ] = {0};
     for (size_t c = 0; c < nchunk; c++) {
         const double *chunk = s->chunk_acc + c * stride;

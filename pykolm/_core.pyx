@@ -159,10 +159,6 @@ cdef class Engine:
         """The skin the current list was built with."""
         return pk_nlist_built_skin(self.nl)
 
-    @property
-    def adaptive_skin(self):
-        return bool(pk_nlist_adaptive(self.nl))
-
     def update_list(self):
         """Rebuild the neighbour list if the skin criterion requires it."""
         cdef double[::1] vx = self.vx, vy = self.vy

@@ -48,11 +48,14 @@ def array(name, value, shape):
 def skin(value):
     """A Verlet skin: "auto" (adapted by the run loop, csrc/neighbors.h) or a
     finite number > 0 in d0."""
+    accepted = f"skin={value!r} is invalid: expected 'auto' or a finite number > 0 (d0)"
     if isinstance(value, str):
         if value == "auto":
             return value
-        raise ValueError(f"skin={value!r} is invalid: expected 'auto' or a finite number > 0 (d0)")
+        raise ValueError(accepted)
     try:
         return real("skin", value, low=0.0, low_open=True)
     except TypeError:
-        raise TypeError(f"skin={value!r} is invalid: expected 'auto' or a finite number > 0 (d0)") from None
+        raise TypeError(accepted) from None
+    except ValueError:
+        raise ValueError(accepted) from None

@@ -15,11 +15,11 @@ def make_engine(state, skin=DEFAULT_SKIN):
     skin "auto" starts at AUTO_SKIN_START and is adapted by each run."""
     if not isinstance(state, State):
         raise TypeError(f"state={state!r} is invalid: expected a pykolm.State")
+    skin = _validate.skin(skin)
     if state.N and not state.L > 4 * state.radii.max():
         raise _core.BoxTooSmallError(
             f"box too small: L must exceed 2 * (largest Ri + Rj) for the minimum-image convention "
             f"(L={state.L:.6g}, 2 * (largest Ri + Rj) = {4 * state.radii.max():.6g}); use more disks or a lower phi")
-    skin = _validate.skin(skin)
     adaptive = skin == "auto"
     return _core.Engine(state.positions, state.radii, state.L, state.shear_offset,
                         AUTO_SKIN_START if adaptive else skin, adaptive)

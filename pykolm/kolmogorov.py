@@ -32,7 +32,9 @@ class OutputExistsError(FileExistsError):
 
 
 def _resumable_keys(d):
-    return {k: v for k, v in d.items() if k not in ("output", "threads")}
+    # threads and skin change the speed only (a resumed run takes the skin the
+    # checkpoint's list had); output is where the run is
+    return {k: v for k, v in d.items() if k not in ("output", "threads", "skin")}
 
 
 def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progress=True):

@@ -5,8 +5,9 @@ from . import _validate
 from .engine import DEFAULT_SKIN, engine_state, make_engine
 from .state import State
 
-# FIRE's skin: relaxing a random packing moves disks far, and 0.3 d0 was
-# measured the fastest (benchmarks/RESULTS.md)
+# FIRE's skin for "auto": the adaptive rule assumes steps of a fixed dt, and
+# FIRE's grow and reset; 0.3 d0 is what its timings (benchmarks/RESULTS.md)
+# were taken with
 FIRE_SKIN = 0.3
 
 @dataclass(frozen=True)

@@ -12,6 +12,8 @@ import pykolm
 from pykolm import _core
 from pykolm.engine import AUTO_SKIN_START
 
+from test_neighbor_list import check_before_rebuilds
+
 
 def next_skin(skin, lived):
     """The rule, written out (lived: the stale list's steps, as the core
@@ -82,12 +84,20 @@ def test_a_slow_flow_takes_the_smallest_skin():
     assert sim._engine.list_skin == _core.SKIN_MIN
 
 
-def test_the_skin_changes_the_speed_never_the_results():
+@pytest.fixture(scope="module")
+def relaxed():
+    return pykolm.fire_minimize(pykolm.random_packing(500, 0.82, seed=22)).state
+
+
+@pytest.mark.parametrize("flow", [pykolm.KolmogorovFlow(0.05, 1), pykolm.SimpleShear(0.01)],
+                         ids=["kolmogorov", "shear"])
+def test_the_skin_changes_the_speed_never_the_trajectory(relaxed, flow):
     """A relaxed packing under a strong flow (tens of rebuilds): the adaptive
     skin moves away from its start, so the lists differ from those of a fixed
-    skin, and every position and velocity is the same bit for bit."""
-    st = pykolm.fire_minimize(pykolm.random_packing(500, 0.82, seed=22)).state
-    flow = pykolm.KolmogorovFlow(0.05, 1)
+    skin, and every position and velocity is the same bit for bit. (Sums over
+    disks, such as the sampler's bins, go in the storage order the rebuilds
+    set, and agree to rounding.)"""
+    st = relaxed
     auto = pykolm.Simulation(st, flow, dt=0.1, skin="auto").run(600)
     fixed = pykolm.Simulation(st, flow, dt=0.1, skin=0.3).run(600)
     assert auto._engine.list_skin not in (AUTO_SKIN_START, 0.3)
@@ -96,9 +106,24 @@ def test_the_skin_changes_the_speed_never_the_results():
     assert np.array_equal(auto.velocities, fixed.velocities)
 
 
-def test_fire_takes_its_own_fixed_skin_for_auto():
-    st = pykolm.random_packing(300, 0.84, seed=23)
-    a = pykolm.fire_minimize(st, skin="auto")
-    b = pykolm.fire_minimize(st, skin=pykolm.minimize.FIRE_SKIN)
-    assert a.steps == b.steps
-    assert np.array_equal(a.state.positions, b.state.positions)
+@pytest.mark.parametrize("flow", [pykolm.KolmogorovFlow(0.05, 1), pykolm.SimpleShear(0.04)],
+                         ids=["kolmogorov", "shear"])
+def test_adapted_lists_miss_no_contact(relaxed, flow):
+    """The last step on each adapted list (the list at its oldest, its skin the
+    rule's) equals brute force."""
+    sim = pykolm.Simulation(relaxed, flow, dt=0.1, skin="auto")
+    assert check_before_rebuilds(sim, 300) >= 5
+    assert sim._engine.list_skin != AUTO_SKIN_START
+
+
+def test_fire_takes_its_own_fixed_skin_for_auto(monkeypatch):
+    from pykolm import minimize
+    skins = []
+
+    def recording(state, skin):
+        skins.append(skin)
+        return pykolm.engine.make_engine(state, skin)
+
+    monkeypatch.setattr(minimize, "make_engine", recording)
+    pykolm.fire_minimize(pykolm.random_packing(300, 0.84, seed=23), skin="auto")
+    assert skins == [minimize.FIRE_SKIN]

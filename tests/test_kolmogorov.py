@@ -103,6 +103,19 @@ def test_sigkill_then_resume_is_bit_identical(tmp_path):
     assert np.array_equal(resumed.series["sigma_xy"], whole.series["sigma_xy"])
 
 
+def test_a_run_resumes_whatever_skin_the_config_now_gives(tmp_path):
+    """The skin only sets the speed: a run started with skin 0.3 resumes under a
+    config with the default "auto" (it goes on with the checkpoint's list and
+    skin) and equals the uninterrupted run bit for bit."""
+    cfg = dict(TINY, checkpoint_every=200, skin=0.3)
+    whole = pykolm.run_kolmogorov(cfg, output=tmp_path / "a", progress=False)
+    mid = _run_until_checkpoint(cfg, tmp_path / "c", step=int(whole.metadata["steps"]) // 2)
+    resumed = pykolm.run_kolmogorov(dict(TINY, checkpoint_every=200), output=mid, resume=True,
+                                    progress=False)
+    assert np.array_equal(resumed.final_state.positions, whole.final_state.positions)
+    assert np.array_equal(resumed.profiles["sigma_xy"], whole.profiles["sigma_xy"])
+
+
 def _run_until_checkpoint(cfg, out, step):
     """Run in a child process that SIGKILLs itself right after writing the first
     checkpoint at or past `step` (deterministic: a kill from outside can come too
@@ -142,7 +155,7 @@ def test_config_skin_is_auto_or_a_number(tmp_path):
     assert pykolm.KolmogorovConfig.from_toml(path).skin == 0.2
     with pytest.raises(pykolm.ConfigError, match="skin='fast' is invalid: expected 'auto'"):
         pykolm.KolmogorovConfig(skin="fast")
-    with pytest.raises(pykolm.ConfigError, match="skin=0 is invalid"):
+    with pytest.raises(pykolm.ConfigError, match="skin=0 is invalid: expected 'auto' or a finite number > 0"):
         pykolm.KolmogorovConfig(skin=0)
 
 

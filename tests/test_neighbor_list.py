@@ -98,11 +98,11 @@ def test_affine_motion_does_not_age_the_list():
     step_and_check(sim, "last step")
 
 
-@pytest.mark.parametrize("skin", [0.01, 0.3, 2.5])
+@pytest.mark.parametrize("skin", [0.01, 0.3, 2.5, "auto"])
 def test_any_skin_lists_every_contact(skin):
-    """A thin skin, the default and a thick one (~30 candidates per disk, so the
-    build's row buffers overflow and grow): the forces of a step on an
-    unrelaxed packing equal brute force, and so does a later step."""
+    """A thin skin, a middle one, a thick one (~30 candidates per disk, so the
+    build's row buffers overflow and grow) and the adaptive one: the forces of a
+    step on an unrelaxed packing equal brute force, and so does a later step."""
     st = pykolm.random_packing(600, 0.86, seed=13)
     sim = pykolm.Simulation(st, dt=0.05, skin=skin)
     step_and_check(sim, "first step")

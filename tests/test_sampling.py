@@ -52,8 +52,8 @@ def test_method_of_planes_momentum_balance_is_exact(dense, n_bins):
 
 
 def test_drag_column_is_the_net_contact_force_of_the_bins_disks(dense):
-    """FX (the sampler's pair forces, split between the two disks' bins) equals the
-    binned net contact force F_x = eta (v_x - u) of an all-pairs numpy reference."""
+    """FX (each disk's net contact force, binned by its centre) equals the binned
+    net contact force F_x = eta (v_x - u) of an all-pairs numpy reference."""
     flow = pykolm.KolmogorovFlow(0.1, 2)
     n_bins = 17
     bins, _, _, e = sampled(dense, flow, n_bins)
@@ -62,6 +62,30 @@ def test_drag_column_is_the_net_contact_force_of_the_bins_disks(dense):
     expected = np.bincount(b, weights=forces[:, 0], minlength=n_bins)
     assert np.abs(expected).max() > 1e-3  # not 0 = 0
     assert np.allclose(bins[:, COL["fx"]], expected, rtol=0, atol=1e-12 * np.abs(expected).max())
+
+
+def test_several_chunks_sum_to_the_global_virial_and_area():
+    """9000 disks: three chunks of disks, each with its own ghost bins, folded and
+    summed; the bins still add up to the global virial and the disks' area."""
+    st = pykolm.random_packing(9000, 0.86, seed=5)
+    bins, series, obs, e = sampled(st, pykolm.KolmogorovFlow(0.1, 2), 50)
+    area = e.L ** 2
+    for col, key in (("sxy", "sigma_xy"), ("syy", "sigma_yy"), ("sxx", "sigma_xx")):
+        assert bins[:, COL[col]].sum() / area == pytest.approx(obs[key], rel=1e-12)
+    assert bins[:, COL["area"]].sum() == pytest.approx(np.pi * np.sum(st.radii ** 2), rel=1e-12)
+    assert bins[:, COL["count"]].sum() == 9000
+
+
+def test_disks_larger_than_the_list_knows_are_refused(dense):
+    """The ghost bins are sized by the list's largest Ri + Rj: radii grown behind
+    the list's back must not make the sampler write beyond them."""
+    sim = pykolm.Simulation(dense, pykolm.NoFlow())
+    e = sim._engine
+    e.radius[:] = 8 * e.radius   # beyond the 4 ghost bins of these 40
+    sampler = _core.BinSampler(40, e.L, 4)
+    with pytest.raises(ValueError, match="in the sampler: an argument is out of range"):
+        sampler.sample(e)
+    assert sampler.read()[1] == 0
 
 
 def test_counts_and_total_area(dense):

@@ -342,6 +342,8 @@ def test_checkpoint_restart_bit_identical(flow, through_file, skin):
     if through_file:
         data = roundtrip_npz(data)
     rebuilds_at_checkpoint = first.n_rebuilds
+    if skin == "auto":
+        assert data["list_skin"] != pykolm.engine.AUTO_SKIN_START  # it had adapted
     resumed = pykolm.Simulation.from_checkpoint(data, flow)
     assert resumed.step == M and resumed.time == pytest.approx(first.time, rel=0)
     np.testing.assert_array_equal(resumed.velocities, first.velocities)
@@ -357,6 +359,21 @@ def test_checkpoint_restart_bit_identical(flow, through_file, skin):
     assert resumed.n_rebuilds == full.n_rebuilds
     assert full.n_rebuilds > rebuilds_at_checkpoint   # rebuilds happened after the restart
     assert resumed._engine.list_skin == full._engine.list_skin
+
+
+@pytest.mark.parametrize("skin", ["auto", 0.3])
+def test_older_checkpoints_without_the_lists_age_and_skin_resume(skin):
+    """Checkpoints written before list_time and list_skin existed: the list is
+    rebuilt with the configured skin and ages from the restart, which moves the
+    rebuilds but never the trajectory."""
+    st = pykolm.random_packing(400, 0.84, seed=8)
+    flow = pykolm.KolmogorovFlow(0.05, 1)
+    full = pykolm.Simulation(st, flow, dt=0.1, skin=skin).run(600)
+    data = pykolm.Simulation(st, flow, dt=0.1, skin=skin).run(300).checkpoint()
+    old = {k: v for k, v in data.items() if k not in ("list_time", "list_skin")}
+    resumed = pykolm.Simulation.from_checkpoint(roundtrip_npz(old), flow).run(300)
+    assert np.array_equal(resumed.state.positions, full.state.positions)
+    assert np.array_equal(resumed.velocities, full.velocities)
 
 
 def test_checkpoint_before_the_first_step():

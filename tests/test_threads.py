@@ -64,12 +64,17 @@ def test_whole_run_bit_identical(flow, restore_threads):
 
     def run():
         sim = pykolm.Simulation(st, flow, dt=0.1)
-        sim.run(500)
+        sim.sampler = pykolm._core.BinSampler(37, sim.L, 60)   # 2 chunks of disks
+        sim.run(500, sampler=sim.sampler, every=10)
         return sim
 
     a = with_threads(1, run)
     b = with_threads(2, run)
     assert a.n_rebuilds == b.n_rebuilds and a.n_rebuilds > 1
+    bins_a, n_a, series_a, _ = a.sampler.read()
+    bins_b, n_b, series_b, _ = b.sampler.read()
+    assert n_a == n_b == 50
+    assert np.array_equal(bins_a, bins_b) and np.array_equal(series_a, series_b)
     assert np.array_equal(a.state.positions, b.state.positions)
     assert np.array_equal(a.velocities, b.velocities)
     assert a.state.shear_offset == b.state.shear_offset

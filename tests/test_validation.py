@@ -80,7 +80,6 @@ def test_simulation_bad_state():
 
 @pytest.mark.parametrize("name,value,exc", [("skin", 0.0, ValueError), ("skin", -0.3, ValueError),
                                             ("skin", np.nan, ValueError),
-                                            ("skin", "fast", ValueError),
                                             ("skin", [0.3], TypeError),
                                             ("max_step", 0.0, ValueError),
                                             ("max_step", -1.0, ValueError),
@@ -90,9 +89,10 @@ def test_simulation_bad_options(state, name, value, exc):
         pykolm.Simulation(state, pykolm.NoFlow(), **{name: value})
 
 
-def test_bad_skin_names_what_is_accepted(state):
-    with pytest.raises(ValueError, match=r"skin='fast' is invalid: expected 'auto' or a finite number > 0"):
-        pykolm.Simulation(state, skin="fast")
+@pytest.mark.parametrize("skin", ["fast", 0.0, -1.0])
+def test_bad_skin_names_what_is_accepted(state, skin):
+    with pytest.raises(ValueError, match=named("skin", skin) + r": expected 'auto' or a finite number > 0"):
+        pykolm.Simulation(state, skin=skin)
 
 
 @pytest.mark.parametrize("steps,exc", [(-1, ValueError), (1.5, TypeError), ("10", TypeError),
