@@ -1,4 +1,5 @@
 /* dynamics.c - see dynamics.h. */
+#include <float.h>
 #include <stdint.h>
 #include <string.h>
 
@@ -9,8 +10,9 @@
 #include "status.h"
 typedef struct step_out {
     double disp2;  /* max squared displacement since the list build, less a_i,
-                      of the positions the step started from */
+                      of the positions the step started from (if 'checked') */
     double step2;  /* max squared displacement in this step (NaN if any is NaN) */
+    int checked;   /* disp2 was computed (dispatch) */
     int stale;     /* the list was stale for those positions (dispatch) */
 } step_out;
 
@@ -62,9 +64,9 @@ enum { STORE_NONE, STORE_VELOCITY, STORE_VELOCITY_FORCE };
 
 /* The Euler update of disks b0 .. b1 (kept out of the OpenMP region so that
  * gcc vectorises it); max2[0], max2[1] are raised to the order bits of the
- * largest squared non-affine step and of the largest squared displacement
- * since the list build less a_i, of the positions before the step: the
- * check that the list was valid for the forces just computed. */
+ * largest squared non-affine step and (when CHECK) of the largest squared
+ * displacement since the list build less a_i, of the positions before the
+ * step: the check that the list was valid for the forces just computed. */
 static inline __attribute__((always_inline)) void
 update_block(size_t b0, size_t b1, const double *restrict x, const double *restrict y,
              const double *restrict xref, const double *restrict yref,
@@ -72,7 +74,7 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
              double *restrict xn, double *restrict yn, double *restrict vxo,
              double *restrict vyo, double *restrict fxo, int64_t *restrict max2,
              double L, double off_next, list_frame lf, double dt, double A, double q,
-             double rate, const int FLOW, const int STORE)
+             double rate, const int FLOW, const int STORE, const int CHECK)
 {
     const double inv_L = 1.0 / L;
     int64_t m_step = max2[0], m_disp = max2[1];
@@ -91,12 +93,15 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
         /* only the non-affine part F/eta can carry a disk through a contact */
         const double fx = sfx[i - b0], fy = sfy[i - b0];
         const int64_t s2 = pk_order_bits(dt * dt * (fx * fx + fy * fy));
-        const double ax = lf.strain * yi + (FLOW == PK_FLOW_KOLMOGOROV ? lf.time * u : 0.0);
-        const int64_t d2 = pk_order_bits(pk_list_displacement2(xi, yi, xref[i], yref[i], ax,
-                                                               L, inv_L, lf.offset_ref));
         pk_move(xi, yi, dt * vx, dt * vy, L, off_next, &xn[i], &yn[i]);
         m_step = s2 > m_step ? s2 : m_step;
-        m_disp = d2 > m_disp ? d2 : m_disp;
+        if (CHECK) {
+            const double ax = lf.strain * yi
+                            + (FLOW == PK_FLOW_KOLMOGOROV ? lf.time * u : 0.0);
+            const int64_t d2 = pk_order_bits(pk_list_displacement2(
+                xi, yi, xref[i], yref[i], ax, L, inv_L, lf.offset_ref));
+            m_disp = d2 > m_disp ? d2 : m_disp;
+        }
     }
     max2[0] = m_step;
     max2[1] = m_disp;
@@ -108,17 +113,20 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
     double *restrict yn, double *restrict vxo, double *restrict vyo,                \
     double *restrict fxo, int64_t *restrict max2, double L, double off_next,       \
     list_frame lf, double dt, double A, double q, double rate
-#define DEFINE_UPDATE(F, S)                                                          \
-    static PK_SIMD_CLONES __attribute__((noinline)) void update_##F##_##S(UPDATE_ARGS)             \
+#define DEFINE_UPDATE(F, S, C)                                                       \
+    static PK_SIMD_CLONES __attribute__((noinline)) void                            \
+    update_##F##_##S##_##C(UPDATE_ARGS)                                              \
     {                                                                                \
         update_block(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo, fxo,      \
-                     max2, L, off_next, lf, dt, A, q, rate, F, S);                   \
+                     max2, L, off_next, lf, dt, A, q, rate, F, S, C);                \
     }
-#define DEFINE_UPDATES(F) DEFINE_UPDATE(F, 0) DEFINE_UPDATE(F, 1) DEFINE_UPDATE(F, 2)
+#define DEFINE_UPDATES_OF(F, S) DEFINE_UPDATE(F, S, 0) DEFINE_UPDATE(F, S, 1)
+#define DEFINE_UPDATES(F) DEFINE_UPDATES_OF(F, 0) DEFINE_UPDATES_OF(F, 1) DEFINE_UPDATES_OF(F, 2)
 DEFINE_UPDATES(0) DEFINE_UPDATES(1) DEFINE_UPDATES(2)
-#define UPDATES_OF(F, S) (S == 2 ? update_##F##_2 : S == 1 ? update_##F##_1 : update_##F##_0)
-#define UPDATE(F, S) (F == 1 ? UPDATES_OF(1, S) : F == 2 ? UPDATES_OF(2, S)        \
-                             : UPDATES_OF(0, S))
+#define UPDATES_OF(F, S) { update_##F##_##S##_0, update_##F##_##S##_1 }
+#define UPDATES(F) { UPDATES_OF(F, 0), UPDATES_OF(F, 1), UPDATES_OF(F, 2) }
+/* [flow][store][check]: constant indices at each call site, so direct calls */
+static void (*const update_of[3][3][2])(UPDATE_ARGS) = { UPDATES(0), UPDATES(1), UPDATES(2) };
 
 /* Pair forces owned by disks p0 .. pe, then the force sums of disks b0 .. b1
  * into sfx, sfy. */
@@ -223,7 +231,7 @@ int pk_half_forces_(const pk_particles *p, const pk_box *box, const pk_nlist *nl
     return PK_OK;
 }
 
-/* One fused force + Euler step. FLOW and STORE are compile-time constants
+/* One fused force + Euler step. FLOW, STORE and CHECK are compile-time constants
  * at each call site, so the compiler emits a specialised loop for each.
  *
  * Each thread takes a contiguous range [s, e) of disks. Pairs are computed
@@ -241,7 +249,7 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
            double *restrict xn, double *restrict yn,
            double *restrict vxo, double *restrict vyo, double *restrict fxo, double L,
            double off, double off_next, list_frame lf, double dt, const pk_flow *flow,
-           const int FLOW, const int STORE)
+           const int FLOW, const int STORE, const int CHECK)
 {
     const double *restrict x = p->x, *restrict y = p->y;
     const double inv_L = 1.0 / L, A = flow->amplitude, q = flow->q, rate = flow->rate;
@@ -257,22 +265,48 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
             const size_t p0 = b0 > head ? b0 : head, pe = b1 < tail ? b1 : tail;
             block_forces(b0, p0, pe, b1, h, start, x, y, L, inv_L, off, sfx, sfy);
             int64_t max2[2] = { step2, disp2 };
-            UPDATE(FLOW, STORE)(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo, fxo,
-                                max2, L, off_next, lf, dt, A, q, rate);
+            update_of[FLOW][STORE][CHECK](b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo,
+                                          vyo, fxo, max2, L, off_next, lf, dt, A, q, rate);
             step2 = max2[0];
             disp2 = max2[1];
         }
     }
-    step_out out = { pk_from_order_bits(disp2), pk_from_order_bits(step2), 0 };
+    step_out out = { pk_from_order_bits(disp2), pk_from_order_bits(step2), CHECK, 0 };
     return out;
+}
+
+/* The bound on |u'| of the flow's a_i = T u(y_i) (neighbors.h). */
+static double flow_gradient(const pk_flow *flow)
+{
+    return flow->kind == PK_FLOW_KOLMOGOROV ? fabs(flow->amplitude * flow->q) : 0.0;
+}
+
+/* How much any disk's displacement since the build less a_i can grow in a
+ * step from the positions in 'box' whose largest non-affine move is 'step'
+ * (dt |F| at most). The change of d - a is dt F_x - x-parts of a's change:
+ * g dt F_y from the sheared frame (plus rate dt^2 F_y as g grows), and
+ * (T + dt) (u(y') - u(y)), at most (T + dt) |u'| dt |F_y|, from the
+ * advection; so |change| <= dt |F| (1 + |g| + rate dt + (T + dt) |u'|).
+ * The relative and absolute margins cover the rounding of the computed
+ * displacements and of the position updates. */
+static double bound_growth(const pk_nlist *nl, const pk_box *box, const pk_flow *flow,
+                           double dt, double step)
+{
+    const double rate = flow->kind == PK_FLOW_SHEAR ? fabs(flow->rate) : 0.0;
+    const double g = fabs(pk_nlist_strain(nl, box->offset));
+    const double c = 1.0 + g + rate * dt + (pk_nlist_time(nl) + dt) * flow_gradient(flow);
+    return c * step * (1.0 + 1e-9) + 16.0 * DBL_EPSILON * box->L;
 }
 
 /* One step from p (in box, on list nl) into (xn, yn), storing what 'store'
  * says into vx, vy, fx, and whether nl was stale for p's positions
- * (neighbors.h) */
+ * (neighbors.h). 'bound' >= the largest displacement less a_i of those
+ * positions (the run loop's, below); the displacements are computed only
+ * when the bound cannot show the list fresh. */
 static step_out dispatch(const pk_particles *p, const pk_box *box, pk_nlist *nl,
                          double *xn, double *yn, double *vx, double *vy, double *fx,
-                         double off_next, double dt, const pk_flow *flow, int store)
+                         double off_next, double dt, const pk_flow *flow, int store,
+                         double bound)
 {
     const int32_t *start = pk_nlist_start(nl);
     const pk_half *h = pk_nlist_half_(nl);
@@ -280,23 +314,24 @@ static step_out dispatch(const pk_particles *p, const pk_box *box, pk_nlist *nl,
     const double L = box->L, off = box->offset;
     const list_frame lf = { pk_nlist_strain(nl, off), pk_nlist_time(nl),
                             pk_nlist_offset_ref_(nl) };
-    /* the bound on |u'| of the flow's a_i = T u(y_i) */
-    const double gradient = flow->kind == PK_FLOW_KOLMOGOROV
-                          ? fabs(flow->amplitude * flow->q) : 0.0;
+    const double gradient = flow_gradient(flow);
     step_out o;
-#define CALL(F, S) fused_step(p, h, xref, yref, start, xn, yn, vx, vy, fx, L, off, \
-                              off_next, lf, dt, flow, F, S)
-#define CALL_STORING(F) (store == STORE_VELOCITY_FORCE ? CALL(F, STORE_VELOCITY_FORCE)   \
-                         : store == STORE_VELOCITY ? CALL(F, STORE_VELOCITY)              \
-                                                   : CALL(F, STORE_NONE))
+    const int check = pk_nlist_stale(nl, bound * bound, lf.strain, lf.time * gradient) != 0;
+#define CALL(F, S, C) fused_step(p, h, xref, yref, start, xn, yn, vx, vy, fx, L, off, \
+                                 off_next, lf, dt, flow, F, S, C)
+#define CALL_CHECKING(F, S) (check ? CALL(F, S, 1) : CALL(F, S, 0))
+#define CALL_STORING(F) (store == STORE_VELOCITY_FORCE ? CALL_CHECKING(F, STORE_VELOCITY_FORCE) \
+                         : store == STORE_VELOCITY ? CALL_CHECKING(F, STORE_VELOCITY)            \
+                                                   : CALL_CHECKING(F, STORE_NONE))
     switch (flow->kind) {
     case PK_FLOW_KOLMOGOROV: o = CALL_STORING(PK_FLOW_KOLMOGOROV); break;
     case PK_FLOW_SHEAR: o = CALL_STORING(PK_FLOW_SHEAR); break;
     default: o = CALL_STORING(PK_FLOW_NONE);
     }
 #undef CALL_STORING
+#undef CALL_CHECKING
 #undef CALL
-    o.stale = pk_nlist_stale(nl, o.disp2, lf.strain, lf.time * gradient);
+    if (o.checked) o.stale = pk_nlist_stale(nl, o.disp2, lf.strain, lf.time * gradient);
     return o;
 }
 
@@ -328,6 +363,11 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
      * touch is checked by each step, for the positions it starts from */
     if ((st = pk_nlist_ensure(nl, p, box, extra, 2, &rebuilt))) goto done;
     io->rebuilds += rebuilt;
+    /* >= the largest displacement less a_i of the positions a step starts
+     * from (unknown for those this run was given): while it shows the list
+     * fresh, the steps skip computing the displacements; the list is still
+     * rebuilt at exactly the steps where they would show it stale */
+    double bound = INFINITY;
 
     for (long s = 0; s < io->steps; s++) {
         long global = io->step0 + s;
@@ -337,15 +377,16 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
         double off_next = box->offset + shift_per_step;
         if (off_next >= 0.5 * L) off_next -= L;
         step_out o = dispatch(p, box, nl, xb, yb, io->vx, io->vy, io->force_x, off_next, dt,
-                              flow, store);
+                              flow, store, bound);
         /* a stale list: the step is taken again on a new one (it wrote
          * nothing that the new step does not overwrite) */
         if (o.stale) {
             pk_nlist_adapt_skin_(nl, dt, o.stale);
             if ((st = pk_nlist_build(nl, p, box, extra, 2))) goto done;
             io->rebuilds++;
+            bound = 0.0; /* the reference positions are these */
             o = dispatch(p, box, nl, xb, yb, io->vx, io->vy, io->force_x, off_next, dt, flow,
-                         store);
+                         store, bound);
         }
         if (!(o.step2 <= max_step2)) {
             io->worst_step = sqrt(o.step2);
@@ -356,6 +397,8 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
         if (sample && (st = io->sample(io->sample_ctx, global, p, box, nl, io->vx, io->vy,
                                        io->force_x)))
             goto done;
+        bound = (o.checked ? sqrt(o.disp2) : bound)
+              + bound_growth(nl, box, flow, dt, sqrt(o.step2));
         double *t;
         t = p->x; p->x = xb; xb = t;
         t = p->y; p->y = yb; yb = t;

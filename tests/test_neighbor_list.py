@@ -234,3 +234,27 @@ def test_small_box_lists_the_image_within_reach():
     for step in range(600):
         touching += step_and_check(sim, f"step {step + 1}") > 1
     assert touching > 100
+
+
+@pytest.mark.parametrize("flow", [pykolm.KolmogorovFlow(0.05, 1), pykolm.SimpleShear(0.01)],
+                         ids=["kolmogorov", "shear"])
+@pytest.mark.parametrize("skin", [0.1, "auto"])
+def test_the_displacement_bound_moves_no_rebuild(flow, skin):
+    """A step computes the disks' displacements only when the run's bound on
+    them (grown by each step's largest non-affine move) cannot show the list
+    fresh. A run starts without a bound, so single-step runs compute them at
+    every step: runs of 37 steps must rebuild exactly as often within each of
+    them, and end in the same positions."""
+    st = pykolm.fire_minimize(pykolm.random_packing(500, 0.82, seed=24)).state
+    every_step = pykolm.Simulation(st, flow, dt=0.1, skin=skin)
+    bounded = pykolm.Simulation(st, flow, dt=0.1, skin=skin)
+    counts_one, counts_bounded = [], []
+    for _ in range(12):
+        for _ in range(37):
+            every_step.run(1)
+        bounded.run(37)
+        counts_one.append(every_step.n_rebuilds)
+        counts_bounded.append(bounded.n_rebuilds)
+    assert counts_bounded == counts_one
+    assert counts_one[-1] >= 5
+    assert np.array_equal(bounded.state.positions, every_step.state.positions)
