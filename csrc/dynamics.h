@@ -56,7 +56,8 @@ typedef struct pk_run_io {
 } pk_run_io;
 
 /* Advance io->steps steps. box->offset advances under shear. The neighbour
- * list is kept valid (rebuilt on demand; rebuilds reorder p, vx and vy).
+ * list is kept valid (rebuilt on demand; rebuilds reorder p, vx and vy, and
+ * take the skin the list's adaptive rule picks, if it has one).
  * On PK_ERR_STEP_TOO_LARGE / PK_ERR_NONFINITE, p holds the last good state
  * and io->steps_done the steps completed. */
 int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,

@@ -56,9 +56,9 @@ void pk_nlist_destroy(pk_nlist *nl);
  * pairs) + b v / skin (its share of a build), least at skin = sqrt((b /
  * beta) v); v is read off the stale list as skin / steps. b / beta =
  * PK_SKIN_COST_RATIO was measured (benchmarks/RESULTS.md: a build costs ~13
- * steps, and each d0 of skin ~0.6 of a step). Results never depend on the
- * skin (the forces are the list's only use); the skins taken depend on the
- * trajectory alone, so runs, and resumed runs, rebuild at the same steps.
+ * steps, and each d0 of skin ~0.6 of a step). The trajectory never depends
+ * on the skin (the forces are the list's only use); the skins taken depend on
+ * the trajectory alone, so runs, and resumed runs, rebuild at the same steps.
  * 'stale' is pk_nlist_stale's verdict: a list ended by the strain bound
  * |g| = 1/4 (or a NaN) says nothing about the skin, which is then kept.
  * Only the run loop adapts: pk_nlist_update and pk_nlist_ensure build with

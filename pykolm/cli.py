@@ -43,7 +43,7 @@ KEY_HELP = {
     "n_blocks": "blocks of the window for standard errors and the steady-state check (even)",
     "fire_ftol": "FIRE tolerance on the largest per-disk force",
     "threads": "OpenMP threads (default: OMP_NUM_THREADS or all cores; overridden by --threads)",
-    "skin": 'Verlet-list skin, d0, or "auto" (adapted to the flow; results do not depend on it)',
+    "skin": 'Verlet-list skin, d0, or "auto" (adapted to the flow; the trajectory does not depend on it)',
 }
 
 

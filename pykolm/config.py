@@ -32,7 +32,7 @@ class KolmogorovConfig:
     and the steady-state check (even, >= 2); fire_ftol: FIRE max-force
     tolerance; threads: OpenMP threads (None: OMP_NUM_THREADS or all cores);
     skin: Verlet skin in d0, or "auto" (adapted to the flow; never changes
-    results); derivative: how shear_rate = dv_x/dy is taken,
+    the trajectory); derivative: how shear_rate = dv_x/dy is taken,
     'spectral' (FFT, the profile is periodic) or 'central' (finite differences).
     """
 

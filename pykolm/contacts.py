@@ -43,7 +43,8 @@ def contacts_from_engine(engine):
 def contact_forces(state, *, skin=DEFAULT_SKIN):
     """Forces, energy, contact number and stress of `state` (see Contacts).
 
-    Computed in C with a cell list + Verlet list. Raises BoxTooSmallError when
-    L <= 2 (largest Ri + Rj).
+    Computed in C with a cell list + Verlet list of `skin` (d0, or "auto");
+    the forces do not depend on it, the sums over disks to rounding. Raises
+    BoxTooSmallError when L <= 2 (largest Ri + Rj).
     """
     return contacts_from_engine(make_engine(state, skin))
