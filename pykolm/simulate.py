@@ -19,8 +19,9 @@ class Simulation:
     dt: time step in t0 (> 0; 0.1 is the usual choice below jamming).
     skin: Verlet skin in d0, or "auto" (the default): adapted at each
     rebuild to the flow (csrc/neighbors.h), which never changes the
-    trajectory (sums over disks, to rounding), only speed. max_step: largest non-affine displacement
-    dt |F_i|/eta of a disk in one step before the run stops as unstable
+    trajectory (sums over disks, to rounding), only speed. max_step:
+    largest non-affine displacement dt |F_i|/eta of a disk in one step
+    before the run stops as unstable
     (default: the smallest radius, a step that could carry a disk through a
     contact; advection by u is exact and never limited).
 
