@@ -258,3 +258,27 @@ def test_the_displacement_bound_moves_no_rebuild(flow, skin):
     assert counts_bounded == counts_one
     assert counts_one[-1] >= 5
     assert np.array_equal(bounded.state.positions, every_step.state.positions)
+
+
+@pytest.mark.parametrize("flow,dt", [(pykolm.SimpleShear(0.05), 0.1),
+                                     (pykolm.KolmogorovFlow(0.5, 2), 0.05),
+                                     (pykolm.NoFlow(), 0.1)],
+                         ids=["fast_shear", "strong_kolmogorov", "offset_only"])
+def test_the_bound_holds_on_unrelaxed_packings_with_moved_offsets(flow, dt):
+    """The bound where its flow factors (1 + |g| + rate dt + (T + dt) A q) are
+    largest: an unrelaxed packing (large non-affine moves), a thin skin, a
+    Lees-Edwards offset of 0.37 L from the start (g up to the 1/4 bound under
+    shear, and a constant g in the frame without flow). One run against single
+    steps: the same rebuilds and the same bits. (The largest displacement grows
+    slower than the fastest disk's moves add up, so the factors themselves are
+    not tight here: without them these runs still agree; a bound 10x too small
+    fails the test above.)"""
+    base = pykolm.random_packing(300, 0.8, seed=25)
+    st = pykolm.State(base.positions, base.radii, base.L, 0.37 * base.L)
+    every_step = pykolm.Simulation(st, flow, dt=dt, skin=0.02)
+    bounded = pykolm.Simulation(st, flow, dt=dt, skin=0.02)
+    for _ in range(200):
+        every_step.run(1)
+    bounded.run(200)
+    assert bounded.n_rebuilds == every_step.n_rebuilds > 5
+    assert np.array_equal(bounded.state.positions, every_step.state.positions)
