@@ -10,10 +10,10 @@
 #include "status.h"
 typedef struct step_out {
     double disp2;  /* max squared displacement since the list build, less a_i,
-                      of the positions the step started from (if 'checked') */
-    double step2;  /* max squared displacement in this step (NaN if any is NaN) */
-    int checked;   /* disp2 was computed (dispatch) */
-    int stale;     /* the list was stale for those positions (dispatch) */
+                      of the positions the step started from (when checked) */
+    double step2;  /* max squared non-affine move dt^2 |F|^2 of the step (NaN if
+                      any is NaN) */
+    int stale;     /* pk_nlist_stale's verdict for those positions (dispatch) */
 } step_out;
 
 /* What the list's staleness check takes off each disk's displacement since
@@ -125,8 +125,9 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
 DEFINE_UPDATES(0) DEFINE_UPDATES(1) DEFINE_UPDATES(2)
 #define UPDATES_OF(F, S) { update_##F##_##S##_0, update_##F##_##S##_1 }
 #define UPDATES(F) { UPDATES_OF(F, 0), UPDATES_OF(F, 1), UPDATES_OF(F, 2) }
-/* [flow][store][check]: constant indices at each call site, so direct calls */
-static void (*const update_of[3][3][2])(UPDATE_ARGS) = { UPDATES(0), UPDATES(1), UPDATES(2) };
+typedef void (*update_fn)(UPDATE_ARGS);
+/* [flow kind][store][check] */
+static const update_fn update_of[3][3][2] = { UPDATES(0), UPDATES(1), UPDATES(2) };
 
 /* Pair forces owned by disks p0 .. pe, then the force sums of disks b0 .. b1
  * into sfx, sfy. */
@@ -231,8 +232,8 @@ int pk_half_forces_(const pk_particles *p, const pk_box *box, const pk_nlist *nl
     return PK_OK;
 }
 
-/* One fused force + Euler step. FLOW, STORE and CHECK are compile-time constants
- * at each call site, so the compiler emits a specialised loop for each.
+/* One fused force + Euler step, with 'update' one of update_of (compiled
+ * for its flow, what it stores and whether it checks the displacements).
  *
  * Each thread takes a contiguous range [s, e) of disks. Pairs are computed
  * once (by the owner, the smaller storage index) into h->fxy; each disk's
@@ -243,13 +244,13 @@ int pk_half_forces_(const pk_particles *p, const pk_box *box, const pk_nlist *nl
  * pair forces are still in cache when summed. Pairs owned by disks of the
  * range's tail that reach beyond e are computed first, before a barrier,
  * so that the next range can read them. */
-static inline __attribute__((always_inline)) step_out
+static step_out
 fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
            const double *restrict yref, const int32_t *restrict start,
            double *restrict xn, double *restrict yn,
            double *restrict vxo, double *restrict vyo, double *restrict fxo, double L,
            double off, double off_next, list_frame lf, double dt, const pk_flow *flow,
-           const int FLOW, const int STORE, const int CHECK)
+           update_fn update)
 {
     const double *restrict x = p->x, *restrict y = p->y;
     const double inv_L = 1.0 / L, A = flow->amplitude, q = flow->q, rate = flow->rate;
@@ -265,73 +266,54 @@ fused_step(const pk_particles *p, const pk_half *h, const double *restrict xref,
             const size_t p0 = b0 > head ? b0 : head, pe = b1 < tail ? b1 : tail;
             block_forces(b0, p0, pe, b1, h, start, x, y, L, inv_L, off, sfx, sfy);
             int64_t max2[2] = { step2, disp2 };
-            update_of[FLOW][STORE][CHECK](b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo,
-                                          vyo, fxo, max2, L, off_next, lf, dt, A, q, rate);
+            update(b0, b1, x, y, xref, yref, sfx, sfy, xn, yn, vxo, vyo, fxo, max2, L,
+                   off_next, lf, dt, A, q, rate);
             step2 = max2[0];
             disp2 = max2[1];
         }
     }
-    step_out out = { pk_from_order_bits(disp2), pk_from_order_bits(step2), CHECK, 0 };
+    step_out out = { pk_from_order_bits(disp2), pk_from_order_bits(step2), 0 };
     return out;
 }
 
-/* The bound on |u'| of the flow's a_i = T u(y_i) (neighbors.h). */
-static double flow_gradient(const pk_flow *flow)
-{
-    return flow->kind == PK_FLOW_KOLMOGOROV ? fabs(flow->amplitude * flow->q) : 0.0;
-}
-
-/* How much any disk's displacement since the build less a_i can grow in a
- * step from the positions in 'box' whose largest non-affine move is 'step'
- * (dt |F| at most). The change of d - a is dt F_x - x-parts of a's change:
- * g dt F_y from the sheared frame (plus rate dt^2 F_y as g grows), and
- * (T + dt) (u(y') - u(y)), at most (T + dt) |u'| dt |F_y|, from the
- * advection; so |change| <= dt |F| (1 + |g| + rate dt + (T + dt) |u'|).
- * The relative and absolute margins cover the rounding of the computed
- * displacements and of the position updates. */
-static double bound_growth(const pk_nlist *nl, const pk_box *box, const pk_flow *flow,
-                           double dt, double step)
-{
-    const double rate = flow->kind == PK_FLOW_SHEAR ? fabs(flow->rate) : 0.0;
-    const double g = fabs(pk_nlist_strain(nl, box->offset));
-    const double c = 1.0 + g + rate * dt + (pk_nlist_time(nl) + dt) * flow_gradient(flow);
-    return c * step * (1.0 + 1e-9) + 16.0 * DBL_EPSILON * box->L;
-}
-
 /* One step from p (in box, on list nl) into (xn, yn), storing what 'store'
- * says into vx, vy, fx, and whether nl was stale for p's positions
- * (neighbors.h). 'bound' >= the largest displacement less a_i of those
- * positions (the run loop's, below); the displacements are computed only
- * when the bound cannot show the list fresh. */
+ * says into vx, vy, fx; o.stale is pk_nlist_stale's verdict for p's
+ * positions (neighbors.h), and a stale list takes no step.
+ *
+ * *bound >= the largest displacement less a_i of p's positions (INFINITY:
+ * unknown). The displacements are computed only when the bound cannot show
+ * the list fresh, and *bound is advanced to one for the new positions: the
+ * change of d - a in a step is dt F_x less the x-parts of a's change, g dt
+ * F_y from the sheared frame (plus rate dt^2 F_y as g grows) and (T + dt)
+ * (u(y') - u(y)), at most (T + dt) |u'| dt |F_y|, from the advection; so it
+ * is at most dt |F| (1 + |g| + rate dt + (T + dt) |u'|). The relative and
+ * absolute margins cover the rounding of the computed displacements and of
+ * the position updates. */
 static step_out dispatch(const pk_particles *p, const pk_box *box, pk_nlist *nl,
                          double *xn, double *yn, double *vx, double *vy, double *fx,
                          double off_next, double dt, const pk_flow *flow, int store,
-                         double bound)
+                         double *bound)
 {
-    const int32_t *start = pk_nlist_start(nl);
-    const pk_half *h = pk_nlist_half_(nl);
-    const double *xref = pk_nlist_xref_(nl), *yref = pk_nlist_yref_(nl);
     const double L = box->L, off = box->offset;
     const list_frame lf = { pk_nlist_strain(nl, off), pk_nlist_time(nl),
                             pk_nlist_offset_ref_(nl) };
-    const double gradient = flow_gradient(flow);
-    step_out o;
-    const int check = pk_nlist_stale(nl, bound * bound, lf.strain, lf.time * gradient) != 0;
-#define CALL(F, S, C) fused_step(p, h, xref, yref, start, xn, yn, vx, vy, fx, L, off, \
-                                 off_next, lf, dt, flow, F, S, C)
-#define CALL_CHECKING(F, S) (check ? CALL(F, S, 1) : CALL(F, S, 0))
-#define CALL_STORING(F) (store == STORE_VELOCITY_FORCE ? CALL_CHECKING(F, STORE_VELOCITY_FORCE) \
-                         : store == STORE_VELOCITY ? CALL_CHECKING(F, STORE_VELOCITY)            \
-                                                   : CALL_CHECKING(F, STORE_NONE))
-    switch (flow->kind) {
-    case PK_FLOW_KOLMOGOROV: o = CALL_STORING(PK_FLOW_KOLMOGOROV); break;
-    case PK_FLOW_SHEAR: o = CALL_STORING(PK_FLOW_SHEAR); break;
-    default: o = CALL_STORING(PK_FLOW_NONE);
-    }
-#undef CALL_STORING
-#undef CALL_CHECKING
-#undef CALL
-    if (o.checked) o.stale = pk_nlist_stale(nl, o.disp2, lf.strain, lf.time * gradient);
+    /* the bound on |u'| of the flow's a_i = T u(y_i) */
+    const double gradient = flow->kind == PK_FLOW_KOLMOGOROV
+                          ? fabs(flow->amplitude * flow->q) : 0.0;
+    const double advection = lf.time * gradient;
+    /* stale whatever the displacements: the strain bound, or the flow's
+     * terms alone reach the skin */
+    step_out o = { 0.0, 0.0, pk_nlist_stale(nl, 0.0, lf.strain, advection) };
+    if (o.stale) return o;
+    const int check = pk_nlist_stale(nl, *bound * *bound, lf.strain, advection) != 0;
+    o = fused_step(p, pk_nlist_half_(nl), pk_nlist_xref_(nl), pk_nlist_yref_(nl),
+                   pk_nlist_start(nl), xn, yn, vx, vy, fx, L, off, off_next, lf, dt, flow,
+                   update_of[flow->kind][store][check]);
+    if (check && (o.stale = pk_nlist_stale(nl, o.disp2, lf.strain, advection))) return o;
+    const double rate = flow->kind == PK_FLOW_SHEAR ? fabs(flow->rate) : 0.0;
+    const double c = 1.0 + fabs(lf.strain) + rate * dt + (lf.time + dt) * gradient;
+    *bound = (check ? sqrt(o.disp2) : *bound)
+           + c * sqrt(o.step2) * (1.0 + 1e-9) + 16.0 * DBL_EPSILON * L;
     return o;
 }
 
@@ -343,6 +325,9 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
     io->rebuilds = 0;
     io->worst_step = 0.0;
     if (!(io->dt > 0.0) || io->steps < 0 || !(io->max_step > 0.0) || io->every < 0)
+        return PK_ERR_ARG;
+    if (flow->kind != PK_FLOW_NONE && flow->kind != PK_FLOW_KOLMOGOROV
+        && flow->kind != PK_FLOW_SHEAR)
         return PK_ERR_ARG;
     /* the list reads the strain since its build off the wrapped offset */
     if (flow->kind == PK_FLOW_SHEAR && !(fabs(flow->rate) * io->dt <= 0.25))
@@ -364,9 +349,9 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
     if ((st = pk_nlist_ensure(nl, p, box, extra, 2, &rebuilt))) goto done;
     io->rebuilds += rebuilt;
     /* >= the largest displacement less a_i of the positions a step starts
-     * from (unknown for those this run was given): while it shows the list
-     * fresh, the steps skip computing the displacements; the list is still
-     * rebuilt at exactly the steps where they would show it stale */
+     * from (dispatch; unknown for those this run was given): while it shows
+     * the list fresh, the steps skip computing the displacements; the list
+     * is still rebuilt at exactly the steps where they would show it stale */
     double bound = INFINITY;
 
     for (long s = 0; s < io->steps; s++) {
@@ -377,7 +362,7 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
         double off_next = box->offset + shift_per_step;
         if (off_next >= 0.5 * L) off_next -= L;
         step_out o = dispatch(p, box, nl, xb, yb, io->vx, io->vy, io->force_x, off_next, dt,
-                              flow, store, bound);
+                              flow, store, &bound);
         /* a stale list: the step is taken again on a new one (it wrote
          * nothing that the new step does not overwrite) */
         if (o.stale) {
@@ -386,7 +371,7 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
             io->rebuilds++;
             bound = 0.0; /* the reference positions are these */
             o = dispatch(p, box, nl, xb, yb, io->vx, io->vy, io->force_x, off_next, dt, flow,
-                         store, bound);
+                         store, &bound);
         }
         if (!(o.step2 <= max_step2)) {
             io->worst_step = sqrt(o.step2);
@@ -397,8 +382,6 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
         if (sample && (st = io->sample(io->sample_ctx, global, p, box, nl, io->vx, io->vy,
                                        io->force_x)))
             goto done;
-        bound = (o.checked ? sqrt(o.disp2) : bound)
-              + bound_growth(nl, box, flow, dt, sqrt(o.step2));
         double *t;
         t = p->x; p->x = xb; xb = t;
         t = p->y; p->y = yb; yb = t;
