@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "contacts.h"
+#include "fastmath.h"
 #include "pair.h"
 #include "parallel.h"
 #include "status.h"
@@ -26,9 +27,10 @@ int pk_contact_forces(const pk_particles *p, const pk_box *box, const pk_nlist *
     size_t nchunk = pk_n_chunks(n);
     double *partial = calloc(nchunk * OBS_COUNT, sizeof *partial);
     if (!partial) return PK_ERR_ALLOC;
-    double fmax2 = 0.0;
+    /* order bits (fastmath.h): a NaN force stays the maximum */
+    int64_t fmax_bits = 0;
 
-    #pragma omp parallel for schedule(static) reduction(max:fmax2) if(n >= PK_PARALLEL_MIN)
+    #pragma omp parallel for schedule(static) reduction(max:fmax_bits) if(n >= PK_PARALLEL_MIN)
     for (size_t c = 0; c < nchunk; c++) {
         double acc[OBS_COUNT] = {0};
         size_t end = (c + 1) * PK_CHUNK < n ? (c + 1) * PK_CHUNK : n;
@@ -53,10 +55,12 @@ int pk_contact_forces(const pk_particles *p, const pk_box *box, const pk_nlist *
             fx[i] = sx;
             fy[i] = sy;
             double f2 = sx * sx + sy * sy;
-            if (!(f2 <= fmax2)) fmax2 = f2;
+            const int64_t b2 = pk_order_bits(f2);
+            fmax_bits = b2 > fmax_bits ? b2 : fmax_bits;
         }
         memcpy(partial + c * OBS_COUNT, acc, sizeof acc);
     }
+    const double fmax2 = pk_from_order_bits(fmax_bits);
     if (obs) {
         double tot[OBS_COUNT] = {0};
         for (size_t c = 0; c < nchunk; c++)

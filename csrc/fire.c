@@ -40,8 +40,9 @@ static void powers(size_t n, const double *vx, const double *vy, const double *f
                    const double *fy, double out[4], double *partial)
 {
     size_t nchunk = pk_n_chunks(n);
-    double fmax2 = 0.0;
-    #pragma omp parallel for schedule(static) reduction(max:fmax2) if(n >= PK_PARALLEL_MIN)
+    /* order bits (fastmath.h): a NaN force stays the maximum */
+    int64_t fmax_bits = 0;
+    #pragma omp parallel for schedule(static) reduction(max:fmax_bits) if(n >= PK_PARALLEL_MIN)
     for (size_t c = 0; c < nchunk; c++) {
         double a = 0.0, b = 0.0, d = 0.0;
         size_t end = (c + 1) * PK_CHUNK < n ? (c + 1) * PK_CHUNK : n;
@@ -50,14 +51,15 @@ static void powers(size_t n, const double *vx, const double *vy, const double *f
             a += fx[i] * vx[i] + fy[i] * vy[i];
             b += f2;
             d += vx[i] * vx[i] + vy[i] * vy[i];
-            if (!(f2 <= fmax2)) fmax2 = f2;
+            const int64_t b2 = pk_order_bits(f2);
+            fmax_bits = b2 > fmax_bits ? b2 : fmax_bits;
         }
         partial[3 * c] = a; partial[3 * c + 1] = b; partial[3 * c + 2] = d;
     }
     out[0] = out[1] = out[2] = 0.0;
     for (size_t c = 0; c < nchunk; c++)
         for (int k = 0; k < 3; k++) out[k] += partial[3 * c + k];
-    out[3] = fmax2;
+    out[3] = pk_from_order_bits(fmax_bits);
 }
 
 /* v += dt F and, per chunk, sum |v|^2 (the same chunks and order as powers). */
