@@ -87,7 +87,7 @@ static double kick(size_t n, double dt, double *restrict vx, double *restrict vy
 
 /* FIRE mixing and the position update, wrapped; returns the order bits
  * (fastmath.h) of the largest squared displacement since the list build, as
- * pk_nlist_max_displacement2 would find it. */
+ * pk_nlist_update would find it (a_i = g y_i). */
 static PK_SIMD_CLONES __attribute__((noinline)) int64_t
 mix_move_range(size_t i0, size_t i1, double alpha, double mix, double dt, double L,
                double off, double strain, double off_ref, double *restrict x,

@@ -43,11 +43,14 @@ struct pk_nlist {
     size_t h_cap, h_ncap;
 };
 
-pk_nlist *pk_nlist_create(double skin)
+pk_nlist *pk_nlist_create(double skin, int adaptive)
 {
     if (!(skin > 0.0) || !isfinite(skin)) return NULL;
     pk_nlist *nl = calloc(1, sizeof *nl);
-    if (nl) nl->skin = skin;
+    if (nl) {
+        nl->skin = skin;
+        nl->adaptive = adaptive != 0;
+    }
     return nl;
 }
 
@@ -61,16 +64,6 @@ void pk_nlist_destroy(pk_nlist *nl)
     free(nl);
 }
 
-int pk_nlist_set_skin(pk_nlist *nl, double skin, int adaptive)
-{
-    if (!nl || !(skin > 0.0) || !isfinite(skin)) return PK_ERR_ARG;
-    nl->skin = skin;
-    nl->adaptive = adaptive != 0;
-    return PK_OK;
-}
-
-int pk_nlist_adaptive(const pk_nlist *nl) { return nl->adaptive; }
-
 void pk_nlist_adapt_skin_(pk_nlist *nl, double dt, int stale)
 {
     if (!nl->adaptive || stale != PK_STALE_SKIN) return;
@@ -81,7 +74,6 @@ void pk_nlist_adapt_skin_(pk_nlist *nl, double dt, int stale)
 }
 
 const int32_t *pk_nlist_start(const pk_nlist *nl) { return nl->start; }
-double pk_nlist_skin(const pk_nlist *nl) { return nl->skin; }
 double pk_nlist_built_skin(const pk_nlist *nl) { return nl->built_skin; }
 double pk_nlist_sigma_max(const pk_nlist *nl) { return nl->sigma_max; }
 long pk_nlist_builds(const pk_nlist *nl) { return nl->builds; }
@@ -503,8 +495,8 @@ static int build(pk_nlist *nl, pk_particles *p, const pk_box *box,
     int st = build_with(nl, p, box, extra, n_extra, reorder, xs, ys, offset_ref);
     free(work);
 #if defined(__GLIBC__)
-    /* glibc would keep the freed scratch resident (about 15 B/disk at
-     * N = 16384) once its mmap threshold has grown past it */
+    /* glibc would keep the freed scratch resident (20 B/disk, with the
+     * row buffers of fill_list) once its mmap threshold has grown past it */
     malloc_trim(0);
 #endif
     nl->scratch = NULL;
@@ -539,8 +531,8 @@ int pk_nlist_stale(const pk_nlist *nl, double disp2, double strain, double advec
 double pk_nlist_time(const pk_nlist *nl) { return nl->time; }
 void pk_nlist_advance_(pk_nlist *nl, double dt) { nl->time += dt; }
 
-double pk_nlist_max_displacement2(const pk_nlist *nl, const pk_particles *p,
-                                  const pk_box *box)
+/* Largest squared displacement since the last build, less a_i = g y_i. */
+static double max_displacement2(const pk_nlist *nl, const pk_particles *p, const pk_box *box)
 {
     const double L = box->L, inv_L = 1.0 / L, g = pk_nlist_strain(nl, box->offset);
     int64_t m = 0;
@@ -570,7 +562,7 @@ int pk_nlist_update(pk_nlist *nl, pk_particles *p, const pk_box *box,
 {
     if (!nl || !p || !box) return PK_ERR_ARG;
     const int need = !built_for(nl, p, box)
-        || pk_nlist_stale(nl, pk_nlist_max_displacement2(nl, p, box),
+        || pk_nlist_stale(nl, max_displacement2(nl, p, box),
                           pk_nlist_strain(nl, box->offset), 0.0);
     return rebuild_if(need, nl, p, box, extra, n_extra, rebuilt);
 }
@@ -595,10 +587,12 @@ int pk_nlist_reference(const pk_nlist *nl, double *xref, double *yref,
 
 int pk_nlist_restore(pk_nlist *nl, const pk_particles *p, const pk_box *box,
                      const double *xref, const double *yref, double offset_ref,
-                     double time)
+                     double time, double skin)
 {
     if (!nl || !p || !box || (p->n > 0 && (!xref || !yref))) return PK_ERR_ARG;
-    if (!(time >= 0.0) || !isfinite(time)) return PK_ERR_ARG;
+    if (!(time >= 0.0) || !isfinite(time) || !(skin > 0.0) || !isfinite(skin))
+        return PK_ERR_ARG;
+    nl->skin = skin;
     /* no reordering: p is only read */
     int st = build(nl, (pk_particles *)p, box, NULL, 0, 0, xref, yref, offset_ref);
     if (!st) nl->time = time;

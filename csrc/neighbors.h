@@ -42,13 +42,13 @@
 
 typedef struct pk_nlist pk_nlist;
 
-/* Create an empty list. skin > 0. Returns NULL on allocation failure or bad
- * skin. Destroy with pk_nlist_destroy (NULL is allowed). */
-pk_nlist *pk_nlist_create(double skin);
+/* Create an empty list with skin > 0, adapted by the run loop when
+ * adaptive != 0 (below). Returns NULL on allocation failure or bad skin.
+ * Destroy with pk_nlist_destroy (NULL is allowed). */
+pk_nlist *pk_nlist_create(double skin, int adaptive);
 void pk_nlist_destroy(pk_nlist *nl);
 
-/* The skin of the next build (skin > 0, else PK_ERR_ARG), and whether the run
- * loop adapts it (adaptive != 0): before rebuilding a stale list it sets
+/* The adaptive skin: before rebuilding a stale list the run loop sets
  *   skin' = sqrt(PK_SKIN_COST_RATIO * skin / steps),
  * steps = the steps the stale list lived, at most 2 skin, within
  * [PK_SKIN_MIN, PK_SKIN_MAX]. Why: a list whose criterion grows by v per
@@ -66,8 +66,6 @@ void pk_nlist_destroy(pk_nlist *nl);
 #define PK_SKIN_COST_RATIO 22.0
 #define PK_SKIN_MIN 0.03
 #define PK_SKIN_MAX 1.0
-int pk_nlist_set_skin(pk_nlist *nl, double skin, int adaptive);
-int pk_nlist_adaptive(const pk_nlist *nl);
 void pk_nlist_adapt_skin_(pk_nlist *nl, double dt, int stale);
 
 /* Build from scratch: reorders p (and the n_extra arrays in extra, each of
@@ -86,10 +84,6 @@ int pk_nlist_update(pk_nlist *nl, pk_particles *p, const pk_box *box,
 int pk_nlist_ensure(pk_nlist *nl, pk_particles *p, const pk_box *box,
                     double **extra, int n_extra, int *rebuilt);
 
-/* Largest squared displacement since the last build, less a_i = g y_i. */
-double pk_nlist_max_displacement2(const pk_nlist *nl, const pk_particles *p,
-                                  const pk_box *box);
-
 /* The strain g since the last build at the box offset 'offset'; whether the
  * list is stale with largest squared displacement disp2 (less a_i), strain
  * g and advection bound T G (0 unless a_i includes T u(y_i)): the criteria
@@ -106,9 +100,7 @@ void pk_nlist_advance_(pk_nlist *nl, double dt);
 /* Read access for the force kernels: the row of disk i is
  * start[i] .. start[i+1] (see pk_half for what each entry holds). */
 const int32_t *pk_nlist_start(const pk_nlist *nl);
-/* The skin of the next build, and the one the list was built with (its
- * staleness is judged by that one). */
-double pk_nlist_skin(const pk_nlist *nl);
+/* The skin the list was built with (its staleness is judged by that one). */
 double pk_nlist_built_skin(const pk_nlist *nl);
 /* The largest Ri + Rj at the last build. */
 double pk_nlist_sigma_max(const pk_nlist *nl);
@@ -171,13 +163,14 @@ static inline int32_t pk_half_partner(const pk_half *h, uint32_t sl)
 const pk_half *pk_nlist_half_(const pk_nlist *nl);
 
 /* Checkpoint support: the reference positions and offset of the last build
- * and the time since. pk_nlist_restore rebuilds the list from saved
- * reference positions without reordering, so a restarted run rebuilds at
- * the same steps as the original. xref, yref have length p->n. */
+ * and the time since (and pk_nlist_built_skin). pk_nlist_restore rebuilds
+ * the list from saved reference positions with the saved skin, without
+ * reordering, so a restarted run rebuilds at the same steps as the
+ * original. xref, yref have length p->n. */
 int pk_nlist_reference(const pk_nlist *nl, double *xref, double *yref,
                        double *offset_ref, double *time);
 int pk_nlist_restore(pk_nlist *nl, const pk_particles *p, const pk_box *box,
                      const double *xref, const double *yref, double offset_ref,
-                     double time);
+                     double time, double skin);
 
 #endif

@@ -5,7 +5,6 @@
 
 #include "fastmath.h"
 #include "pair.h"
-#include "parallel.h"
 #include "sampling.h"
 #include "status.h"
 

@@ -25,7 +25,6 @@
 #define PK_SAMPLING_H
 
 #include "box.h"
-#include "dynamics.h"
 #include "neighbors.h"
 #include "particles.h"
 

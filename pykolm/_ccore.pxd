@@ -32,14 +32,10 @@ cdef extern from "particles.h" nogil:
 cdef extern from "neighbors.h" nogil:
     ctypedef struct pk_nlist:
         pass
-    pk_nlist *pk_nlist_create(double skin)
+    pk_nlist *pk_nlist_create(double skin, int adaptive)
     void pk_nlist_destroy(pk_nlist *nl)
-    int pk_nlist_set_skin(pk_nlist *nl, double skin, int adaptive)
-    int pk_nlist_adaptive(const pk_nlist *nl)
     double pk_nlist_built_skin(const pk_nlist *nl)
     double PK_SKIN_COST_RATIO, PK_SKIN_MIN, PK_SKIN_MAX
-    int pk_nlist_build(pk_nlist *nl, pk_particles *p, const pk_box *box,
-                       double **extra, int n_extra)
     int pk_nlist_update(pk_nlist *nl, pk_particles *p, const pk_box *box,
                         double **extra, int n_extra, int *rebuilt)
     long pk_nlist_builds(const pk_nlist *nl)
@@ -48,7 +44,7 @@ cdef extern from "neighbors.h" nogil:
                            double *offset_ref, double *time)
     int pk_nlist_restore(pk_nlist *nl, const pk_particles *p, const pk_box *box,
                          const double *xref, const double *yref, double offset_ref,
-                         double time)
+                         double time, double skin)
 
 cdef extern from "contacts.h" nogil:
     ctypedef struct pk_observables:

@@ -98,10 +98,9 @@ cdef class Engine:
 
     def __cinit__(self, positions, radii, double L, double offset, double skin,
                   bint adaptive=False):
-        self.nl = pk_nlist_create(skin)
+        self.nl = pk_nlist_create(skin, adaptive)
         if self.nl is NULL:
             raise ValueError(f"skin={skin!r} is invalid: expected a finite number > 0")
-        pk_nlist_set_skin(self.nl, skin, adaptive)
 
     def __init__(self, positions, radii, double L, double offset, double skin,
                  bint adaptive=False):
@@ -276,11 +275,10 @@ cdef class Engine:
         cdef double[::1] xr = np.append(np.asarray(xref, dtype=np.float64), 0.0)
         cdef double[::1] yr = np.append(np.asarray(yref, dtype=np.float64), 0.0)
         self.bind()
-        cdef int st = pk_nlist_set_skin(self.nl, skin, pk_nlist_adaptive(self.nl))
-        raise_on_status(st, "the restart", f"list skin {skin!r}: expected a finite number > 0")
+        cdef int st
         with nogil:
             st = pk_nlist_restore(self.nl, &self.p, &self.box, &xr[0], &yr[0], offset_ref,
-                                  time)
+                                  time, skin)
         raise_on_status(st, "the restart")
 
 
