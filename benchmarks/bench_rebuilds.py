@@ -68,10 +68,7 @@ def main(argv=None) -> int:
     for r in rows:
         log(f"| {r['flow']} | {r['skin']} ({r['list_skin']:.3g}) | "
             f"{statistics.median(r['rebuilds']):g} | {bu.fmt_spread(r['particle_steps_per_s'], 1e6)} |")
-    out = bu.write_json("rebuilds", {"machine": m, "args": vars(a), "rows": rows})
-    md = out.with_suffix(".md")
-    md.write_text("\n".join(lines) + "\n")
-    print(f"\nwrote {out} and {md}")
+    bu.write_report("rebuilds", {"machine": m, "args": vars(a), "rows": rows}, lines)
     return 0
 
 

@@ -5,8 +5,8 @@ noisy machine cannot resolve to a few percent (bench_throughput.py's pykolm-samp
 variant, one fresh interpreter per run). Here one Simulation per (N, threads), from the
 warmed throughput configuration (cached), alternates --steps steps without and with a
 sampler (bins of width ~1, as bench_throughput's) every --every steps, --pairs times;
-the cost is the median over pairs of t(with) / t(without) - 1. One sample's time is
-the paired difference over the samples taken.
+the cost is the median over pairs of t(with) / t(without) - 1; one sample's time is the
+difference of the two medians over the samples in a run.
 
     python benchmarks/bench_sampler.py                       # N = 16384, 131072; 1 and 2 threads
     python benchmarks/bench_sampler.py --n 4096 --pairs 3    # quick
@@ -48,7 +48,8 @@ def main(argv=None) -> int:
         for t in a.threads:
             pykolm.set_num_threads(t)
             sim = pykolm.Simulation(state, pykolm.KolmogorovFlow(a.amplitude, a.mode), dt=a.dt)
-            sampler = _core.BinSampler(max(int(sim.L), 1), sim.L, a.pairs * a.steps // a.every + 2)
+            samples = (a.pre + a.pairs * a.steps) // a.every + 2
+            sampler = _core.BinSampler(max(int(sim.L), 1), sim.L, samples)
             sim.run(a.pre, sampler=sampler, every=a.every)
             plain, sampled = [], []
             for _ in range(a.pairs):
@@ -66,9 +67,7 @@ def main(argv=None) -> int:
                 f"{n * a.steps / statistics.median(sampled) / 1e6:.1f} | "
                 f"{100 * c['median']:.1f}% ({100 * c['min']:.1f} .. {100 * c['max']:.1f}%) | "
                 f"{per_sample / per_step:.2f} |")
-    out = bu.write_json("sampler", {"machine": m, "args": vars(a), "rows": rows})
-    out.with_suffix(".md").write_text("\n".join(lines) + "\n")
-    print(f"\nwrote {out} and {out.with_suffix('.md')}")
+    bu.write_report("sampler", {"machine": m, "args": vars(a), "rows": rows}, lines)
     return 0
 
 

@@ -123,9 +123,7 @@ def main(argv=None) -> int:
             results["fire"].append({"threads": t, "fire_seconds": fs, "packing_seconds": ps,
                                     "runs": rs})
 
-    p = bu.write_json("scaling", results)
-    p.with_suffix(".md").write_text("\n".join(lines) + "\n")
-    print(f"\nwrote {p} and {p.with_suffix('.md')}")
+    bu.write_report("scaling", results, lines)
     return 0
 
 

@@ -196,9 +196,7 @@ def main(argv=None) -> int:
     log("\nspread: (min-median)/median and (max-median)/median over repeats; M = 1e6 particle-steps/s")
     log("issue-5 anchors (LAMMPS, M particle-steps/s): " +
         ", ".join(f"{k[0]} T={k[1]}: {v / 1e6:.1f}" for k, v in ISSUE_ANCHORS.items()))
-    p = bu.write_json("throughput", results)
-    (p.with_suffix(".md")).write_text("\n".join(lines) + "\n")
-    print(f"\nwrote {p} and {p.with_suffix('.md')}")
+    bu.write_report("throughput", results, lines)
     return 0
 
 

@@ -142,7 +142,6 @@ def state_arrays(state):
 
 
 def save_state(path: Path, state, **meta) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
     pos, rad, L = state_arrays(state)
     from pykolm.io import atomic_path
     with atomic_path(path) as tmp, open(tmp, "wb") as f:
@@ -201,12 +200,15 @@ def tiled_config(base: Path, k: int, log=print) -> Path:
     return path
 
 
-def write_json(name: str, obj) -> Path:
+def write_report(name: str, obj, lines) -> Path:
+    """results/NAME-STAMP.json (obj) and .md (the logged lines); prints where."""
     out = WORK / "results"
     out.mkdir(parents=True, exist_ok=True)
     stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
     p = out / f"{name}-{stamp}.json"
     p.write_text(json.dumps(obj, indent=1, default=float))
+    p.with_suffix(".md").write_text("\n".join(lines) + "\n")
+    print(f"\nwrote {p} and {p.with_suffix('.md')}")
     return p
 
 

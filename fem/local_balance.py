@@ -410,9 +410,10 @@ class _Problem:
         # bracket P between the normal stresses at the phi bounds, bisect on log P
         p_lo = float((self._eta(self.eta_c, np.full_like(G, lo), G) * G).min())
         p_hi = float((self._eta(self.eta_c, np.full_like(G, hi), G) * G).max())
-        if not np.isfinite(p_hi):
-            raise ValueError(f"eta_c gives a non-finite normal stress at phi = {hi!r}: "
-                             "expected finite values on the phi bounds")
+        for bound, p in ((lo, p_lo), (hi, p_hi)):
+            if not np.isfinite(p):
+                raise ValueError(f"eta_c gives a non-finite normal stress at phi = {bound!r}: "
+                                 "expected finite values on the phi bounds")
         a, b = np.log(max(p_lo, 1e-300)), np.log(p_hi)
         while b - a > 1e-6:  # P to 1e-6 relative: a start for Newton, not the answer
             m = 0.5 * (a + b)

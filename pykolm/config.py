@@ -152,6 +152,7 @@ _RULES = {
     "n_blocks": ("int", 2, None, False, False),
     "fire_ftol": ("real", 0.0, None, True, False),
     "threads": ("int", 1, None, False, True),
+    "skin": ("skin", None, None, False, False),
 }
 
 
@@ -160,11 +161,6 @@ def _check(key, value):
         if not isinstance(value, str) or not value:
             raise ConfigError(f"output={value!r}: expected a non-empty directory path string")
         return value
-    if key == "skin":
-        try:
-            return _validate.skin(value)
-        except (TypeError, ValueError) as exc:
-            raise ConfigError(str(exc)) from None
     if key == "derivative":
         if value not in ("spectral", "central"):
             raise ConfigError(f"derivative={value!r}: expected 'spectral' or 'central'")
@@ -182,6 +178,8 @@ def _check(key, value):
     try:
         if kind == "int":
             return _validate.positive_int(key, value, minimum=low)
+        if kind == "skin":
+            return _validate.skin(value)
         return _validate.real(key, value, low=low, high=high, low_open=low_open, high_open=True)
     except (TypeError, ValueError) as exc:
         raise ConfigError(str(exc)) from None

@@ -10,9 +10,9 @@ DEFAULT_SKIN = "auto"
 AUTO_SKIN_START = 0.1
 
 
-def make_engine(state, skin=DEFAULT_SKIN):
+def make_engine(state, skin=DEFAULT_SKIN, auto_start=AUTO_SKIN_START):
     """A core Engine holding a copy of `state` (storage order = user order);
-    skin "auto" starts at AUTO_SKIN_START and is adapted by each run."""
+    skin "auto" starts at auto_start and is adapted by each run."""
     if not isinstance(state, State):
         raise TypeError(f"state={state!r} is invalid: expected a pykolm.State")
     skin = _validate.skin(skin)
@@ -22,7 +22,7 @@ def make_engine(state, skin=DEFAULT_SKIN):
             f"(L={state.L:.6g}, 2 * (largest Ri + Rj) = {4 * state.radii.max():.6g}); use more disks or a lower phi")
     adaptive = skin == "auto"
     return _core.Engine(state.positions, state.radii, state.L, state.shear_offset,
-                        AUTO_SKIN_START if adaptive else skin, adaptive)
+                        auto_start if adaptive else skin, adaptive)
 
 
 def to_user_order(engine, *arrays):

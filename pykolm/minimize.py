@@ -59,8 +59,8 @@ def fire_minimize(state, *, ftol=1e-12, max_steps=1_000_000, dt_init=0.1, dt_max
         n_negative_max=_validate.positive_int("n_negative_max", n_negative_max),
         initial_delay=bool(initial_delay),
     )
-    skin = _validate.skin(skin)
-    engine = make_engine(state, FIRE_SKIN if skin == "auto" else skin)
+    # FIRE never adapts the skin ("auto" is FIRE_SKIN): the rule is the run loop's
+    engine = make_engine(state, skin, auto_start=FIRE_SKIN)
     report = engine.fire(params)
     return FireResult(state=engine_state(engine), converged=report["converged"],
                       steps=report["steps"], max_force=report["max_force"],

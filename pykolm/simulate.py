@@ -118,10 +118,9 @@ class Simulation:
         from .state import State
         n = len(data["x"])
         pos = np.column_stack([data["x"], data["y"]])
-        skin = np.asarray(data["skin"]).item()  # "auto" or a number (npz: 0-d arrays)
-        skin = skin if isinstance(skin, str) else float(skin)
         sim = cls(State(pos, data["radius"], float(data["L"]), float(data["offset"])), flow,
-                  dt=float(data["dt"]), skin=skin, max_step=float(data["max_step"]))
+                  dt=float(data["dt"]), skin=np.asarray(data["skin"]).item(),  # npz: 0-d
+                  max_step=float(data["max_step"]))
         e = sim._engine
         e.offset = float(data["offset"])
         # checkpoints written before list_time existed: the list then ages from

@@ -117,13 +117,16 @@ def test_adapted_lists_miss_no_contact(relaxed, flow):
 
 
 def test_fire_takes_its_own_fixed_skin_for_auto(monkeypatch):
+    """FIRE's lists have FIRE_SKIN when asked for "auto" (its results do not
+    depend on the skin, so the engine it used is looked at)."""
     from pykolm import minimize
-    skins = []
+    engines = []
 
-    def recording(state, skin):
-        skins.append(skin)
-        return pykolm.engine.make_engine(state, skin)
+    def recording(*args, **kwargs):
+        engines.append(pykolm.engine.make_engine(*args, **kwargs))
+        return engines[-1]
 
     monkeypatch.setattr(minimize, "make_engine", recording)
     pykolm.fire_minimize(pykolm.random_packing(300, 0.84, seed=23), skin="auto")
-    assert skins == [minimize.FIRE_SKIN]
+    assert [e.list_skin for e in engines] == [minimize.FIRE_SKIN]
+    assert engines[0].builds > 1   # FIRE rebuilt its list, with that skin

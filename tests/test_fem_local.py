@@ -165,14 +165,16 @@ def test_bad_parameters_refused(kwargs, match):
                             phi_mean=0.8)
 
 
-def test_non_finite_normal_stress_at_a_phi_bound_is_refused():
+@pytest.mark.parametrize("bound,bad", [(1.0, np.inf), (0.0, np.nan)], ids=["upper_inf", "lower_nan"])
+def test_non_finite_normal_stress_at_a_phi_bound_is_refused(bound, bad):
     """The pressure bisection needs a finite bracket: an eta_c that diverges at
-    the upper phi bound must give an error, not a bisection that never ends."""
+    the upper phi bound, or is NaN at the lower one, must give an error, not a
+    bisection that never ends or ends at once on a NaN."""
     law = LocalLaw(phi_J=PHI_J, **NORMAL)
 
     def eta_c(phi, G):
-        return np.where(phi >= 1.0, np.inf, law.viscosity(phi, G))
+        return np.where(phi == bound, bad, law.viscosity(phi, G))
 
-    with pytest.raises(ValueError, match="non-finite normal stress at phi = 1.0"):
+    with pytest.raises(ValueError, match=f"non-finite normal stress at phi = {bound}"):
         solve_local_balance(LocalLaw(phi_J=PHI_J, **SHEAR), eta_c, amplitude=1e-3, mode=1,
                             L=20.0, phi_mean=0.83, eps=1e-3)
