@@ -78,3 +78,44 @@ def le_wrap(pos, L, off):
     p[:, 0] = np.mod(p[:, 0], L)
     p[p >= L] -= L
     return p
+
+
+# --------------------------------------------------- neighbour-list checks
+def le_wrap_point(x, y, L, offset):
+    return tuple(le_wrap([[x, y]], L, offset)[0])
+
+
+def check_velocities(sim, before, velocities, what):
+    """The velocities of a step from `before` must be those of brute-force
+    contact forces there (v = u + F with eta = 1): a pair missing from the
+    neighbour list would leave its force out. Returns the contact count."""
+    f, _, nc, _ = all_pairs(before.positions, before.radii, before.L, before.shear_offset)
+    u = ux_of(sim.flow, before.L)(before.positions[:, 1])
+    want = f + np.column_stack([u, np.zeros(len(f))])
+    # rounding of u + F and of the positions: ~1e-15 of the force scale; a
+    # missed contact's force is its overlap, orders of magnitude above
+    scale = max(np.max(np.abs(f)), 1e-3)
+    np.testing.assert_allclose(velocities, want, rtol=0, atol=1e-9 * scale, err_msg=what)
+    return nc
+
+
+def step_and_check(sim, what):
+    """One step, checked against brute force (check_velocities)."""
+    before = sim.state
+    sim.run(1)
+    return check_velocities(sim, before, sim.velocities, what)
+
+
+def check_before_rebuilds(sim, steps):
+    """Run `steps` single steps and check, against brute force, the last step
+    taken on each list before it was rebuilt (the list at its oldest).
+    Returns the number of steps checked."""
+    checked, last = 0, None
+    for _ in range(steps):
+        before, rebuilds = sim.state, sim.n_rebuilds
+        sim.run(1)
+        if sim.n_rebuilds > rebuilds and last is not None:
+            check_velocities(sim, *last, f"step {sim.step - 1}, before a rebuild")
+            checked += 1
+        last = (before, sim.velocities.copy())
+    return checked

@@ -12,8 +12,6 @@ import pykolm
 from pykolm import _core
 from pykolm.engine import AUTO_SKIN_START
 
-from test_neighbor_list import check_before_rebuilds
-
 
 def next_skin(skin, lived):
     """The rule, written out (lived: the stale list's steps, as the core
@@ -104,16 +102,6 @@ def test_the_skin_changes_the_speed_never_the_trajectory(relaxed, flow):
     assert auto._engine.list_size != fixed._engine.list_size
     assert np.array_equal(auto.state.positions, fixed.state.positions)
     assert np.array_equal(auto.velocities, fixed.velocities)
-
-
-@pytest.mark.parametrize("flow", [pykolm.KolmogorovFlow(0.05, 1), pykolm.SimpleShear(0.04)],
-                         ids=["kolmogorov", "shear"])
-def test_adapted_lists_miss_no_contact(relaxed, flow):
-    """The last step on each adapted list (the list at its oldest, its skin the
-    rule's) equals brute force."""
-    sim = pykolm.Simulation(relaxed, flow, dt=0.1, skin="auto")
-    assert check_before_rebuilds(sim, 300) >= 5
-    assert sim._engine.list_skin != AUTO_SKIN_START
 
 
 def test_fire_takes_its_own_fixed_skin_for_auto(monkeypatch):

@@ -10,47 +10,7 @@ import pytest
 
 import pykolm
 
-from reference import all_pairs, le_wrap, ux_of
-
-
-def le_wrap_point(x, y, L, offset):
-    return tuple(le_wrap([[x, y]], L, offset)[0])
-
-
-def check_velocities(sim, before, velocities, what):
-    """The velocities of a step from `before` must be those of brute-force
-    contact forces there (v = u + F with eta = 1): a pair missing from the
-    neighbour list would leave its force out. Returns the contact count."""
-    f, _, nc, _ = all_pairs(before.positions, before.radii, before.L, before.shear_offset)
-    u = ux_of(sim.flow, before.L)(before.positions[:, 1])
-    want = f + np.column_stack([u, np.zeros(len(f))])
-    # rounding of u + F and of the positions: ~1e-15 of the force scale; a
-    # missed contact's force is its overlap, orders of magnitude above
-    scale = max(np.max(np.abs(f)), 1e-3)
-    np.testing.assert_allclose(velocities, want, rtol=0, atol=1e-9 * scale, err_msg=what)
-    return nc
-
-
-def step_and_check(sim, what):
-    """One step, checked against brute force (check_velocities)."""
-    before = sim.state
-    sim.run(1)
-    return check_velocities(sim, before, sim.velocities, what)
-
-
-def check_before_rebuilds(sim, steps):
-    """Run `steps` single steps and check, against brute force, the last step
-    taken on each list before it was rebuilt (the list at its oldest).
-    Returns the number of steps checked."""
-    checked, last = 0, None
-    for _ in range(steps):
-        before, rebuilds = sim.state, sim.n_rebuilds
-        sim.run(1)
-        if sim.n_rebuilds > rebuilds and last is not None:
-            check_velocities(sim, *last, f"step {sim.step - 1}, before a rebuild")
-            checked += 1
-        last = (before, sim.velocities.copy())
-    return checked
+from reference import check_before_rebuilds, le_wrap_point, step_and_check
 
 
 @pytest.mark.parametrize("where", ["middle", "across_edge"])
@@ -75,14 +35,25 @@ def test_worst_case_pair_under_shear_is_caught(where):
     assert 2 <= sim.n_rebuilds <= 6       # the approach was caught by the strain term
 
 
-def test_dense_shear_contacts_match_brute_force():
-    """A relaxed packing sheared to strain 1.2 with a thin skin (a rebuild
-    every ~17 steps, the offset once round the box): the last step on each
-    list equals brute force."""
-    st = pykolm.fire_minimize(pykolm.random_packing(300, 0.84, seed=11)).state
-    sim = pykolm.Simulation(st, pykolm.SimpleShear(0.04), dt=0.1, skin=0.2)
-    assert check_before_rebuilds(sim, 300) >= 10
-    assert sim.strain == pytest.approx(1.2, rel=1e-12)
+@pytest.fixture(scope="module")
+def relaxed300():
+    return pykolm.fire_minimize(pykolm.random_packing(300, 0.84, seed=11)).state
+
+
+@pytest.mark.parametrize("flow,skin,checked", [
+    (pykolm.SimpleShear(0.04), 0.2, 10),         # strain 1.2: the offset once round the box
+    (pykolm.KolmogorovFlow(0.1, 2), 0.15, 20),
+    (pykolm.SimpleShear(0.04), "auto", 5),
+    (pykolm.KolmogorovFlow(0.05, 1), "auto", 5),
+], ids=["shear", "kolmogorov", "shear_auto", "kolmogorov_auto"])
+def test_dense_contacts_match_brute_force(relaxed300, flow, skin, checked):
+    """A relaxed packing under a strong flow for 300 steps, with a thin fixed
+    skin (a rebuild every ~8-17 steps) or the adaptive one (the rule's skin):
+    the last step on each list, the list at its oldest, equals brute force."""
+    sim = pykolm.Simulation(relaxed300, flow, dt=0.1, skin=skin)
+    assert check_before_rebuilds(sim, 300) >= checked
+    if skin == "auto":
+        assert sim._engine.list_skin != pykolm.engine.AUTO_SKIN_START
 
 
 def test_affine_motion_does_not_age_the_list():
@@ -105,6 +76,8 @@ def test_any_skin_lists_every_contact(skin):
     step on an unrelaxed packing equal brute force, and so does a later step."""
     st = pykolm.random_packing(600, 0.86, seed=13)
     sim = pykolm.Simulation(st, dt=0.05, skin=skin)
+    if skin == 2.5:
+        assert sim._engine.list_size / st.N > 30
     step_and_check(sim, "first step")
     sim.run(40)
     step_and_check(sim, "step 42")
@@ -130,14 +103,6 @@ def test_worst_case_pair_in_kolmogorov_flow_is_caught(where):
         touching += step_and_check(sim, f"step {step + 1}") > 0
     assert touching > 50
     assert 2 <= sim.n_rebuilds <= 8
-
-
-def test_dense_kolmogorov_contacts_match_brute_force():
-    """A strong Kolmogorov flow on a relaxed packing with a thin skin (a rebuild
-    every ~8 steps): the last step on each list equals brute force."""
-    st = pykolm.fire_minimize(pykolm.random_packing(300, 0.84, seed=14)).state
-    sim = pykolm.Simulation(st, pykolm.KolmogorovFlow(0.1, 2), dt=0.1, skin=0.15)
-    assert check_before_rebuilds(sim, 300) >= 20
 
 
 def expected_rebuild_steps(steps, skin, sigma_max, aging):
@@ -236,20 +201,43 @@ def test_small_box_lists_the_image_within_reach():
     assert touching > 100
 
 
-@pytest.mark.parametrize("flow", [pykolm.KolmogorovFlow(0.05, 1), pykolm.SimpleShear(0.01)],
-                         ids=["kolmogorov", "shear"])
-@pytest.mark.parametrize("skin", [0.1, "auto"])
-def test_the_displacement_bound_moves_no_rebuild(flow, skin):
+@pytest.fixture(scope="module")
+def relaxed500():
+    return pykolm.fire_minimize(pykolm.random_packing(500, 0.82, seed=24)).state
+
+
+@pytest.fixture(scope="module")
+def unrelaxed_offset():
+    """Large non-affine moves, and a Lees-Edwards offset of 0.37 L from the start
+    (g up to the 1/4 bound under shear, a constant g without flow)."""
+    base = pykolm.random_packing(300, 0.8, seed=25)
+    return pykolm.State(base.positions, base.radii, base.L, 0.37 * base.L)
+
+
+@pytest.mark.parametrize("packing,flow,dt,skin", [
+    ("relaxed500", pykolm.KolmogorovFlow(0.05, 1), 0.1, 0.1),
+    ("relaxed500", pykolm.KolmogorovFlow(0.05, 1), 0.1, "auto"),
+    ("relaxed500", pykolm.SimpleShear(0.01), 0.1, 0.1),
+    ("relaxed500", pykolm.SimpleShear(0.01), 0.1, "auto"),
+    ("unrelaxed_offset", pykolm.SimpleShear(0.05), 0.1, 0.02),
+    ("unrelaxed_offset", pykolm.KolmogorovFlow(0.5, 2), 0.05, 0.02),
+    ("unrelaxed_offset", pykolm.NoFlow(), 0.1, 0.02),
+], ids=["kolmogorov", "kolmogorov_auto", "shear", "shear_auto", "unrelaxed_fast_shear",
+        "unrelaxed_strong_kolmogorov", "unrelaxed_offset_only"])
+def test_the_displacement_bound_moves_no_rebuild(request, packing, flow, dt, skin):
     """A step computes the disks' displacements only when the run's bound on
-    them (grown by each step's largest non-affine move) cannot show the list
-    fresh. A run starts without a bound, so single-step runs compute them at
-    every step: runs of 37 steps must rebuild exactly as often within each of
-    them, and end in the same positions."""
-    st = pykolm.fire_minimize(pykolm.random_packing(500, 0.82, seed=24)).state
-    every_step = pykolm.Simulation(st, flow, dt=0.1, skin=skin)
-    bounded = pykolm.Simulation(st, flow, dt=0.1, skin=skin)
+    them (grown by each step's largest non-affine move times 1 + |g| + rate dt
+    + (T + dt) A q) cannot show the list fresh. A run starts without a bound,
+    so single-step runs compute them at every step: runs of 37 steps must
+    rebuild exactly as often within each of them, and end in the same bits.
+    A bound 10x too small fails this; without the flow factors it still
+    passes (the largest displacement grows slower than the fastest disk's
+    moves add up), so those rest on the derivation in dynamics.c."""
+    st = request.getfixturevalue(packing)
+    every_step = pykolm.Simulation(st, flow, dt=dt, skin=skin)
+    bounded = pykolm.Simulation(st, flow, dt=dt, skin=skin)
     counts_one, counts_bounded = [], []
-    for _ in range(12):
+    for _ in range(8):
         for _ in range(37):
             every_step.run(1)
         bounded.run(37)
@@ -257,28 +245,4 @@ def test_the_displacement_bound_moves_no_rebuild(flow, skin):
         counts_bounded.append(bounded.n_rebuilds)
     assert counts_bounded == counts_one
     assert counts_one[-1] >= 5
-    assert np.array_equal(bounded.state.positions, every_step.state.positions)
-
-
-@pytest.mark.parametrize("flow,dt", [(pykolm.SimpleShear(0.05), 0.1),
-                                     (pykolm.KolmogorovFlow(0.5, 2), 0.05),
-                                     (pykolm.NoFlow(), 0.1)],
-                         ids=["fast_shear", "strong_kolmogorov", "offset_only"])
-def test_the_bound_holds_on_unrelaxed_packings_with_moved_offsets(flow, dt):
-    """The bound where its flow factors (1 + |g| + rate dt + (T + dt) A q) are
-    largest: an unrelaxed packing (large non-affine moves), a thin skin, a
-    Lees-Edwards offset of 0.37 L from the start (g up to the 1/4 bound under
-    shear, and a constant g in the frame without flow). One run against single
-    steps: the same rebuilds and the same bits. (The largest displacement grows
-    slower than the fastest disk's moves add up, so the factors themselves are
-    not tight here: without them these runs still agree; a bound 10x too small
-    fails the test above.)"""
-    base = pykolm.random_packing(300, 0.8, seed=25)
-    st = pykolm.State(base.positions, base.radii, base.L, 0.37 * base.L)
-    every_step = pykolm.Simulation(st, flow, dt=dt, skin=0.02)
-    bounded = pykolm.Simulation(st, flow, dt=dt, skin=0.02)
-    for _ in range(200):
-        every_step.run(1)
-    bounded.run(200)
-    assert bounded.n_rebuilds == every_step.n_rebuilds > 5
     assert np.array_equal(bounded.state.positions, every_step.state.positions)

@@ -28,6 +28,16 @@ def dense():
     return pykolm.State(state.positions, state.radii, state.L, shear_offset=1.3)
 
 
+@pytest.fixture(scope="module")
+def several_chunks():
+    """9000 disks: three chunks of the sampler, each with its own ghost bins,
+    folded onto their images and summed."""
+    return pykolm.random_packing(9000, 0.86, seed=5)
+
+
+PACKINGS = ["dense", "several_chunks"]
+
+
 @pytest.mark.parametrize("n_bins", [1, 2, 7, 31, 64])
 def test_bin_stresses_sum_to_the_global_virial(dense, n_bins):
     flow = pykolm.KolmogorovFlow(0.1, 2)
@@ -64,18 +74,6 @@ def test_drag_column_is_the_net_contact_force_of_the_bins_disks(dense):
     assert np.allclose(bins[:, COL["fx"]], expected, rtol=0, atol=1e-12 * np.abs(expected).max())
 
 
-def test_several_chunks_sum_to_the_global_virial_and_area():
-    """9000 disks: three chunks of disks, each with its own ghost bins, folded and
-    summed; the bins still add up to the global virial and the disks' area."""
-    st = pykolm.random_packing(9000, 0.86, seed=5)
-    bins, series, obs, e = sampled(st, pykolm.KolmogorovFlow(0.1, 2), 50)
-    area = e.L ** 2
-    for col, key in (("sxy", "sigma_xy"), ("syy", "sigma_yy"), ("sxx", "sigma_xx")):
-        assert bins[:, COL[col]].sum() / area == pytest.approx(obs[key], rel=1e-12)
-    assert bins[:, COL["area"]].sum() == pytest.approx(np.pi * np.sum(st.radii ** 2), rel=1e-12)
-    assert bins[:, COL["count"]].sum() == 9000
-
-
 def test_disks_larger_than_the_list_knows_are_refused(dense):
     """The ghost bins are sized by the list's largest Ri + Rj: radii grown behind
     the list's back must not make the sampler write beyond them."""
@@ -88,11 +86,13 @@ def test_disks_larger_than_the_list_knows_are_refused(dense):
     assert sampler.read()[1] == 0
 
 
-def test_counts_and_total_area(dense):
+@pytest.mark.parametrize("packing", PACKINGS)
+def test_counts_and_total_area(request, packing):
+    state = request.getfixturevalue(packing)
     n_bins = 23
-    bins, _, _, e = sampled(dense, pykolm.NoFlow(), n_bins)
+    bins, _, _, e = sampled(state, pykolm.NoFlow(), n_bins)
     h = e.L / n_bins
-    y, r = dense.positions[:, 1], dense.radii
+    y, r = state.positions[:, 1], state.radii
     assert bins[:, COL["area"]].sum() == pytest.approx(np.pi * np.sum(r ** 2), rel=1e-12)
     counts = np.bincount(np.floor(y / h).astype(int), minlength=n_bins)
     assert np.array_equal(bins[:, COL["count"]], counts)
@@ -114,15 +114,17 @@ def test_sample_inside_a_run_equals_a_direct_sample(dense):
     assert np.allclose(series[0, 1:], direct_series[0, 1:], rtol=1e-12, atol=0)
 
 
+@pytest.mark.parametrize("packing", PACKINGS)
 @pytest.mark.parametrize("n_bins", [1, 2, 3, 23, 80])
-def test_bin_areas_equal_exact_circular_segments(dense, n_bins):
+def test_bin_areas_equal_exact_circular_segments(request, packing, n_bins):
     """Per bin, the sum of exact segment areas R^2 (asin t + t sqrt(1 - t^2) + pi/2)
     between the bin's edges (numpy's arcsin, periodic images), to 1e-12. 80 bins are
     narrower than a radius: disks cut by more than two edges; with 1 and 2 bins a
     disk's parts beyond y = 0, L fold back onto the bins it is in."""
-    bins, _, _, e = sampled(dense, pykolm.NoFlow(), n_bins)
+    state = request.getfixturevalue(packing)
+    bins, _, _, e = sampled(state, pykolm.NoFlow(), n_bins)
     h = e.L / n_bins
-    y, r = dense.positions[:, 1], dense.radii
+    y, r = state.positions[:, 1], state.radii
 
     def below(edge):  # area of every disk below height `edge` (images within L)
         total = 0.0

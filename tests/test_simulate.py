@@ -361,17 +361,19 @@ def test_checkpoint_restart_bit_identical(flow, through_file, skin):
     assert resumed._engine.list_skin == full._engine.list_skin
 
 
-@pytest.mark.parametrize("skin", ["auto", 0.3])
-def test_older_checkpoints_without_the_lists_age_and_skin_resume(skin):
-    """Checkpoints written before list_time and list_skin existed: the list is
-    rebuilt with the configured skin and ages from the restart, which moves the
-    rebuilds but never the trajectory."""
+def test_older_checkpoints_without_the_lists_age_and_skin_resume():
+    """Checkpoints written before list_time and list_skin existed (their skin a
+    number): the list is rebuilt with that skin and ages from the restart,
+    which moves the rebuilds but never the trajectory."""
     st = pykolm.random_packing(400, 0.84, seed=8)
     flow = pykolm.KolmogorovFlow(0.05, 1)
-    full = pykolm.Simulation(st, flow, dt=0.1, skin=skin).run(600)
-    data = pykolm.Simulation(st, flow, dt=0.1, skin=skin).run(300).checkpoint()
+    full = pykolm.Simulation(st, flow, dt=0.1, skin=0.3).run(600)
+    data = pykolm.Simulation(st, flow, dt=0.1, skin=0.3).run(300).checkpoint()
+    assert data["list_time"] > 0
     old = {k: v for k, v in data.items() if k not in ("list_time", "list_skin")}
-    resumed = pykolm.Simulation.from_checkpoint(roundtrip_npz(old), flow).run(300)
+    resumed = pykolm.Simulation.from_checkpoint(roundtrip_npz(old), flow)
+    assert resumed._engine.list_skin == 0.3 and resumed._engine.reference()[3] == 0.0
+    resumed.run(300)
     assert np.array_equal(resumed.state.positions, full.state.positions)
     assert np.array_equal(resumed.velocities, full.velocities)
 

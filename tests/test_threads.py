@@ -64,15 +64,15 @@ def test_whole_run_bit_identical(flow, restore_threads):
 
     def run():
         sim = pykolm.Simulation(st, flow, dt=0.1)
-        sim.sampler = pykolm._core.BinSampler(37, sim.L, 60)   # 2 chunks of disks
-        sim.run(500, sampler=sim.sampler, every=10)
-        return sim
+        sampler = pykolm._core.BinSampler(37, sim.L, 60)   # 2 chunks of disks
+        sim.run(500, sampler=sampler, every=10)
+        return sim, sampler
 
-    a = with_threads(1, run)
-    b = with_threads(2, run)
+    a, sampler_a = with_threads(1, run)
+    b, sampler_b = with_threads(2, run)
     assert a.n_rebuilds == b.n_rebuilds and a.n_rebuilds > 1
-    bins_a, n_a, series_a, _ = a.sampler.read()
-    bins_b, n_b, series_b, _ = b.sampler.read()
+    bins_a, n_a, series_a, _ = sampler_a.read()
+    bins_b, n_b, series_b, _ = sampler_b.read()
     assert n_a == n_b == 50
     assert np.array_equal(bins_a, bins_b) and np.array_equal(series_a, series_b)
     assert np.array_equal(a.state.positions, b.state.positions)

@@ -78,8 +78,7 @@ def test_simulation_bad_state():
         pykolm.Simulation(np.zeros((4, 2)), pykolm.NoFlow())
 
 
-@pytest.mark.parametrize("name,value,exc", [("skin", 0.0, ValueError), ("skin", -0.3, ValueError),
-                                            ("skin", np.nan, ValueError),
+@pytest.mark.parametrize("name,value,exc", [("skin", np.nan, ValueError),
                                             ("skin", [0.3], TypeError),
                                             ("max_step", 0.0, ValueError),
                                             ("max_step", -1.0, ValueError),
@@ -89,7 +88,7 @@ def test_simulation_bad_options(state, name, value, exc):
         pykolm.Simulation(state, pykolm.NoFlow(), **{name: value})
 
 
-@pytest.mark.parametrize("skin", ["fast", 0.0, -1.0])
+@pytest.mark.parametrize("skin", ["fast", 0.0, -0.3, np.nan])
 def test_bad_skin_names_what_is_accepted(state, skin):
     with pytest.raises(ValueError, match=named("skin", skin) + r": expected 'auto' or a finite number > 0"):
         pykolm.Simulation(state, skin=skin)
