@@ -87,7 +87,7 @@ static double kick(size_t n, double dt, double *restrict vx, double *restrict vy
 
 /* FIRE mixing and the position update, wrapped; returns the order bits
  * (fastmath.h) of the largest squared displacement since the list build, as
- * pk_nlist_update would find it (a_i = g y_i). */
+ * pk_nlist_update would find it with no flow (a_i = g y_i). */
 static PK_SIMD_CLONES __attribute__((noinline)) int64_t
 mix_move_range(size_t i0, size_t i1, double alpha, double mix, double dt, double L,
                double off, double strain, double off_ref, double *restrict x,
@@ -150,7 +150,7 @@ int pk_fire_minimize(pk_particles *p, const pk_box *box, pk_nlist *nl,
     long n_pos = 0, n_neg = 0;
     int rebuilt, st;
     pk_observables obs;
-    if ((st = pk_nlist_update(nl, p, box, extra, 4, &rebuilt))) goto done;
+    if ((st = pk_nlist_update(nl, p, box, 0.0, 0.0, 0.0, extra, 4, &rebuilt))) goto done;
     rep->rebuilds += rebuilt;
     if ((st = pk_contact_forces(p, box, nl, fx, fy, &obs))) goto done;
 

@@ -531,15 +531,20 @@ int pk_nlist_stale(const pk_nlist *nl, double disp2, double strain, double advec
 double pk_nlist_time(const pk_nlist *nl) { return nl->time; }
 void pk_nlist_advance_(pk_nlist *nl, double dt) { nl->time += dt; }
 
-/* Largest squared displacement since the last build, less a_i = g y_i. */
-static double max_displacement2(const pk_nlist *nl, const pk_particles *p, const pk_box *box)
+/* Largest squared displacement since the last build, less a_i = g y_i + T A
+ * sin(q y_i): the run loop's (dynamics.c) bits for the same flow. */
+static double max_displacement2(const pk_nlist *nl, const pk_particles *p, const pk_box *box,
+                                double amplitude, double q)
 {
     const double L = box->L, inv_L = 1.0 / L, g = pk_nlist_strain(nl, box->offset);
+    const double T = amplitude != 0.0 ? nl->time : 0.0;
     int64_t m = 0;
     #pragma omp parallel for schedule(static) reduction(max:m)
     for (size_t i = 0; i < p->n; i++) {
+        const double yi = p->y[i];
+        const double ax = g * yi + (T != 0.0 ? T * (amplitude * pk_sin(q * yi)) : 0.0);
         const int64_t d2 = pk_order_bits(pk_list_displacement2(
-            p->x[i], p->y[i], nl->xref[i], nl->yref[i], g * p->y[i], L, inv_L, nl->offset_ref));
+            p->x[i], yi, nl->xref[i], nl->yref[i], ax, L, inv_L, nl->offset_ref));
         m = d2 > m ? d2 : m;
     }
     return pk_from_order_bits(m); /* a NaN if any is NaN */
@@ -557,13 +562,20 @@ static int rebuild_if(int need, pk_nlist *nl, pk_particles *p, const pk_box *box
     return need ? pk_nlist_build(nl, p, box, extra, n_extra) : PK_OK;
 }
 
-int pk_nlist_update(pk_nlist *nl, pk_particles *p, const pk_box *box,
-                    double **extra, int n_extra, int *rebuilt)
+int pk_nlist_update(pk_nlist *nl, pk_particles *p, const pk_box *box, double amplitude,
+                    double q, double dt, double **extra, int n_extra, int *rebuilt)
 {
-    if (!nl || !p || !box) return PK_ERR_ARG;
-    const int need = !built_for(nl, p, box)
-        || pk_nlist_stale(nl, max_displacement2(nl, p, box),
-                          pk_nlist_strain(nl, box->offset), 0.0);
+    if (!nl || !p || !box || !isfinite(amplitude) || !isfinite(q) || !(dt >= 0.0)
+        || !isfinite(dt))
+        return PK_ERR_ARG;
+    int need = !built_for(nl, p, box);
+    if (!need) {
+        const int stale = pk_nlist_stale(nl, max_displacement2(nl, p, box, amplitude, q),
+                                         pk_nlist_strain(nl, box->offset),
+                                         nl->time * fabs(amplitude * q));
+        if (stale && dt > 0.0) pk_nlist_adapt_skin_(nl, dt, stale);
+        need = stale != 0;
+    }
     return rebuild_if(need, nl, p, box, extra, n_extra, rebuilt);
 }
 

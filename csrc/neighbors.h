@@ -28,9 +28,9 @@
  * - No flow and no moved offset: the usual 2 max |d_i| < skin.
  *
  * The bounds hold for any history of the flow (a_i is only a choice), so T
- * needs no exactness, only reproducibility. pk_nlist_update checks without
- * the T u(y_i) part (it knows no flow); the run loop (dynamics.c) with its
- * flow's.
+ * needs no exactness, only reproducibility. The run loop (dynamics.c) checks
+ * with its flow's a_i, and pk_nlist_update with the Kolmogorov flow it is
+ * given, in the same bits: a list the next run would keep is kept.
  * Boxes with fewer than 3 x 3 cells use an all-pairs build (exact; O(n^2)),
  * which lists a pair when any Lees-Edwards row image is within reach.
  */
@@ -61,8 +61,8 @@ void pk_nlist_destroy(pk_nlist *nl);
  * the trajectory alone, so runs, and resumed runs, rebuild at the same steps.
  * 'stale' is pk_nlist_stale's verdict: a list ended by the strain bound
  * |g| = 1/4 (or a NaN) says nothing about the skin, which is then kept.
- * Only the run loop adapts: pk_nlist_update and pk_nlist_ensure build with
- * the skin as it is. */
+ * The run loop adapts, and pk_nlist_update as it would when told the run's
+ * time step; pk_nlist_ensure builds with the skin as it is. */
 #define PK_SKIN_COST_RATIO 22.0
 #define PK_SKIN_MIN 0.03
 #define PK_SKIN_MAX 1.0
@@ -75,12 +75,17 @@ void pk_nlist_adapt_skin_(pk_nlist *nl, double dt, int stale);
 int pk_nlist_build(pk_nlist *nl, pk_particles *p, const pk_box *box,
                    double **extra, int n_extra);
 
-/* Rebuild (as pk_nlist_build) if the skin criterion is violated (with
- * a_i = g y_i), or if the list was never built or was built for another n
- * or L; pk_nlist_ensure only does the latter. *rebuilt is set to 1 when a
- * rebuild happened (it may be NULL). */
-int pk_nlist_update(pk_nlist *nl, pk_particles *p, const pk_box *box,
-                    double **extra, int n_extra, int *rebuilt);
+/* Rebuild (as pk_nlist_build) if the skin criterion is violated, or if the
+ * list was never built or was built for another n or L; pk_nlist_ensure only
+ * does the latter. *rebuilt is set to 1 when a rebuild happened (it may be
+ * NULL). The criterion is the run loop's for the runs the list serves: a_i =
+ * g y_i + T A sin(q y_i), with A and q those of their Kolmogorov flow (0 and
+ * 0 for any other flow), and with their time step dt > 0 an adaptive skin is
+ * adapted before the rebuild as the run loop would; so looking at a run's
+ * contacts between two of its parts changes no rebuild. dt = 0: no runs (the
+ * skin as it is). */
+int pk_nlist_update(pk_nlist *nl, pk_particles *p, const pk_box *box, double amplitude,
+                    double q, double dt, double **extra, int n_extra, int *rebuilt);
 int pk_nlist_ensure(pk_nlist *nl, pk_particles *p, const pk_box *box,
                     double **extra, int n_extra, int *rebuilt);
 

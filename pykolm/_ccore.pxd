@@ -37,7 +37,8 @@ cdef extern from "neighbors.h" nogil:
     double pk_nlist_built_skin(const pk_nlist *nl)
     double PK_SKIN_COST_RATIO, PK_SKIN_MIN, PK_SKIN_MAX
     int pk_nlist_update(pk_nlist *nl, pk_particles *p, const pk_box *box,
-                        double **extra, int n_extra, int *rebuilt)
+                        double amplitude, double q, double dt, double **extra,
+                        int n_extra, int *rebuilt)
     long pk_nlist_builds(const pk_nlist *nl)
     size_t pk_nlist_size(const pk_nlist *nl)
     int pk_nlist_reference(const pk_nlist *nl, double *xref, double *yref,

@@ -95,6 +95,9 @@ cdef class Engine:
     cdef pk_box box
     cdef public object x, y, radius, tag, vx, vy
     cdef object xbuf, ybuf
+    # the runs the list serves (set_run): update_list judges the list as
+    # their steps would
+    cdef readonly double advection_amplitude, advection_q, run_dt
 
     def __cinit__(self, positions, radii, double L, double offset, double skin,
                   bint adaptive=False):
@@ -158,8 +161,22 @@ cdef class Engine:
         """The skin the current list was built with."""
         return pk_nlist_built_skin(self.nl)
 
+    def set_run(self, int flow_kind, double amplitude, double q, double dt):
+        """The flow and time step of the runs the list serves (run() sets its
+        own): update_list then judges the list as their next step would (the
+        Kolmogorov advection since the build taken off the displacements, an
+        adaptive skin adapted before a rebuild), so that looking at contacts
+        between two runs changes none of their rebuilds."""
+        if not dt >= 0.0:
+            raise ValueError(f"dt={dt!r} is invalid: expected a number >= 0")
+        kolmogorov = flow_kind == PK_FLOW_KOLMOGOROV
+        self.advection_amplitude = amplitude if kolmogorov else 0.0
+        self.advection_q = q if kolmogorov else 0.0
+        self.run_dt = dt
+
     def update_list(self):
-        """Rebuild the neighbour list if the skin criterion requires it."""
+        """Rebuild the neighbour list if the skin criterion (for the runs of
+        set_run) requires it."""
         cdef double[::1] vx = self.vx, vy = self.vy
         cdef double *extra[2]
         cdef int rebuilt = 0, st
@@ -168,7 +185,9 @@ cdef class Engine:
             extra[0] = &vx[0]
             extra[1] = &vy[0]
         with nogil:
-            st = pk_nlist_update(self.nl, &self.p, &self.box, extra, 2 if self.p.n else 0, &rebuilt)
+            st = pk_nlist_update(self.nl, &self.p, &self.box, self.advection_amplitude,
+                                 self.advection_q, self.run_dt, extra, 2 if self.p.n else 0,
+                                 &rebuilt)
         raise_on_status(st, "the neighbour-list build")
         return bool(rebuilt)
 
@@ -216,6 +235,7 @@ cdef class Engine:
         cdef pk_run_io io
         cdef double[::1] xb = self.xbuf, yb = self.ybuf, vx = self.vx, vy = self.vy
         cdef int st
+        self.set_run(flow_kind, amplitude, q, dt)
         self.bind()
         io.dt = dt
         io.steps = steps

@@ -47,6 +47,7 @@ class Simulation:
         self.max_step = (default_step if max_step is None
                          else _validate.real("max_step", max_step, low=0.0, low_open=True))
         self.step = 0
+        self._engine.set_run(*self.flow.core_args(state.L)[:3], self.dt)
         # the list (and the storage order) a first step would build, so that
         # checkpoint() has one to save
         self.n_rebuilds = int(self._engine.update_list())
@@ -79,7 +80,10 @@ class Simulation:
         return np.column_stack([vx, vy])
 
     def contacts(self):
-        """Contacts (forces, energy, stress ...) of the current configuration."""
+        """Contacts (forces, energy, stress ...) of the current configuration.
+        A list rebuild this needs is the one the next step would make (and is
+        counted in n_rebuilds)."""
+        self.n_rebuilds += int(self._engine.update_list())
         return contacts_from_engine(self._engine)
 
     def run(self, steps, *, sampler=None, every=10):

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import pykolm
+from pykolm import _core
 from reference import all_pairs, assert_close_rel, euler_step, le_wrap, ux_of
 
 DL, DS = 2.8 / 2.4, 2.0 / 2.4
@@ -316,6 +317,34 @@ def test_identical_runs_bit_identical(flow):
         c.run(n)
     assert np.array_equal(a.state.positions, c.state.positions)
     assert np.array_equal(a.velocities, c.velocities)
+
+
+@pytest.mark.parametrize("flow", [pykolm.KolmogorovFlow(0.05, 1), pykolm.SimpleShear(0.01)],
+                         ids=["kolmogorov", "shear"])
+def test_contacts_between_runs_rebuild_nothing_a_run_would_keep(flow):
+    """contacts() judges the list as the next step of a run would (the flow's
+    advection since the build taken off the displacements): a run
+    interrupted by it rebuilds at the same steps with the same skins, so its
+    samples are the same bits (sums follow the storage order that rebuilds
+    set), and the contacts it returns are brute force's."""
+    st = pykolm.random_packing(400, 0.84, seed=8)
+    whole = pykolm.Simulation(st, flow, dt=0.1)
+    whole_bins = _core.BinSampler(20, st.L, 200)
+    whole.run(1000, sampler=whole_bins, every=10)
+    looked = pykolm.Simulation(st, flow, dt=0.1)
+    looked_bins = _core.BinSampler(20, st.L, 200)
+    for k in range(20):
+        looked.run(50, sampler=looked_bins, every=10)
+        c = looked.contacts()
+        if k % 5 == 4:
+            now = looked.state
+            f, u, nc, s = all_pairs(now.positions, now.radii, now.L, now.shear_offset)
+            assert c.n_contacts == nc, f"after run {k}"
+            assert_close_rel(c.forces, f, 1e-12, f"forces after run {k}")
+    assert looked.n_rebuilds == whole.n_rebuilds > 3
+    assert looked._engine.list_skin == whole._engine.list_skin
+    for got, want in zip(looked_bins.read(), whole_bins.read()):
+        assert np.array_equal(got, want)
 
 
 def roundtrip_npz(data):
