@@ -167,8 +167,11 @@ cdef class Engine:
         Kolmogorov advection since the build taken off the displacements, an
         adaptive skin adapted before a rebuild), so that looking at contacts
         between two runs changes none of their rebuilds."""
-        if not dt >= 0.0:
-            raise ValueError(f"dt={dt!r} is invalid: expected a number >= 0")
+        for name, value in (("amplitude", amplitude), ("q", q)):
+            if not np.isfinite(value):
+                raise ValueError(f"{name}={value!r} is invalid: expected a finite number")
+        if not (dt >= 0.0 and np.isfinite(dt)):
+            raise ValueError(f"dt={dt!r} is invalid: expected a finite number >= 0")
         kolmogorov = flow_kind == PK_FLOW_KOLMOGOROV
         self.advection_amplitude = amplitude if kolmogorov else 0.0
         self.advection_q = q if kolmogorov else 0.0

@@ -134,3 +134,13 @@ def test_dt_whose_advection_exceeds_a_quarter_box_is_refused():
         pykolm.Simulation(state, pykolm.SimpleShear(0.1), dt=100.0)
     with pytest.raises(ValueError, match=r"dt=1000\.0 is invalid for this flow"):
         pykolm.Simulation(state, pykolm.KolmogorovFlow(0.01 * state.L, 1), dt=1000.0)
+
+
+@pytest.mark.parametrize("name,args", [("dt", (0.01, 0.1, -1.0)), ("dt", (0.01, 0.1, np.inf)),
+                                       ("amplitude", (np.nan, 0.1, 0.1)),
+                                       ("q", (0.01, np.inf, 0.1))])
+def test_engine_set_run_bad_input(state, name, args):
+    engine = pykolm.Simulation(state)._engine
+    value = dict(zip(("amplitude", "q", "dt"), args))[name]
+    with pytest.raises(ValueError, match=named(name, value)):
+        engine.set_run(pykolm._core.FLOW_KOLMOGOROV, *args)
