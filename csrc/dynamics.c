@@ -379,7 +379,7 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
                                                         : PK_ERR_NONFINITE;
             goto done;
         }
-        if (sample && (st = io->sample(io->sample_ctx, global, p, box, nl, io->vx, io->vy,
+        if (sample && (st = io->sample(io->sample_ctx, global, p, box, nl, io->vx,
                                        io->force_x)))
             goto done;
         double *t;

@@ -29,13 +29,12 @@ typedef struct pk_flow {
 } pk_flow;
 
 /* Called on the steps whose global index 'step' is a multiple of 'every',
- * with the state *before* that step's update, the step's velocities and each
- * disk's net contact force F_x (storage order), and the list's pair forces
- * (pk_half fxy) of that state; a non-zero return stops the run and is passed
- * on. */
+ * with the state *before* that step's update, the step's velocities v_x and
+ * each disk's net contact force F_x (storage order), and the list's pair
+ * forces (pk_half fxy) of that state; a non-zero return stops the run and is
+ * passed on. */
 typedef int (*pk_sample_fn)(void *ctx, long step, const pk_particles *p, const pk_box *box,
-                            const pk_nlist *nl, const double *vx, const double *vy,
-                            const double *force_x);
+                            const pk_nlist *nl, const double *vx, const double *force_x);
 
 typedef struct pk_run_io {
     /* in */

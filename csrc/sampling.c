@@ -310,10 +310,8 @@ static int add_pairs(double *acc, bin_range r, double *g, double h, double inv_h
 }
 
 int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_box *box,
-                          const pk_nlist *nl, const double *vx, const double *vy,
-                          const double *force_x)
+                          const pk_nlist *nl, const double *vx, const double *force_x)
 {
-    (void)vy;
     pk_sampler *s = ctx;
     if (!s || !p || !box || !nl || (p->n && (!vx || !force_x))) return PK_ERR_ARG;
     if (box->L != s->L) return PK_ERR_ARG;

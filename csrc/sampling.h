@@ -47,11 +47,10 @@ pk_sampler *pk_sampler_create(size_t n_bins, double L, size_t series_cap);
 void pk_sampler_destroy(pk_sampler *s);
 
 /* A pk_sample_fn (ctx is the pk_sampler): one sample of p's positions, the
- * list (valid for them, with their pair forces), and the velocities and
- * contact forces of the same step; 'step' labels its series row. */
+ * list (valid for them, with their pair forces), and the velocities v_x and
+ * contact forces F_x of the same step; 'step' labels its series row. */
 int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_box *box,
-                          const pk_nlist *nl, const double *vx, const double *vy,
-                          const double *force_x);
+                          const pk_nlist *nl, const double *vx, const double *force_x);
 
 /* Copy out the accumulated bins (n_bins * PK_BIN_NQ, bin-major), the number
  * of samples, and the series rows (*rows <= series_cap; *overflow counts rows

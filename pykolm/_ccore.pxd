@@ -74,8 +74,7 @@ cdef extern from "dynamics.h" nogil:
         double q
         double rate
     ctypedef int (*pk_sample_fn)(void *ctx, long step, const pk_particles *p, const pk_box *box,
-                                 const pk_nlist *nl, const double *vx, const double *vy,
-                                 const double *force_x)
+                                 const pk_nlist *nl, const double *vx, const double *force_x)
     ctypedef struct pk_run_io:
         double dt
         long steps
@@ -137,8 +136,7 @@ cdef extern from "sampling.h" nogil:
     pk_sampler *pk_sampler_create(size_t n_bins, double L, size_t series_cap)
     void pk_sampler_destroy(pk_sampler *s)
     int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_box *box,
-                              const pk_nlist *nl, const double *vx, const double *vy,
-                              const double *force_x)
+                              const pk_nlist *nl, const double *vx, const double *force_x)
     void pk_sampler_read(const pk_sampler *s, double *bins, long *n_samples,
                          double *series, size_t *rows, size_t *overflow)
     void pk_sampler_reset(pk_sampler *s)

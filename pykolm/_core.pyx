@@ -350,10 +350,10 @@ cdef class BinSampler:
 
     def sample(self, Engine engine, long step=0):
         """Add one sample of the engine's current configuration, with the
-        velocities of its last step (engine.vx, engine.vy); `step` labels
-        its series row."""
+        velocities of its last step (engine.vx); `step` labels its series
+        row."""
         engine.update_list()
-        cdef double[::1] vx = engine.vx, vy = engine.vy
+        cdef double[::1] vx = engine.vx
         cdef int st
         if engine.p.n == 0:
             return
@@ -364,7 +364,7 @@ cdef class BinSampler:
             st = pk_half_forces_(&engine.p, &engine.box, engine.nl, fx, &fyv[0])
             if st == PK_OK:
                 st = pk_sampler_accumulate(self.s, step, &engine.p, &engine.box, engine.nl,
-                                           &vx[0], &vy[0], fx)
+                                           &vx[0], fx)
         raise_on_status(st, "the sampler")
 
 
