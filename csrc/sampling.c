@@ -22,8 +22,13 @@ struct pk_sampler {
     long n_samples;
     double *series;        /* series_cap * PK_SERIES_NQ */
     size_t series_cap, rows, overflow;
-    double *chunk_acc;     /* per chunk: (n_bins + 2 ghost) * PK_BIN_NQ + G_NQ */
+    /* per chunk: the bins its disks and contacts reach (chunk_bins) and the
+     * offset of its accumulators in chunk_acc, (hi - lo) * PK_BIN_NQ + G_NQ */
+    double *chunk_acc;
     size_t chunk_cap;
+    struct bin_range *chunk_range;
+    size_t *chunk_offset;  /* n_chunks + 1 */
+    size_t chunk_slots;
 };
 
 pk_sampler *pk_sampler_create(size_t n_bins, double L, size_t series_cap)
@@ -45,6 +50,7 @@ void pk_sampler_destroy(pk_sampler *s)
 {
     if (!s) return;
     free(s->bins); free(s->series); free(s->chunk_acc);
+    free(s->chunk_range); free(s->chunk_offset);
     free(s);
 }
 
@@ -73,15 +79,23 @@ static inline int32_t floor_index(double v, double inv_h)
     return (int32_t)(v * inv_h + 1073741824.0) - 1073741824;
 }
 
-/* A chunk's accumulators hold ghost bins below 0 and from n_bins up, for the
- * parts of disks and contact segments beyond the box's edges y = 0, L: the
- * inner loops then index bins without wrapping them, and the ghosts are
- * folded onto their periodic images when the chunks are summed. Disk centres
- * lie in [0, L) and a contact's |y_ij| < sigma_max, so bins
- * floor(-sigma_max / h) - 1 .. n_bins + floor(sigma_max / h) suffice. */
+/* A chunk's accumulators hold the bins lo <= k < hi (not wrapped) that its
+ * disks and their contact segments reach, ghost bins below 0 and from n_bins
+ * up included: the inner loops then index bins without wrapping them, and
+ * the bins are folded onto their periodic images when the chunks are summed.
+ * A contact's |y_ij| < sigma_max, so the bins of the chunk's lowest and
+ * highest centres widened by ceil(sigma_max / h) + 2 suffice (chunk_bins). */
+typedef struct bin_range { int32_t lo, hi; } bin_range;
+
 static int32_t ghost_bins(double sigma_max, double inv_h)
 {
     return (int32_t)ceil(sigma_max * inv_h) + 2;
+}
+
+/* A chunk's accumulators: bin k of the chunk starting at 'chunk'. */
+static inline double *bin_at(double *chunk, bin_range r, int32_t k)
+{
+    return chunk + ((ptrdiff_t)k - r.lo) * PK_BIN_NQ;
 }
 
 /* Area of a disk of radius R below height t = tau R above its centre, per
@@ -96,16 +110,17 @@ static inline double area_below(double t, double R) { return area_fraction(t / R
 
 /* The area of a disk split at every bin edge that cuts it (used for disks
  * cut by more than two edges). */
-static void add_area_by_edges(double *acc, double h, double inv_h, double y, double R)
+static void add_area_by_edges(double *chunk, bin_range r, double h, double inv_h, double y,
+                              double R)
 {
     const int32_t k0 = floor_index(y - R, inv_h), k1 = floor_index(y + R, inv_h);
     double below = 0.0, full = PK_PI; /* cumulative area / R^2 */
     for (int32_t k = k0; k < k1; k++) {
         double cum = area_below((double)(k + 1) * h - y, R);
-        acc[(ptrdiff_t)k * PK_BIN_NQ + PK_BIN_AREA] += (cum - below) * R * R;
+        bin_at(chunk, r, k)[PK_BIN_AREA] += (cum - below) * R * R;
         below = cum;
     }
-    acc[(ptrdiff_t)k1 * PK_BIN_NQ + PK_BIN_AREA] += (full - below) * R * R;
+    bin_at(chunk, r, k1)[PK_BIN_AREA] += (full - below) * R * R;
 }
 
 #define DISK_BATCH 256
@@ -151,13 +166,10 @@ static PK_SIMD_CLONES void second_edge(disk_batch *restrict b, size_t m2,
     }
 }
 
-/* The bins a chunk's accumulators hold: lo <= k < hi (ghosts included). */
-typedef struct bin_range { int32_t lo, hi; } bin_range;
-
 /* Count, v_x, contact force F_x and area of disks i0 .. i1 into their bins;
  * 1 if a disk reaches beyond the ghost bins (radii larger than the list's,
  * positions outside the box: nothing is written for it), else 0. */
-static int add_disks(double *acc, bin_range r, double h, double inv_h, const pk_particles *p,
+static int add_disks(double *chunk, bin_range r, double h, double inv_h, const pk_particles *p,
                      const double *vx, const double *force_x, size_t i0, size_t i1,
                      disk_batch *b)
 {
@@ -174,18 +186,18 @@ static int add_disks(double *acc, bin_range r, double h, double inv_h, const pk_
         for (size_t t = 0; t < m; t++) {
             const int32_t k0 = b->k0[t], edges = b->edges[t];
             if (k0 < r.lo || k0 + (edges > 2 ? edges : 2) >= r.hi) return 1;
-            double *a = acc + (ptrdiff_t)b->kc[t] * PK_BIN_NQ;
+            double *a = bin_at(chunk, r, b->kc[t]);
             a[PK_BIN_COUNT] += 1.0;
             a[PK_BIN_VX] += vx[d0 + t];
             a[PK_BIN_FX] += force_x[d0 + t];
             if (edges > 2) {
-                add_area_by_edges(acc, h, inv_h, p->y[d0 + t], p->radius[d0 + t]);
+                add_area_by_edges(chunk, r, h, inv_h, p->y[d0 + t], p->radius[d0 + t]);
                 continue;
             }
             /* without branches on the edge count: zeros where there is no
              * second edge (s1[m2], s2[m2] exist and are not used) */
             const int two = edges == 2;
-            double *a0 = acc + (ptrdiff_t)k0 * PK_BIN_NQ + PK_BIN_AREA;
+            double *a0 = bin_at(chunk, r, k0) + PK_BIN_AREA;
             a0[0] += b->a0[t];
             a0[PK_BIN_NQ] += two ? b->s1[u] : b->a1[t];
             a0[2 * PK_BIN_NQ] += two ? b->s2[u] : 0.0;
@@ -247,7 +259,7 @@ static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m,
  * segment between the bins it crosses (Irving-Kirkwood) and their force
  * added on the bin edges inside it (method of planes). g: the chunk's
  * global sums. 1 if a contact's segment reaches beyond the ghost bins, else 0. */
-static int add_pairs(double *acc, bin_range r, double *g, double h, double inv_h,
+static int add_pairs(double *chunk, bin_range r, double *g, double h, double inv_h,
                       const pk_half *half, const pk_particles *p, const pk_box *box,
                       size_t i0, size_t i1, pair_batch *b)
 {
@@ -279,8 +291,7 @@ static int add_pairs(double *acc, bin_range r, double *g, double h, double inv_h
                     /* at most one edge crossed (always when h exceeds the largest
                      * contact distance): the fractions sum to exactly 1 */
                     const double f0 = b->f0[t], f1 = 1.0 - f0;
-                    double *a0 = acc + (ptrdiff_t)k0 * PK_BIN_NQ;
-                    double *a1 = acc + (ptrdiff_t)k1 * PK_BIN_NQ;
+                    double *a0 = bin_at(chunk, r, k0), *a1 = bin_at(chunk, r, k1);
                     a0[PK_BIN_SXX] += f0 * cxx; a0[PK_BIN_SXY] += f0 * cxy; a0[PK_BIN_SYY] += f0 * cyy;
                     a1[PK_BIN_SXX] += f1 * cxx; a1[PK_BIN_SXY] += f1 * cxy; a1[PK_BIN_SYY] += f1 * cyy;
                     a1[PK_BIN_MOP] += k1 > k0 ? b->mop[t] : 0.0;
@@ -290,7 +301,7 @@ static int add_pairs(double *acc, bin_range r, double *g, double h, double inv_h
                         double top = (k + 1) * h < hi ? (k + 1) * h : hi;
                         double bottom = k * h > lo ? k * h : lo;
                         double frac = (top - bottom) * inv_len;
-                        double *a = acc + (ptrdiff_t)k * PK_BIN_NQ;
+                        double *a = bin_at(chunk, r, k);
                         a[PK_BIN_SXX] += frac * cxx; a[PK_BIN_SXY] += frac * cxy;
                         a[PK_BIN_SYY] += frac * cyy;
                         if (k > k0) a[PK_BIN_MOP] += b->mop[t];
@@ -309,6 +320,28 @@ static int add_pairs(double *acc, bin_range r, double *g, double h, double inv_h
     return 0;
 }
 
+/* The bins the disks i0 .. i1 (i0 < i1) and their contact segments reach: from
+ * the bin of their lowest centre to that of their highest, widened by the
+ * ghosts, within the box's padded range -ghost .. n_bins + ghost. Storage
+ * follows the cells along y, so a chunk holds a band of the box; disks that
+ * crossed y = 0 or L since the list was built stretch it to the whole box. */
+static bin_range chunk_bins(const double *restrict y, size_t i0, size_t i1, double inv_h,
+                            int32_t ghost, int32_t n_bins)
+{
+    double lo = y[i0], hi = y[i0];
+    for (size_t i = i0 + 1; i < i1; i++) {
+        lo = y[i] < lo ? y[i] : lo;
+        hi = y[i] > hi ? y[i] : hi;
+    }
+    bin_range r = { -ghost, n_bins + ghost };
+    /* a NaN or a position outside [0, L) (refused by the checks): all of it */
+    if (!(lo >= 0.0 && hi * inv_h < (double)n_bins + 1.0)) return r;
+    const int32_t k_lo = floor_index(lo, inv_h) - ghost, k_hi = floor_index(hi, inv_h) + 1 + ghost;
+    r.lo = k_lo > r.lo ? k_lo : r.lo;
+    r.hi = k_hi < r.hi ? k_hi : r.hi;
+    return r;
+}
+
 int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_box *box,
                           const pk_nlist *nl, const double *vx, const double *force_x)
 {
@@ -317,44 +350,63 @@ int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_
     if (box->L != s->L) return PK_ERR_ARG;
     const double h = s->h, inv_h = 1.0 / h;
     const int32_t ghost = ghost_bins(pk_nlist_sigma_max(nl), inv_h);
-    const size_t n = p->n, nb = s->n_bins, padded = nb + 2 * (size_t)ghost;
-    const size_t stride = padded * PK_BIN_NQ + G_NQ;
-    size_t nchunk = (n + SAMPLE_CHUNK - 1) / SAMPLE_CHUNK;
-    if (nchunk * stride > s->chunk_cap) {
-        double *q = realloc(s->chunk_acc, nchunk * stride * sizeof *q);
+    const size_t n = p->n, nb = s->n_bins;
+    const size_t nchunk = (n + SAMPLE_CHUNK - 1) / SAMPLE_CHUNK;
+    if (nchunk + 1 > s->chunk_slots) {
+        bin_range *r = realloc(s->chunk_range, (nchunk + 1) * sizeof *r);
+        if (r) s->chunk_range = r;
+        size_t *o = realloc(s->chunk_offset, (nchunk + 1) * sizeof *o);
+        if (o) s->chunk_offset = o;
+        if (!r || !o) return PK_ERR_ALLOC;
+        s->chunk_slots = nchunk + 1;
+    }
+    bin_range *range = s->chunk_range;
+    size_t *offset = s->chunk_offset;
+    #pragma omp parallel for schedule(static) if(nchunk > 1)
+    for (size_t c = 0; c < nchunk; c++) {
+        const size_t i0 = c * SAMPLE_CHUNK, i1 = i0 + SAMPLE_CHUNK < n ? i0 + SAMPLE_CHUNK : n;
+        range[c] = chunk_bins(p->y, i0, i1, inv_h, ghost, (int32_t)nb);
+    }
+    offset[0] = 0;
+    for (size_t c = 0; c < nchunk; c++)
+        offset[c + 1] = offset[c] + (size_t)(range[c].hi - range[c].lo) * PK_BIN_NQ + G_NQ;
+    if (offset[nchunk] > s->chunk_cap) {
+        double *q = realloc(s->chunk_acc, offset[nchunk] * sizeof *q);
         if (!q) return PK_ERR_ALLOC;
         s->chunk_acc = q;
-        s->chunk_cap = nchunk * stride;
+        s->chunk_cap = offset[nchunk];
     }
     /* each pair once: the half list, with the forces the step computed */
     const pk_half *half = pk_nlist_half_(nl);
 
-    const bin_range range = { -ghost, (int32_t)nb + ghost };
     int beyond = 0;
     #pragma omp parallel for schedule(dynamic, 1) reduction(|:beyond) if(nchunk > 1)
     for (size_t c = 0; c < nchunk; c++) {
         pair_batch b;   /* ~40 KB of stack per thread */
         disk_batch db;
-        double *chunk = s->chunk_acc + c * stride, *g = chunk + padded * PK_BIN_NQ;
-        double *acc = chunk + (size_t)ghost * PK_BIN_NQ; /* bin 0 */
-        memset(chunk, 0, stride * sizeof *chunk);
+        const bin_range r = range[c];
+        double *chunk = s->chunk_acc + offset[c];
+        double *g = chunk + (size_t)(r.hi - r.lo) * PK_BIN_NQ;
+        memset(chunk, 0, (offset[c + 1] - offset[c]) * sizeof *chunk);
         size_t i0 = c * SAMPLE_CHUNK, i1 = (c + 1) * SAMPLE_CHUNK < n ? (c + 1) * SAMPLE_CHUNK : n;
-        beyond |= add_disks(acc, range, h, inv_h, p, vx, force_x, i0, i1, &db)
-               || add_pairs(acc, range, g, h, inv_h, half, p, box, i0, i1, &b);
+        beyond |= add_disks(chunk, r, h, inv_h, p, vx, force_x, i0, i1, &db)
+               || add_pairs(chunk, r, g, h, inv_h, half, p, box, i0, i1, &b);
     }
     /* the list's sigma_max bounds what a consistent state reaches */
     if (beyond) return PK_ERR_ARG;
     double glob[G_NQ] = {0};
     for (size_t c = 0; c < nchunk; c++) {
-        const double *chunk = s->chunk_acc + c * stride;
-        /* padded bin k is bin k - ghost, wrapped */
-        size_t into = (nb - (size_t)ghost % nb) % nb;
-        for (size_t k = 0; k < padded; k++) {
+        const bin_range r = range[c];
+        const double *chunk = s->chunk_acc + offset[c];
+        /* bin r.lo + k, wrapped (r.lo >= -ghost > -n_bins - ghost) */
+        size_t into = (size_t)(((ptrdiff_t)r.lo % (ptrdiff_t)nb + (ptrdiff_t)nb) % (ptrdiff_t)nb);
+        const size_t used = (size_t)(r.hi - r.lo);
+        for (size_t k = 0; k < used; k++) {
             for (int q = 0; q < PK_BIN_NQ; q++)
                 s->bins[into * PK_BIN_NQ + q] += chunk[k * PK_BIN_NQ + q];
             into = into + 1 == nb ? 0 : into + 1;
         }
-        for (int q = 0; q < G_NQ; q++) glob[q] += chunk[padded * PK_BIN_NQ + q];
+        for (int q = 0; q < G_NQ; q++) glob[q] += chunk[used * PK_BIN_NQ + q];
     }
     s->n_samples++;
     if (s->rows < s->series_cap) {

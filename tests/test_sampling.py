@@ -9,6 +9,21 @@ from pykolm.profiles import COL
 from reference import all_pairs
 
 
+def exact_bin_areas(y, r, L, n_bins):
+    """Per bin, the sum of exact segment areas R^2 (asin t + t sqrt(1 - t^2) + pi/2)
+    between the bin's edges (numpy's arcsin, periodic images)."""
+    def below(edge):  # area of every disk below height `edge` (images within L)
+        total = 0.0
+        for shift in (-L, 0.0, L):
+            t = np.clip((edge - (y + shift)) / r, -1.0, 1.0)
+            total = total + r ** 2 * (np.arcsin(t) + t * np.sqrt(1 - t * t) + np.pi / 2)
+        return total
+
+    per_disk = np.array([below(b) for b in np.arange(n_bins + 1) * (L / n_bins)])
+    # area in [0, L) of the images: differences of the cumulative area
+    return (per_disk[1:] - per_disk[:-1]).sum(axis=1)
+
+
 def sampled(state, flow, n_bins):
     """Bin sums of one sample of `state` with the velocities v = u + F."""
     sim = pykolm.Simulation(state, flow)
@@ -117,26 +132,36 @@ def test_sample_inside_a_run_equals_a_direct_sample(dense):
 @pytest.mark.parametrize("packing", PACKINGS)
 @pytest.mark.parametrize("n_bins", [1, 2, 3, 23, 80])
 def test_bin_areas_equal_exact_circular_segments(request, packing, n_bins):
-    """Per bin, the sum of exact segment areas R^2 (asin t + t sqrt(1 - t^2) + pi/2)
-    between the bin's edges (numpy's arcsin, periodic images), to 1e-12. 80 bins are
+    """Per bin, the exact segment areas (exact_bin_areas), to 1e-12. 80 bins are
     narrower than a radius: disks cut by more than two edges; with 1 and 2 bins a
     disk's parts beyond y = 0, L fold back onto the bins it is in."""
     state = request.getfixturevalue(packing)
     bins, _, _, e = sampled(state, pykolm.NoFlow(), n_bins)
+    exact = exact_bin_areas(state.positions[:, 1], state.radii, e.L, n_bins)
+    assert np.allclose(bins[:, COL["area"]], exact, rtol=1e-12, atol=1e-12 * exact.max())
+
+
+def test_chunks_stretched_across_the_box_edges(several_chunks):
+    """Each chunk's accumulators cover the band of bins its disks reach. Disks
+    moved across y = L since the list was built (here by hand, less than the
+    skin allows) put disks near y = 0 into the last chunk, whose band is then the
+    whole box: counts and exact areas per bin still equal the reference's."""
+    sim = pykolm.Simulation(several_chunks, pykolm.NoFlow(), skin=0.5)
+    e = sim._engine
+    builds = e.builds
+    top = np.argsort(e.y)[-40:]          # the highest disks: in the last chunk
+    assert top.min() >= 2 * 4096
+    e.y[top] = (e.y[top] + 0.2) % e.L     # 0.2 up, some across y = L
+    assert np.any(e.y[top] < 0.2)
+    n_bins = 23
+    sampler = _core.BinSampler(n_bins, e.L, 4)
+    sampler.sample(e)
+    assert e.builds == builds            # the list was kept: the stretched chunk was sampled
+    bins = sampler.read()[0]
     h = e.L / n_bins
-    y, r = state.positions[:, 1], state.radii
-
-    def below(edge):  # area of every disk below height `edge` (images within L)
-        total = 0.0
-        for shift in (-e.L, 0.0, e.L):
-            t = np.clip((edge - (y + shift)) / r, -1.0, 1.0)
-            total = total + r ** 2 * (np.arcsin(t) + t * np.sqrt(1 - t * t) + np.pi / 2)
-        return total
-
-    edges = np.arange(n_bins + 1) * h
-    per_disk = np.array([below(b) for b in edges])
-    # area in [0, L) of the images: differences of the cumulative area
-    exact = (per_disk[1:] - per_disk[:-1]).sum(axis=1)
+    assert np.array_equal(bins[:, COL["count"]],
+                          np.bincount(np.floor(e.y / h).astype(int), minlength=n_bins))
+    exact = exact_bin_areas(e.y, e.radius, e.L, n_bins)
     assert np.allclose(bins[:, COL["area"]], exact, rtol=1e-12, atol=1e-12 * exact.max())
 
 
