@@ -51,7 +51,12 @@ def wrap_positions(positions, L, offset=0.0):
     ky = np.floor(pos[:, 1] / L)
     pos[:, 1] -= ky * L
     pos[:, 0] -= ky * offset
+    # rounding can leave y at -tiny or at L (-tiny + L): one more image step,
+    # which moves x by the offset too
+    for outside, k in ((pos[:, 1] < 0.0, -1.0), (pos[:, 1] >= L, 1.0)):
+        pos[outside, 1] -= k * L
+        pos[outside, 0] -= k * offset
     pos[:, 0] -= L * np.floor(pos[:, 0] / L)
-    # -tiny + L rounds to L: map it to 0
-    pos[pos >= L] -= L
+    pos[pos[:, 0] < 0.0, 0] += L
+    pos[pos[:, 0] >= L, 0] -= L
     return pos

@@ -50,6 +50,26 @@ def test_edge_values_wrap_to_zero():
     assert np.all(st.positions >= 0) and np.all(st.positions < L)
 
 
+def test_edge_values_under_an_offset_keep_their_image():
+    """A point just below y = 0 rounds to y = L one box up and lands on y = 0:
+    the image one box down, so x goes back by the offset (as the C core's wrap).
+    Two disks 2e-17 apart stay together."""
+    L, off = 10.0, 3.0
+    st = pykolm.State([[1.0, -1e-17], [1.0, 1e-17], [1.0, 30.0], [10.0, -1e-300]],
+                      [0.5] * 4, L, shear_offset=off)
+    np.testing.assert_array_equal(st.positions, [[1.0, 0.0], [1.0, 1e-17], [2.0, 0.0],
+                                                 [0.0, 0.0]])
+    rng = np.random.default_rng(3)
+    pos = rng.uniform(-3 * L, 3 * L, (2000, 2))
+    pos[:500, 1] = rng.choice([-1e-17, -1e-300, L, 2 * L, -L, -1e-15], 500)
+    w = pykolm.State(pos, np.full(2000, 0.5), L, off).positions
+    assert np.all(w >= 0) and np.all(w < L)
+    ky = np.round((pos[:, 1] - w[:, 1]) / L)       # each is an image of the input
+    assert np.allclose(pos[:, 1] - ky * L, w[:, 1], rtol=0, atol=1e-12 * L)
+    dx = pos[:, 0] - ky * off - w[:, 0]
+    assert np.allclose(dx - L * np.round(dx / L), 0.0, rtol=0, atol=1e-12 * L)
+
+
 def test_offset_wrapped_into_half_open_interval():
     L = 8.0
     for off, want in ((0.0, 0.0), (3.0, 3.0), (4.0, -4.0), (-4.0, -4.0), (9.0, 1.0),
