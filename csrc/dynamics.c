@@ -361,6 +361,7 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
                   : s == io->steps - 1 ? STORE_VELOCITY : STORE_NONE;
         double off_next = box->offset + shift_per_step;
         if (off_next >= 0.5 * L) off_next -= L;
+        if (off_next < -0.5 * L) off_next += L;  /* negative rates */
         step_out o = dispatch(p, box, nl, xb, yb, io->vx, io->vy, io->force_x, off_next, dt,
                               flow, store, &bound);
         /* a stale list: the step is taken again on a new one (it wrote

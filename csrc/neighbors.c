@@ -110,6 +110,8 @@ static int check_particles(const pk_particles *p, const pk_box *box, double *max
     }
     if (!finite) return PK_ERR_NONFINITE;
     if (p->n > 0 && !(box->L > 4.0 * rmax)) return PK_ERR_BOX_TOO_SMALL;
+    /* the cell scan and the wraps assume it (box.h) */
+    if (!(box->offset >= -0.5 * box->L && box->offset < 0.5 * box->L)) return PK_ERR_ARG;
     *max_radius = rmax;
     return PK_OK;
 }
@@ -449,6 +451,9 @@ static int build_with(pk_nlist *nl, pk_particles *p, const pk_box *box,
                       double **extra, int n_extra, int reorder,
                       const double *xs, const double *ys, double offset_ref)
 {
+    /* whatever fails below leaves the list half rebuilt (p reordered, the
+     * references overwritten): unusable until a build succeeds */
+    nl->built = 0;
     double rmax;
     int st = check_particles(p, box, &rmax);
     if (st) return st;

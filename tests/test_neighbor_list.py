@@ -246,3 +246,86 @@ def test_the_displacement_bound_moves_no_rebuild(request, packing, flow, dt, ski
     assert counts_bounded == counts_one
     assert counts_one[-1] >= 5
     assert np.array_equal(bounded.state.positions, every_step.state.positions)
+
+
+def test_a_negative_shear_rate_keeps_the_offset_wrapped():
+    """The core takes either sign of the shear rate (SimpleShear only positive):
+    the offset is wrapped into [-L/2, L/2) both ways, and the forces after it
+    went round the box several times downwards equal brute force's."""
+    from pykolm import _core
+    from reference import all_pairs
+    st = pykolm.random_packing(200, 0.8, seed=3)
+    e = pykolm.Simulation(st)._engine
+    done, _, status, _ = e.run(_core.FLOW_SHEAR, 0.0, 0.0, -0.2, 0.1, 300, 1.0)
+    assert status == 0 and done == 300
+    assert -e.L / 2 <= e.offset < e.L / 2
+    fx, fy, _ = e.forces()
+    ref = all_pairs(np.column_stack([e.x, e.y]), e.radius, e.L, e.offset)[0]
+    assert np.abs(np.column_stack([fx, fy]) - ref).max() <= 1e-12 * np.abs(ref).max()
+
+
+def test_engine_offset_is_wrapped_and_checked():
+    e = pykolm.Simulation(pykolm.random_packing(50, 0.5, seed=1))._engine
+    L = e.L
+    e.offset = -2.3 * L
+    assert e.offset == pytest.approx(-0.3 * L, abs=1e-12 * L)
+    e.offset = 0.5 * L
+    assert e.offset == -0.5 * L
+    with pytest.raises(ValueError, match=r"offset=nan is invalid"):
+        e.offset = float("nan")
+
+
+FAILED_BUILD = r"""
+import resource, sys
+import numpy as np
+import pykolm
+from pykolm import _core
+sys.path.insert(0, {tests!r})
+from reference import all_pairs
+pykolm.set_num_threads(1)
+rng = np.random.default_rng(0)
+n, L = 60000, 230.0
+e = _core.Engine(rng.uniform(0, L, (n, 2)), np.where(rng.random(n) < 0.5, 0.42, 0.58), L, 0.0, 0.3)
+e.forces()
+e.x[:] = rng.uniform(0, L, n); e.y[:] = rng.uniform(0, L, n)   # stale: a rebuild is due
+builds = e.builds
+def vm():
+    for line in open("/proc/self/status"):
+        if line.startswith("VmSize"): return int(line.split()[1]) * 1024
+soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+failed = 0
+for extra in range(1, 200):
+    resource.setrlimit(resource.RLIMIT_AS, (vm() + extra * 2 ** 18, hard))
+    try:
+        e.update_list()
+        ok = True
+    except MemoryError as exc:  # the build's, or (at the tightest limits) Python's own
+        failed += "neighbour-list build" in str(exc)
+        ok = False
+    resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+    if ok:
+        break
+fx, fy, _ = e.forces()
+rows = np.arange(0, n, 600)
+ref = all_pairs(np.column_stack([e.x, e.y]), e.radius, L, 0.0, rows=rows)[0][rows]
+err = np.abs(np.column_stack([fx, fy])[rows] - ref).max()
+print(failed, e.builds - builds, err / np.abs(ref).max())
+"""
+
+
+def test_a_list_build_that_fails_halfway_is_not_used():
+    """A build that runs out of memory after reordering the disks and
+    overwriting the references leaves a list that must be rebuilt, not one that
+    looks fresh for the new references: the forces afterwards equal brute
+    force's. (Out of memory by an address-space limit, in a child process.)"""
+    import os
+    import subprocess
+    import sys
+    code = FAILED_BUILD.format(tests=os.path.dirname(__file__))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300, env=dict(os.environ, OMP_NUM_THREADS="1"))
+    assert out.returncode == 0, out.stderr
+    failed, rebuilt, rel_err = out.stdout.split()
+    assert int(failed) >= 1          # at least one build ran out of memory
+    assert int(rebuilt) >= 1
+    assert float(rel_err) < 1e-12
