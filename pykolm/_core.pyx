@@ -299,6 +299,15 @@ cdef class Engine:
                 double skin):
         """Reinstate a saved storage order and rebuild the list from xref, yref
         with `skin`, `time` after its build."""
+        n = np.shape(x)[0] if np.ndim(x) == 1 else -1
+        for name, a in (("x", x), ("y", y), ("radius", radius), ("tag", tag), ("xref", xref),
+                        ("yref", yref)):
+            if np.shape(a) != (n,):
+                raise ValueError(f"restart data are inconsistent: {name} has shape "
+                                 f"{np.shape(a)}, expected ({n},) like x")
+        t = np.asarray(tag)
+        if not (np.issubdtype(t.dtype, np.integer) and np.array_equal(np.sort(t), np.arange(n))):
+            raise ValueError(f"restart data are inconsistent: tag is not a permutation of 0..{n - 1}")
         self.x = np.ascontiguousarray(x, dtype=np.float64).copy()
         self.y = np.ascontiguousarray(y, dtype=np.float64).copy()
         self.radius = np.ascontiguousarray(radius, dtype=np.float64).copy()

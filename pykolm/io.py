@@ -5,6 +5,7 @@ import contextlib
 import json
 import os
 import tempfile
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -15,18 +16,35 @@ UNITS = "lengths d0 = (dL + dS)/2; times t0 = eta/k; stresses k (2D, force per l
 
 @contextlib.contextmanager
 def atomic_path(path):
-    """Yield a temporary path next to `path`; rename it to `path` on success."""
+    """Yield a temporary path next to `path`; on success flush it to disk and
+    rename it to `path` (with the permissions the umask gives a new file, not
+    mkstemp's 0600), so that neither a crash nor a power loss leaves a
+    truncated `path`."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
         yield Path(tmp)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        _fsync(tmp, os.O_RDONLY)
         os.replace(tmp, path)
+        with contextlib.suppress(OSError):   # not every file system syncs directories
+            _fsync(path.parent, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def _fsync(path, flags):
+    fd = os.open(path, flags)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 @dataclass
@@ -175,5 +193,13 @@ def write_checkpoint(path, arrays):
 
 
 def read_checkpoint(path):
-    with np.load(path, allow_pickle=False) as data:
-        return {k: data[k] for k in data.files}
+    """The arrays of a checkpoint written by write_checkpoint; a damaged or
+    foreign file raises ValueError naming it."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {k: data[k] for k in data.files}
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
+        if isinstance(exc, FileNotFoundError):
+            raise
+        raise ValueError(f"{str(path)!r} is not a readable checkpoint ({type(exc).__name__}: "
+                         f"{exc})") from exc

@@ -11,6 +11,9 @@ from .engine import DEFAULT_SKIN, engine_state, make_engine, to_user_order
 from .flows import KolmogorovFlow, NoFlow, SimpleShear
 
 FLOWS = (NoFlow, KolmogorovFlow, SimpleShear)
+# what from_checkpoint needs (older checkpoints lack list_time and list_skin)
+CHECKPOINT_KEYS = ("x", "y", "radius", "tag", "vx", "vy", "xref", "yref", "offset_ref", "L",
+                   "offset", "step", "n_rebuilds", "stepped", "dt", "skin", "max_step")
 
 
 class Simulation:
@@ -120,6 +123,10 @@ class Simulation:
     def from_checkpoint(cls, data, flow):
         """A Simulation continuing exactly from `checkpoint()` output."""
         from .state import State
+        missing = [k for k in CHECKPOINT_KEYS if k not in data]
+        if missing:
+            raise ValueError(f"the checkpoint lacks {', '.join(missing)}: not a pykolm "
+                             "Simulation checkpoint, or a damaged one")
         n = len(data["x"])
         pos = np.column_stack([data["x"], data["y"]])
         sim = cls(State(pos, data["radius"], float(data["L"]), float(data["offset"])), flow,

@@ -223,6 +223,45 @@ def test_resume_without_checkpoint(tmp_path, capsys):
     assert len(err.splitlines()) == 1 and "checkpoint" in err
 
 
+@pytest.mark.parametrize("damage", ["truncated", "a key missing", "tags repeated"])
+def test_resume_from_a_damaged_checkpoint_is_one_line(tiny_run, tmp_path, damage):
+    """A truncated or tampered checkpoint is refused with one line naming the
+    problem (a truncated one was a BadZipFile traceback, a repeated tag a crash
+    of the core)."""
+    import shutil
+    config, out = tiny_run
+    copy = tmp_path / "run"
+    shutil.copytree(out, copy)
+    ck = copy / "checkpoint.npz"
+    if damage == "truncated":
+        ck.write_bytes(ck.read_bytes()[:3000])
+        needle = "not a readable checkpoint"
+    else:
+        with np.load(ck) as z:
+            data = {k: z[k] for k in z.files}
+        if damage == "a key missing":
+            del data["sim_vx"]
+            needle = "lacks vx"
+        else:
+            data["sim_tag"][5] = data["sim_tag"][6]
+            needle = "tag is not a permutation"
+        np.savez(ck, **data)
+    _one_error_line(pykolm_cmd("run", config, "--output", copy, "--resume", "--no-progress"),
+                    needle)
+
+
+def test_output_files_get_the_umask_permissions(tiny_run):
+    """Files are written under a temporary name (mkstemp: 0600) and renamed:
+    they must end with the permissions a new file gets, readable by others
+    under the usual umask."""
+    umask = os.umask(0)
+    os.umask(umask)
+    _, out = tiny_run
+    for f in out.iterdir():
+        if f.is_file():
+            assert f.stat().st_mode & 0o777 == 0o666 & ~umask, f
+
+
 def test_keyboard_interrupt_and_failed_run(tmp_path, capsys, monkeypatch):
     import pykolm.kolmogorov
 

@@ -407,6 +407,22 @@ def test_older_checkpoints_without_the_lists_age_and_skin_resume():
     assert np.array_equal(resumed.velocities, full.velocities)
 
 
+@pytest.mark.parametrize("damage,message", [
+    (lambda d: d.update(xref=d["xref"][:100]), r"xref has shape \(100,\), expected \(3000,\)"),
+    (lambda d: d["tag"].__setitem__(5, 10 ** 8), "tag is not a permutation"),
+    (lambda d: d["tag"].__setitem__(5, d["tag"][6]), "tag is not a permutation"),
+    (lambda d: d.pop("yref"), "lacks yref")])
+def test_inconsistent_checkpoints_are_refused(damage, message):
+    """Checked before the core reads them (an out-of-range tag crashed it, a
+    short xref was read past its end)."""
+    sim = pykolm.Simulation(pykolm.random_packing(3000, 0.8, seed=2), pykolm.KolmogorovFlow(0.01, 1))
+    sim.run(5)
+    data = sim.checkpoint()
+    damage(data)
+    with pytest.raises(ValueError, match=message):
+        pykolm.Simulation.from_checkpoint(data, pykolm.KolmogorovFlow(0.01, 1))
+
+
 def test_checkpoint_before_the_first_step():
     st = pykolm.random_packing(300, 0.84, seed=9)
     flow = pykolm.KolmogorovFlow(0.05, 1)
