@@ -25,6 +25,7 @@ Hooks for the ``pykolm`` CLI: :func:`add_arguments` (fills a subparser),
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -68,15 +69,28 @@ def run(args):
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         paths = [Path(p) for p in args.profiles]
-        stems = [p.stem for p in paths]
-        for path in paths:
-            # run.csv and run.h5 given together: name the outputs run_csv_fit.* and run_h5_fit.*
-            stem = path.stem if stems.count(path.stem) == 1 else f"{path.stem}_{path.suffix[1:]}"
+        for path, stem in zip(paths, output_stems(paths)):
             _fit_one(path, stem, orders, out, args.L, args.n_elements)
     except (FitToolError, ValueError, OSError, argparse.ArgumentTypeError) as exc:
         print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     return 0
+
+
+def output_stems(paths):
+    """A distinct output name for each input: its stem (run.h5 -> run); with
+    its suffix when that tells them apart (run.csv, run.h5 -> run_csv,
+    run_h5); else with as many parent folders as it takes (a/result.h5,
+    b/result.h5 -> a_result, b_result); the same file twice gets _1, _2."""
+    full = [Path(os.path.abspath(p)) for p in paths]
+    for depth in range(max(len(p.parts) for p in full) if full else 1):
+        for suffix in (False, True):
+            stems = ["_".join(list(p.parent.parts[len(p.parent.parts) - depth:] if depth else [])
+                              + [p.stem] + ([p.suffix[1:]] if suffix and p.suffix else []))
+                     for p in full]
+            if len(set(stems)) == len(stems):
+                return stems
+    return [f"{p.stem}_{k + 1}" for k, p in enumerate(full)]
 
 
 def main(argv=None):
@@ -175,7 +189,10 @@ def _read_hdf5(path):
                 if key == "sigma_xy_err":
                     data[key] = None
                     continue
-                raise FitToolError(f"{path}: missing dataset {name}")
+                hint = ("; a pykolm run's result.h5 holds the measured profiles only: add the "
+                        "local law's prediction from a simple-shear calibration as "
+                        "profiles/sigma_local" if key == "sigma_local" else "")
+                raise FitToolError(f"{path}: missing dataset {name}{hint}")
             data[key] = np.asarray(f[name][()], dtype=float).ravel()
         L = f.attrs.get("L", f["profiles"].attrs.get("L"))
     return data, (None if L is None else float(np.asarray(L)))

@@ -95,6 +95,20 @@ def test_hdf5_end_to_end(tmp_path):
     assert json.loads((tmp_path / "o" / "noattr_fit.json").read_text())["L"] == pytest.approx(L)
 
 
+def test_inputs_with_the_same_name_get_their_own_outputs(tmp_path):
+    """Every run writes result.h5: fitting several must not overwrite one fit
+    with the next (it did, silently); parent folders tell them apart."""
+    for name in ("n1", "n2"):
+        (tmp_path / name).mkdir()
+    srcs = [write_h5(tmp_path / name / "result.h5") for name in ("n1", "n2")]
+    assert fit_tool.main([*map(str, srcs), "--order", "4", "--out", str(tmp_path / "fits")]) == 0
+    for name, src in zip(("n1", "n2"), srcs):
+        report = check_outputs(tmp_path / "fits", f"{name}_result", orders=("4th",))
+        assert report["input"] == str(src)
+    assert fit_tool.output_stems([tmp_path / "run.csv", tmp_path / "run.h5"]) == ["run_csv", "run_h5"]
+    assert fit_tool.output_stems([tmp_path / "r.h5"] * 2) == ["r_1", "r_2"]
+
+
 def test_infer_length():
     assert fit_tool.infer_length(Y) == pytest.approx(L)
     assert fit_tool.infer_length(np.arange(10) * 0.5) == pytest.approx(5.0)
