@@ -310,5 +310,7 @@ def test_fit_subcommand_is_wired(tmp_path):
 def test_fit_of_a_runs_result_says_what_it_lacks(tiny_run):
     """A run's result.h5 has no local-law prediction: one line saying how to add it."""
     _, out = tiny_run
-    _one_error_line(pykolm_cmd("fit", out / "result.h5", "--out", out / "fits"),
-                    "profiles/sigma_local", "simple-shear calibration")
+    r = pykolm_cmd("fit", out / "result.h5", "--out", out / "fits")
+    assert r.returncode == 2 and len(r.stderr.splitlines()) == 1, r.stderr
+    assert r.stderr.startswith("pykolm fit: error: ")
+    assert "profiles/sigma_local" in r.stderr and "simple-shear calibration" in r.stderr
