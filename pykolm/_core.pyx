@@ -5,6 +5,8 @@ numpy owns every particle array; the C core gets pointers for the duration
 of a call only. `Engine` keeps disks in the core's storage order (sorted
 along the cell list at each rebuild); `tag` maps storage to user order.
 """
+import numbers
+
 import numpy as np
 cimport numpy as cnp
 from libc.stdint cimport int32_t
@@ -53,10 +55,13 @@ def raise_on_status(int status, str context="", str detail=""):
     raise RuntimeError(f"pykolm core{where}: unknown status {status}")
 
 
-def set_num_threads(int n):
-    """Set the number of OpenMP threads of the core (n >= 1)."""
-    if n < 1:
-        raise ValueError(f"n_threads={n} is invalid: expected an integer >= 1")
+MAX_THREADS = 1 << 16
+
+
+def set_num_threads(n):
+    """Set the number of OpenMP threads of the core (1 <= n <= 65536)."""
+    if isinstance(n, bool) or not isinstance(n, numbers.Integral) or not 1 <= n <= MAX_THREADS:
+        raise ValueError(f"n_threads={n!r} is invalid: expected an integer in [1, {MAX_THREADS}]")
     pk_set_num_threads(n)
 
 

@@ -5,11 +5,16 @@ import numbers
 import numpy as np
 
 
-def positive_int(name, value, minimum=1):
+# the core counts steps, samples and seeds in 64-bit integers
+INT64_MAX = 2 ** 63 - 1
+
+
+def positive_int(name, value, minimum=1, maximum=INT64_MAX):
+    accepted = f"an integer in [{minimum}, {maximum}]" if maximum != INT64_MAX else f"an integer >= {minimum} (below 2^63)"
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name}={value!r} is invalid: expected an integer >= {minimum}")
-    if value < minimum:
-        raise ValueError(f"{name}={value!r} is invalid: expected an integer >= {minimum}")
+        raise TypeError(f"{name}={value!r} is invalid: expected {accepted}")
+    if not minimum <= value <= maximum:
+        raise ValueError(f"{name}={value!r} is invalid: expected {accepted}")
     return int(value)
 
 

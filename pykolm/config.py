@@ -62,8 +62,16 @@ class KolmogorovConfig:
         if self.window[1] <= self.window[0]:
             raise ConfigError(f"window={list(self.window)}: expected [start, end] with end > start >= 0")
         L = self.box_length
-        if self.bin_width is not None and self.bin_width > L / 2:
-            raise ConfigError(f"bin_width={self.bin_width}: expected a number in (0, L/2 = {L / 2:.4g}]")
+        # the profiles' Fourier amplitudes at q_n and the shear rate need at
+        # least 4 bins per wavelength (2 give c_n = 0 and a residual of 1)
+        widest = L / self.mode / 4
+        if self.bin_width is not None and self.bin_width > widest:
+            raise ConfigError(f"bin_width={self.bin_width}: expected a number in (0, L/(4 mode) = "
+                              f"{widest:.4g}]: at least 4 bins per wavelength")
+        end = self.window[1] / (self.amplitude * self.dt)
+        if not end < 2 ** 62:
+            raise ConfigError(f"window={list(self.window)}, amplitude={self.amplitude}, dt={self.dt}: "
+                              f"the run would take {end:.3g} steps, more than 2^62")
 
     @property
     def box_length(self):
@@ -151,7 +159,7 @@ _RULES = {
     "checkpoint_every": ("int", 1, None, False, True),
     "n_blocks": ("int", 2, None, False, False),
     "fire_ftol": ("real", 0.0, None, True, False),
-    "threads": ("int", 1, None, False, True),
+    "threads": ("int", 1, 1 << 16, False, True),
     "skin": ("skin", None, None, False, False),
 }
 
@@ -177,7 +185,8 @@ def _check(key, value):
         return None
     try:
         if kind == "int":
-            return _validate.positive_int(key, value, minimum=low)
+            return _validate.positive_int(key, value, minimum=low,
+                                          **({} if high is None else {"maximum": high}))
         if kind == "skin":
             return _validate.skin(value)
         return _validate.real(key, value, low=low, high=high, low_open=low_open, high_open=True)

@@ -190,6 +190,30 @@ def test_out_of_range(tmp_path):
     _one_error_line(pykolm_cmd("run", cfg, "--output", tmp_path / "o"), "phi", "1.5")
 
 
+@pytest.mark.parametrize("line,needles", [
+    ("bin_width = 5.0", ("bin_width", "4 bins per wavelength")),   # 2 bins per wavelength
+    ("threads = 10000000000", ("threads", "[1, 65536]")),
+    ("sample_every = 10000000000000000000", ("sample_every", "2^63")),
+    ("seed = 18446744073709551616", ("seed", "2^63")),
+    ("amplitude = 1e-30", ("the run would take", "2^62"))])
+def test_values_the_run_cannot_take_are_one_line(tmp_path, capsys, line, needles):
+    """Each was a traceback (an overflowing C integer) or, for coarse bins, a
+    finished run with meaningless profiles."""
+    key = line.split()[0]
+    text = "\n".join(l for l in TINY.splitlines() if not l.startswith(key + " ")) + "\n" + line + "\n"
+    cfg = write_config(tmp_path / "c.toml", text)
+    assert cli.main(["run", str(cfg), "--output", str(tmp_path / "o"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and err.startswith("pykolm: error: "), err
+    for needle in needles:
+        assert needle in err, (needle, err)
+    assert not (tmp_path / "o").exists()
+
+
+def test_threads_option_out_of_range_is_one_line():
+    _one_error_line(pykolm_cmd("run", "--threads", "99999999999"), "threads")
+
+
 def test_invalid_toml(tmp_path):
     cfg = write_config(tmp_path / "c.toml", "N = = 3\n")
     _one_error_line(pykolm_cmd("run", cfg, "--output", tmp_path / "o"), "c.toml")
