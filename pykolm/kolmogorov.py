@@ -5,6 +5,7 @@ The run advances in chunks that end on block edges and checkpoint steps; a
 checkpoint holds the full engine state and every accumulated sum, so a
 resumed run is bit-identical to an uninterrupted one.
 """
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -48,6 +49,9 @@ def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progr
     """
     cfg = config if isinstance(config, KolmogorovConfig) else KolmogorovConfig.from_dict(config or {})
     out = Path(output if output is not None else cfg.output)
+    # the saved config.toml and result.h5 say where the run is (resuming from
+    # that config.toml then finds it; --force with it overwrites this run only)
+    cfg = dataclasses.replace(cfg, output=str(out))
     if resume and force:
         raise ValueError("resume and force exclude each other: choose one")
     if resume:

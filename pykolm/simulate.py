@@ -39,26 +39,42 @@ class Simulation:
         if not isinstance(flow, FLOWS):
             raise TypeError(f"flow={flow!r} is invalid: expected NoFlow, KolmogorovFlow or SimpleShear")
         self.flow = flow
-        self.dt = _validate.real("dt", dt, low=0.0, low_open=True)
         self.skin = _validate.skin(skin)
         self._engine = make_engine(state, self.skin)
-        advection = self.flow.max_speed(state.L) * self.dt
-        if advection > state.L / 4:
-            raise ValueError(f"dt={self.dt!r} is invalid for this flow: the flow carries a disk "
-                             f"{advection:.3g} d0 per step, more than L/4 = {state.L / 4:.3g}")
+        self.step = 0
+        # time = time0 + (step - step0) dt: exact products while dt stays the same
+        self._time0, self._step0 = 0.0, 0
+        self.dt = dt
         default_step = float(np.min(state.radii)) if state.N else 1.0
         self.max_step = (default_step if max_step is None
                          else _validate.real("max_step", max_step, low=0.0, low_open=True))
-        self.step = 0
-        self._engine.set_run(*self.flow.core_args(state.L)[:3], self.dt)
         # the list (and the storage order) a first step would build, so that
         # checkpoint() has one to save
         self.n_rebuilds = int(self._engine.update_list())
         self._stepped = False
 
     @property
+    def dt(self):
+        """The time step; a new one (e.g. smaller after StepTooLargeError) applies
+        to the steps that follow, and time and strain go on from where they are."""
+        return self._dt
+
+    @dt.setter
+    def dt(self, value):
+        dt = _validate.real("dt", value, low=0.0, low_open=True)
+        L = self._engine.L
+        advection = self.flow.max_speed(L) * dt
+        if advection > L / 4:
+            raise ValueError(f"dt={dt!r} is invalid for this flow: the flow carries a disk "
+                             f"{advection:.3g} d0 per step, more than L/4 = {L / 4:.3g}")
+        if hasattr(self, "_dt"):
+            self._time0, self._step0 = self.time, self.step
+        self._dt = dt
+        self._engine.set_run(*self.flow.core_args(L)[:3], dt)
+
+    @property
     def time(self):
-        return self.step * self.dt
+        return self._time0 + (self.step - self._step0) * self.dt
 
     @property
     def strain(self):
@@ -117,7 +133,8 @@ class Simulation:
                     vx=e.vx.copy(), vy=e.vy.copy(), xref=xref, yref=yref,
                     offset_ref=offset_ref, list_time=list_time, L=e.L, offset=e.offset, step=self.step,
                     n_rebuilds=self.n_rebuilds, stepped=self._stepped, dt=self.dt,
-                    skin=self.skin, list_skin=e.list_skin, max_step=self.max_step)
+                    skin=self.skin, list_skin=e.list_skin, max_step=self.max_step,
+                    time0=self._time0, step0=self._step0)
 
     @classmethod
     def from_checkpoint(cls, data, flow):
@@ -143,6 +160,8 @@ class Simulation:
         e.vx = np.array(data["vx"], dtype=float).reshape(n)
         e.vy = np.array(data["vy"], dtype=float).reshape(n)
         sim.step = int(data["step"])
+        if "time0" in data:  # older checkpoints: dt never changed
+            sim._time0, sim._step0 = float(data["time0"]), int(data["step0"])
         sim.n_rebuilds = int(data["n_rebuilds"])
         sim._stepped = bool(data["stepped"])
         return sim

@@ -97,6 +97,21 @@ def test_run_writes_result_h5(tiny_run):
         assert np.mean(g["phi"][()]) == pytest.approx(0.5, rel=1e-6)
 
 
+def test_the_saved_config_names_the_output_it_was_run_into(tiny_run):
+    """With --output, config.toml and result.h5 record that directory, not the
+    config's own `output` (which pointed --resume and --force elsewhere)."""
+    import h5py
+    import tomllib
+
+    _, out = tiny_run
+    saved = tomllib.loads((out / "config.toml").read_text())
+    assert saved["output"] == str(out)
+    with h5py.File(out / "result.h5", "r") as f:
+        assert f.attrs["output"] == str(out)
+    r = pykolm_cmd("run", out / "config.toml", "--resume", "--no-progress")
+    assert r.returncode == 0, r.stderr
+
+
 def test_run_writes_snapshot_gsd(tiny_run):
     import gsd.hoomd
 

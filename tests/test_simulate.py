@@ -107,6 +107,26 @@ def test_strain_and_time():
         assert sim.strain == pytest.approx(rate * 2.0, rel=1e-14, abs=0)
 
 
+def test_time_goes_on_across_a_change_of_dt():
+    """Following the StepTooLargeError advice on the same object: time (and the
+    strain) count each step with the dt it was taken with, also through a
+    checkpoint (time was step * dt, so a smaller dt rewound it)."""
+    flow = pykolm.SimpleShear(0.01)
+    sim = pykolm.Simulation(pykolm.random_packing(100, 0.5, seed=1), flow, dt=0.1).run(5)
+    sim.dt = 0.025
+    sim.run(8)
+    assert sim.time == pytest.approx(0.5 + 0.2, rel=1e-15)
+    assert sim.strain == pytest.approx(0.01 * 0.7, rel=1e-15)
+    # the offset the core advanced step by step agrees with the strain
+    assert sim.state.shear_offset == pytest.approx(sim.strain * sim.L, rel=1e-12)
+    resumed = pykolm.Simulation.from_checkpoint(sim.checkpoint(), flow)
+    assert resumed.dt == 0.025 and resumed.time == sim.time
+    resumed.run(4)
+    assert resumed.time == pytest.approx(0.8, rel=1e-15)
+    with pytest.raises(ValueError, match=r"dt=-1 is invalid"):
+        sim.dt = -1
+
+
 def test_simulation_does_not_modify_input_and_flow_default():
     st = pykolm.random_packing(100, 0.85, seed=2)
     pos = st.positions.copy()
