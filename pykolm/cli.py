@@ -211,7 +211,7 @@ def format_summary(result, source=None):
 
 def _cmd_run(args):
     from .config import KolmogorovConfig
-    from .kolmogorov import run_kolmogorov
+    from .kolmogorov import FIGURES, run_kolmogorov
 
     if args.config is not None:
         path = Path(args.config)
@@ -227,21 +227,23 @@ def _cmd_run(args):
                             progress=args.progress)
     write_figures(result, out)
     print(format_summary(result, str(out / "result.h5")))
-    print(f"  figures      {out / 'snapshot.png'}, {out / 'profiles.png'}")
+    print(f"  figures      {', '.join(str(out / name) for name in FIGURES)}")
     return 0
 
 
 def write_figures(result, out):
     """snapshot.png (Fig. 1a) and profiles.png (Fig. 2) of `result` into `out`."""
     from . import figures
+    from .kolmogorov import FIGURES
 
     out = Path(out)
+    snapshot, profiles = FIGURES
     if result.final_state is not None:
         figures.plot_snapshot(result.final_state, result.final_velocities, result.contacts,
-                              result.config.amplitude, out / "snapshot.png",
+                              result.config.amplitude, out / snapshot,
                               title=rf"$n={result.config.mode}$, $\phi={result.config.phi:g}$, "
                                     rf"$A={result.config.amplitude:g}$")
-    figures.plot_profiles(result, out / "profiles.png")
+    figures.plot_profiles(result, out / profiles)
 
 
 def _cmd_show(args):

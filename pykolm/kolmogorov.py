@@ -26,6 +26,8 @@ CHECKPOINT = "checkpoint.npz"
 RESULT = "result.h5"
 SNAPSHOT = "snapshot.gsd"
 CONFIG = "config.toml"
+# written next to the results by the CLI (pykolm.cli.write_figures)
+FIGURES = ("snapshot.png", "profiles.png")
 
 
 class OutputExistsError(FileExistsError):
@@ -63,11 +65,13 @@ def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progr
         if a != b:
             diff = sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k))
             raise ValueError(f"cannot resume {str(out)!r}: the config differs from the checkpoint's in {', '.join(diff)}")
+        # the resumed run goes on with the checkpoint's skin: record that one
+        cfg = dataclasses.replace(cfg, skin=KolmogorovConfig.from_dict(saved).skin)
     else:
         if out.exists() and any(out.iterdir()) and not force:
             raise OutputExistsError(f"output directory {str(out)!r} exists: use --force to overwrite or --resume to continue")
         out.mkdir(parents=True, exist_ok=True)
-        for name in (CHECKPOINT, RESULT, SNAPSHOT):
+        for name in (CHECKPOINT, RESULT, SNAPSHOT, *FIGURES):
             (out / name).unlink(missing_ok=True)
         with atomic_path(out / CONFIG) as tmp:
             tmp.write_text(cfg.to_toml())

@@ -322,6 +322,20 @@ def test_keyboard_interrupt_and_failed_run(tmp_path, capsys, monkeypatch):
     assert err == "pykolm: error: unstable integration at step 7: reduce dt\n"
 
 
+def test_a_forced_run_that_fails_leaves_no_old_figures(tiny_run, tmp_path):
+    """--force clears the previous run's files, its figures included (they
+    were left next to the new config.toml, looking like its results)."""
+    import shutil
+    _, out = tiny_run
+    copy = tmp_path / "run"
+    shutil.copytree(out, copy)
+    cfg = write_config(tmp_path / "c.toml", TINY.replace("dt = 0.1", "dt = 5.0"))  # unstable
+    r = pykolm_cmd("run", cfg, "--output", copy, "--force", "--no-progress")
+    assert r.returncode == 1, r.stderr
+    assert not (copy / "snapshot.png").exists() and not (copy / "profiles.png").exists()
+    assert not (copy / "result.h5").exists() and (copy / "config.toml").exists()
+
+
 def test_threads_option_reaches_the_config(tmp_path, monkeypatch):
     import pykolm.kolmogorov
 

@@ -114,6 +114,8 @@ def test_a_run_resumes_whatever_skin_the_config_now_gives(tmp_path):
                                     progress=False)
     assert np.array_equal(resumed.final_state.positions, whole.final_state.positions)
     assert np.array_equal(resumed.profiles["sigma_xy"], whole.profiles["sigma_xy"])
+    assert resumed.config.skin == 0.3     # what the run used, not what the config now says
+    assert pykolm.load_result(mid / "result.h5").config.skin == 0.3
 
 
 def _run_until_checkpoint(cfg, out, step):
