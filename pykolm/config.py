@@ -26,7 +26,7 @@ class KolmogorovConfig:
     dt: Euler step; seed: RNG seed of the packing; window: (start, end) of the
     averaging window in units of A t / d0 (the transient before it is
     discarded); bin_width: profile bin width in d0 (None: at most 1 and at
-    least 16 bins per wavelength); output: result directory; sample_every:
+    least 16 bins per wavelength; at most wavelength / 4); output: result directory; sample_every:
     steps between samples; checkpoint_every: steps between checkpoints (None:
     about 1% of the run); n_blocks: blocks of the window for standard errors
     and the steady-state check (even, >= 2); fire_ftol: FIRE max-force
