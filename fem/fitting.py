@@ -178,18 +178,24 @@ def fit_nonlocal(y, sigma, sigma_local, L, *, order=4, sigma_err=None, xi0=None,
     if xi0 is not None and not xi_min <= xi0 <= xi_max:
         raise ValueError(f"xi0={xi0!r} is not accepted: it must lie in [{xi_min:.3g}, L={L!r}]")
 
+    # the optimiser sees residuals of order 1: its gradient tolerance is
+    # absolute, and J^T r scales as the stress squared (an unweighted fit of
+    # stresses ~1e-6 stopped at its starting point)
+    unit = float(np.max(np.abs(weights * sigma)))
+    unit = unit if unit > 0.0 else 1.0
+
     def residual(p):
-        return weights * (model.profile(*_lengths(order, p)) - sigma)
+        return weights * (model.profile(*_lengths(order, p)) - sigma) / unit
 
     def jacobian(p):
         xi, zeta = _lengths(order, p)
         _, d_xi2, d_c = model.profile_and_sensitivities(xi, zeta)
         if order == 2:
-            return (weights * 2 * xi * d_xi2)[:, None]
+            return (weights * 2 * xi * d_xi2 / unit)[:, None]
         t = p[1]
         d_xi = 2 * xi * d_xi2 + 4 * xi**3 * (1 - t**4) * d_c
         d_t = -4 * xi**4 * t**3 * d_c
-        return weights[:, None] * np.column_stack([d_xi, d_t])
+        return (weights / unit)[:, None] * np.column_stack([d_xi, d_t])
 
     lower = [xi_min] + ([0.0] if order == 4 else [])
     upper = [xi_max] + ([1.0] if order == 4 else [])

@@ -32,6 +32,19 @@ def test_noise_free_fit_recovers_lengths():
     assert fit2.xi == pytest.approx(1.3, rel=1e-4) and fit2.zeta is None and fit2.zeta_err is None
 
 
+@pytest.mark.parametrize("unit", [1e-9, 1e-6, 1e3])
+def test_a_fit_does_not_depend_on_the_stress_unit(unit):
+    """The same profiles in other units give the same lengths, unweighted too (the
+    optimiser's absolute gradient test stopped fits of stresses ~1e-6 at their
+    starting point, with small error bars)."""
+    local, sigma = exact_profiles(XI, ZETA)
+    ref = fit_nonlocal(Y, sigma, local, L, order=4)
+    fit = fit_nonlocal(Y, unit * sigma, unit * local, L, order=4)
+    assert fit.xi == pytest.approx(ref.xi, rel=1e-6)
+    assert fit.zeta == pytest.approx(ref.zeta, rel=1e-6)
+    assert fit.xi_err == pytest.approx(ref.xi_err, rel=1e-3, abs=1e-9)
+
+
 @pytest.mark.parametrize("weighted", [True, False])
 def test_error_bars_cover_true_values(weighted):
     """Over 40 noise draws the true (xi, zeta) lie within 2 reported sigma in >= 85% of fits."""
