@@ -155,10 +155,33 @@ def load_result(path):
             final_state=state, final_velocities=velocities, contacts=contacts)
 
 
+def hoomd_positions(state):
+    """Positions (N, 2) in float32 inside HOOMD's tilted box [L, L, 0, xy] with
+    xy = offset / L: -L/2 <= y < L/2 and -L/2 <= x - xy y < L/2 (the box
+    vectors (L, 0) and (offset, L) are pykolm's images)."""
+    L, xy = state.L, state.shear_offset / state.L
+    c = state.positions - L / 2   # a translation: distances and images unchanged
+    c[:, 0] -= L * np.floor((c[:, 0] - xy * c[:, 1]) / L + 0.5)
+    pos = c.astype(np.float32)
+    # float32 rounding can put a disk on an upper edge or just outside a lower
+    # one: move it the few ulps (~1e-7 L) back in
+    for _ in range(16):
+        x, y = pos[:, 0].astype(np.float64), pos[:, 1].astype(np.float64)
+        frac = (x - xy * y) / L
+        moves = ((1, y >= L / 2, -np.inf), (1, y < -L / 2, np.inf),
+                 (0, frac >= 0.5, -np.inf), (0, frac < -0.5, np.inf))
+        if not any(out.any() for _, out, _ in moves):
+            return pos
+        for axis, out, towards in moves:
+            pos[out, axis] = np.nextafter(pos[out, axis], np.float32(towards))
+    raise RuntimeError("could not place the disks inside the GSD box in float32")
+
+
 def write_snapshot(path, state, velocities, step=0):
     """One-frame GSD file (HOOMD schema, 2D) that OVITO and freud read:
-    box [L, L, 0, xy, 0, 0] with xy = offset / L, z = 0, positions centred in
-    [-L/2, L/2), types 'L' (large) and 'S' (small), diameters, velocities."""
+    box [L, L, 0, xy, 0, 0] with xy = offset / L, z = 0, positions inside that
+    (tilted) box centred on 0 (hoomd_positions), types 'L' (large) and 'S'
+    (small), diameters, velocities."""
     import gsd.hoomd
 
     L = state.L
@@ -168,9 +191,7 @@ def write_snapshot(path, state, velocities, step=0):
     frame.configuration.box = [L, L, 0.0, state.shear_offset / L, 0.0, 0.0]
     n = state.N
     pos = np.zeros((n, 3), dtype=np.float32)
-    centred = state.positions - L / 2
-    pos[:, :2] = centred
-    pos[pos >= L / 2] = -L / 2  # float32 rounding can hit the upper edge
+    pos[:, :2] = hoomd_positions(state)
     frame.particles.N = n
     frame.particles.position = pos
     large = state.radii >= state.radii.max() - 1e-12

@@ -61,6 +61,41 @@ def test_gsd_snapshot_reads_back(tiny_result):
     assert np.allclose(frame.particles.diameter, 2 * result.final_state.radii)
 
 
+def test_gsd_snapshot_of_a_sheared_state_lies_in_its_tilted_box(tmp_path):
+    """With a Lees-Edwards offset the GSD box is tilted (xy = offset / L) and
+    every disk must lie inside it, as HOOMD, OVITO and freud require (positions
+    were only centred, 27 of 512 outside); a disk whose float32 y rounds onto
+    the top edge takes the image step with its x shift (it was moved by the
+    offset). The contacts by brute force over the file's box equal pykolm's."""
+    import gsd.hoomd
+    from pykolm.io import write_snapshot
+    from reference import all_pairs
+    sim = pykolm.Simulation(pykolm.random_packing(512, 0.84, seed=3), pykolm.SimpleShear(0.01))
+    sim.run(1234)
+    st = sim.state
+    assert abs(st.shear_offset) > 1.0
+    L, off = st.L, st.shear_offset
+    pos = st.positions.copy()
+    pos[:2] = [[3.0, L - 1e-7], [3.0, L - 0.9]]      # 0.9 apart across nothing but rounding
+    st = pykolm.State(pos, st.radii, L, off)
+    write_snapshot(tmp_path / "s.gsd", st, np.zeros((st.N, 2)), step=sim.step)
+    with gsd.hoomd.open(str(tmp_path / "s.gsd"), "r") as traj:
+        frame = traj[0]
+    Lx, Ly, _, xy, _, _ = frame.configuration.box
+    assert xy == pytest.approx(off / L, rel=1e-6)
+    p = frame.particles.position[:, :2].astype(float)
+    frac = (p[:, 0] - xy * p[:, 1]) / Lx
+    assert np.all((p[:, 1] >= -Ly / 2) & (p[:, 1] < Ly / 2) & (frac >= -0.5) & (frac < 0.5))
+    d = p[0] - p[1]
+    d[0] -= off * np.round(d[1] / L)
+    d[1] -= L * np.round(d[1] / L)
+    d[0] -= L * np.round(d[0] / L)
+    assert np.hypot(*d) == pytest.approx(0.9, abs=1e-5)
+    _, energy, n_contacts, _ = all_pairs(p, st.radii, L, xy * Ly)
+    c = pykolm.contact_forces(st)
+    assert n_contacts == c.n_contacts and energy == pytest.approx(c.energy, rel=1e-4)
+
+
 def test_dilute_profile_equals_the_imposed_flow(tmp_path):
     cfg = dict(N=64, phi=0.02, amplitude=0.05, mode=1, window=[0.5, 1.0], n_blocks=2,
                bin_width=2.0, threads=1)
