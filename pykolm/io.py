@@ -79,12 +79,14 @@ def write_result(path, result):
 
     from ._version import __version__
     config = result.config.to_dict()
-    clash = set(config) & set(result.metadata)
+    clash = set(result.config.__dataclass_fields__) & set(result.metadata)
     if clash:  # a metadata key would overwrite a parameter in the file's attributes
         raise ValueError(f"result metadata repeats config keys {sorted(clash)}")
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
-        for k, v in config.items():
-            f.attrs[k] = v
+        # every parameter, those left at their default None too (as "none"; the
+        # values they led to, such as n_bins and threads_used, are metadata)
+        for k in result.config.__dataclass_fields__:
+            f.attrs[k] = config.get(k, "none")
         for k, v in result.metadata.items():
             f.attrs[k] = v
         f.attrs.setdefault("pykolm_version", __version__)
@@ -137,7 +139,7 @@ def load_result(path):
                    for k in f["fourier"] if not k.endswith("_err")}
         fourier_err = {k[:-4]: f["fourier"][k][()] for k in f["fourier"] if k.endswith("_err")}
         series = {k: f["series"][k][()] for k in f["series"]}
-        skip = set(config.to_dict()) | {"config_json", "steady", "steady_details", "momentum_residual",
+        skip = set(config.__dataclass_fields__) | {"config_json", "steady", "steady_details", "momentum_residual",
                                         "momentum_residual_mop"}
         meta = {k: (v.tolist() if isinstance(v, np.ndarray) else v.item() if isinstance(v, np.generic) else v)
                 for k, v in f.attrs.items() if k not in skip}

@@ -186,7 +186,8 @@ class _Run:
         # what the run measured or chose; the parameters are in cfg
         metadata = dict(pykolm_version=__version__, wall_time=self.wall,
                         threads_used=_core.get_num_threads(), L=L, q_n=self.flow.wavenumber(L),
-                        n_bins=self.n_bins, steps=self.sim.step,
+                        n_bins=self.n_bins, checkpoint_interval=cfg.checkpoint_interval,
+                        steps=self.sim.step,
                         window_steps=[self.start, self.end], n_rebuilds=self.sim.n_rebuilds,
                         resumed=self.resumed, **self.fire_info)
         state = self.sim.state

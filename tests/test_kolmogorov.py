@@ -40,6 +40,10 @@ def test_result_file_contents(tiny_result):
             assert len(f[f"series/{name}"]) == len(f["series/step"]) > 0
         assert f.attrs["seed"] == 0 and f.attrs["pykolm_version"] == pykolm.__version__
         assert "d0" in f.attrs["units"]
+        # every parameter, those left at their default None too (they were dropped)
+        for name in pykolm.KolmogorovConfig.__dataclass_fields__:
+            assert name in f.attrs, name
+        assert f.attrs["checkpoint_interval"] == result.config.checkpoint_interval
     loaded = pykolm.load_result(out / "result.h5")
     assert np.array_equal(loaded.profiles["sigma_xy"], result.profiles["sigma_xy"])
     assert loaded.config == result.config
