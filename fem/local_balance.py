@@ -399,6 +399,9 @@ class _Problem:
         nodes = self.line.nodes
         g0 = max(self.A * self.q, eps)
         eta0 = float(self._eta(self.eta_s, np.array([self.phi_mean]), np.array([g0]))[0])
+        if not np.isfinite(eta0):
+            raise ValueError(f"eta_s gives a non-finite viscosity {eta0!r} at phi = {self.phi_mean!r}, "
+                             f"shear rate {g0!r}: expected a finite value")
         n0 = FOUR_OVER_PI * self.phi_mean
         B = n0 / (n0 + eta0 * self.q ** 2)
         z = self.line.from_nodes(self.A * B * np.sin(self.q * nodes),

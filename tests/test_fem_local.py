@@ -178,3 +178,11 @@ def test_non_finite_normal_stress_at_a_phi_bound_is_refused(bound, bad):
     with pytest.raises(ValueError, match=f"non-finite normal stress at phi = {bound}"):
         solve_local_balance(LocalLaw(phi_J=PHI_J, **SHEAR), eta_c, amplitude=1e-3, mode=1,
                             L=20.0, phi_mean=0.83, eps=1e-3)
+
+
+def test_a_nan_shear_viscosity_is_named_as_such():
+    """A NaN from eta_s used to surface as eta_c's non-finite normal stress."""
+    law = LocalLaw(phi_J=PHI_J, **NORMAL)
+    with pytest.raises(ValueError, match="eta_s gives a non-finite viscosity"):
+        solve_local_balance(lambda phi, G: np.full_like(phi, np.nan), law, amplitude=1e-3,
+                            mode=1, L=20.0, phi_mean=0.83, eps=1e-3)
