@@ -153,13 +153,10 @@ cdef class Engine:
     def offset(self, double value):
         """Set the Lees-Edwards offset, wrapped into [-L/2, L/2) (offsets L apart
         are the same images)."""
+        from .state import wrap_offset
         if not np.isfinite(value):
             raise ValueError(f"offset={value!r} is invalid: expected a finite number")
-        cdef double L = self.box.L
-        value -= L * np.floor(value / L + 0.5)
-        if value >= 0.5 * L:   # rounding
-            value -= L
-        self.box.offset = value
+        self.box.offset = wrap_offset(value, self.box.L)
 
     @property
     def builds(self):

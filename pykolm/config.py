@@ -62,13 +62,19 @@ class KolmogorovConfig:
         if self.window[1] <= self.window[0]:
             raise ConfigError(f"window={list(self.window)}: expected [start, end] with end > start >= 0")
         L = self.box_length
+        if self.bin_width is not None and self.bin_width > L / 2:
+            raise ConfigError(f"bin_width={self.bin_width}: expected a number in (0, L/2 = {L / 2:.4g}]")
+
+    def check_new_run(self):
+        """What a new run needs beyond a readable config (older results and
+        checkpoints written before these limits still load and resume)."""
         # the profiles' Fourier amplitudes at q_n and the shear rate need at
         # least 4 bins per wavelength (2 give c_n = 0 and a residual of 1)
-        widest = L / self.mode / 4
+        widest = self.box_length / self.mode / 4
         if self.bin_width is not None and self.bin_width > widest:
             raise ConfigError(f"bin_width={self.bin_width}: expected a number in (0, L/(4 mode) = "
                               f"{widest:.4g}]: at least 4 bins per wavelength")
-        end = self.window[1] / (self.amplitude * self.dt)
+        end = self.window[1] / self.amplitude / self.dt
         if not end < 2 ** 62:
             raise ConfigError(f"window={list(self.window)}, amplitude={self.amplitude}, dt={self.dt}: "
                               f"the run would take {end:.3g} steps, more than 2^62")

@@ -26,9 +26,7 @@ def atomic_path(path):
     os.close(fd)
     try:
         yield Path(tmp)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
+        os.chmod(tmp, 0o666 & ~_umask())
         _fsync(tmp, os.O_RDONLY)
         os.replace(tmp, path)
         with contextlib.suppress(OSError):   # not every file system syncs directories
@@ -37,6 +35,19 @@ def atomic_path(path):
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def _umask():
+    """The process's umask, read without setting it where Linux tells it (the
+    set-and-restore fallback briefly changes it for every thread)."""
+    with contextlib.suppress(OSError, ValueError):
+        with open("/proc/self/status") as status:
+            for line in status:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    umask = os.umask(0o022)
+    os.umask(umask)
+    return umask
 
 
 def _fsync(path, flags):
@@ -165,12 +176,14 @@ def hoomd_positions(state):
     c = state.positions - L / 2   # a translation: distances and images unchanged
     c[:, 0] -= L * np.floor((c[:, 0] - xy * c[:, 1]) / L + 0.5)
     pos = c.astype(np.float32)
-    # float32 rounding can put a disk on an upper edge or just outside a lower
-    # one: move it the few ulps (~1e-7 L) back in
+    # float32 rounding (of the positions, and of L and xy as the file stores
+    # them) can put a disk on an upper edge or just outside a lower one: move
+    # it the few ulps (~1e-7 L) back in
+    Lf, xyf = float(np.float32(L)), float(np.float32(xy))
     for _ in range(16):
         x, y = pos[:, 0].astype(np.float64), pos[:, 1].astype(np.float64)
-        frac = (x - xy * y) / L
-        moves = ((1, y >= L / 2, -np.inf), (1, y < -L / 2, np.inf),
+        frac = (x - xyf * y) / Lf
+        moves = ((1, y >= Lf / 2, -np.inf), (1, y < -Lf / 2, np.inf),
                  (0, frac >= 0.5, -np.inf), (0, frac < -0.5, np.inf))
         if not any(out.any() for _, out, _ in moves):
             return pos

@@ -26,6 +26,9 @@ CHECKPOINT = "checkpoint.npz"
 RESULT = "result.h5"
 SNAPSHOT = "snapshot.gsd"
 CONFIG = "config.toml"
+# what a run's checkpoint holds besides the Simulation's ("sim_" keys)
+RUN_CHECKPOINT_KEYS = ("config_json", "fire_json", "block_bins", "block_samples", "current",
+                       "current_samples", "series", "wall", "resumed")
 # written next to the results by the CLI (pykolm.cli.write_figures)
 FIGURES = ("snapshot.png", "profiles.png")
 
@@ -51,15 +54,20 @@ def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progr
     """
     cfg = config if isinstance(config, KolmogorovConfig) else KolmogorovConfig.from_dict(config or {})
     out = Path(output if output is not None else cfg.output)
-    # the saved config.toml and result.h5 say where the run is (resuming from
-    # that config.toml then finds it; --force with it overwrites this run only)
-    cfg = dataclasses.replace(cfg, output=str(out))
+    # the saved config.toml and result.h5 say where the run is, as an absolute
+    # path (resuming from that config.toml, from anywhere, then finds it;
+    # --force with it overwrites this run only)
+    cfg = dataclasses.replace(cfg, output=str(out.resolve()))
     if resume and force:
         raise ValueError("resume and force exclude each other: choose one")
     if resume:
         if not (out / CHECKPOINT).is_file():
             raise ValueError(f"cannot resume: no {CHECKPOINT} in {str(out)!r}")
         ck = read_checkpoint(out / CHECKPOINT)
+        missing = [k for k in RUN_CHECKPOINT_KEYS if k not in ck]
+        if missing:
+            raise ValueError(f"cannot resume {str(out)!r}: its {CHECKPOINT} lacks {', '.join(missing)} "
+                             "(not a pykolm run checkpoint, or a damaged one)")
         saved = json.loads(str(ck["config_json"]))
         a, b = _resumable_keys(saved), _resumable_keys(cfg.to_dict())
         if a != b:
@@ -68,6 +76,7 @@ def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progr
         # the resumed run goes on with the checkpoint's skin: record that one
         cfg = dataclasses.replace(cfg, skin=KolmogorovConfig.from_dict(saved).skin)
     else:
+        cfg.check_new_run()
         if out.exists() and any(out.iterdir()) and not force:
             raise OutputExistsError(f"output directory {str(out)!r} exists: use --force to overwrite or --resume to continue")
         out.mkdir(parents=True, exist_ok=True)

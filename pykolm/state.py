@@ -22,8 +22,7 @@ class State:
         radii = _validate.array("radii", radii, (pos.shape[0],))
         if np.any(radii <= 0):
             raise ValueError(f"radii contain {radii[radii <= 0][0]!r}: expected values > 0")
-        offset = _validate.real("shear_offset", shear_offset)
-        offset -= L * np.floor(offset / L + 0.5)
+        offset = wrap_offset(_validate.real("shear_offset", shear_offset), L)
         self.positions = wrap_positions(pos, L, offset)
         self.radii = radii.copy()
         self.L = L
@@ -45,6 +44,17 @@ class State:
         return f"State(N={self.N}, L={self.L:.6g}, phi={self.phi:.6g}, shear_offset={self.shear_offset:.6g})"
 
 
+def wrap_offset(offset, L):
+    """A Lees-Edwards offset in [-L/2, L/2) (offsets L apart give the same
+    images); the last two tests catch the rounding of the first line."""
+    offset -= L * np.floor(offset / L + 0.5)
+    if offset < -0.5 * L:
+        offset += L
+    if offset >= 0.5 * L:
+        offset -= L
+    return float(offset)
+
+
 def wrap_positions(positions, L, offset=0.0):
     """Positions wrapped into [0, L)^2 with Lees-Edwards shifts (a new array)."""
     pos = np.array(positions, dtype=np.float64)
@@ -53,7 +63,8 @@ def wrap_positions(positions, L, offset=0.0):
     pos[:, 0] -= ky * offset
     # rounding can leave y at -tiny or at L (-tiny + L): one more image step,
     # which moves x by the offset too
-    for outside, k in ((pos[:, 1] < 0.0, -1.0), (pos[:, 1] >= L, 1.0)):
+    for k in (-1.0, 1.0):   # in turn: -tiny + L can round onto L
+        outside = pos[:, 1] < 0.0 if k < 0 else pos[:, 1] >= L
         pos[outside, 1] -= k * L
         pos[outside, 0] -= k * offset
     pos[:, 0] -= L * np.floor(pos[:, 0] / L)

@@ -210,7 +210,8 @@ def test_out_of_range(tmp_path):
     ("threads = 10000000000", ("threads", "[1, 65536]")),
     ("sample_every = 10000000000000000000", ("sample_every", "2^63")),
     ("seed = 18446744073709551616", ("seed", "2^63")),
-    ("amplitude = 1e-30", ("the run would take", "2^62"))])
+    ("amplitude = 1e-30", ("the run would take", "2^62")),
+    ("dt = 1e-200", ("the run would take", "2^62"))])
 def test_values_the_run_cannot_take_are_one_line(tmp_path, capsys, line, needles):
     """Each was a traceback (an overflowing C integer) or, for coarse bins, a
     finished run with meaningless profiles."""
@@ -223,6 +224,37 @@ def test_values_the_run_cannot_take_are_one_line(tmp_path, capsys, line, needles
     for needle in needles:
         assert needle in err, (needle, err)
     assert not (tmp_path / "o").exists()
+
+
+def test_older_configs_beyond_the_new_limits_still_load():
+    """The bins-per-wavelength and step limits apply to new runs: results and
+    checkpoints written before them (coarse bins) still load and resume."""
+    cfg = KolmogorovConfig(N=64, phi=0.5, mode=1, bin_width=3.3)
+    assert KolmogorovConfig.from_dict(cfg.to_dict()) == cfg
+    with pytest.raises(pykolm.config.ConfigError, match="4 bins per wavelength"):
+        cfg.check_new_run()
+
+
+def test_resume_from_a_foreign_checkpoint_is_one_line(tiny_run, tmp_path):
+    import shutil
+    config, out = tiny_run
+    copy = tmp_path / "run"
+    shutil.copytree(out, copy)
+    np.savez(copy / "checkpoint.npz", a=np.zeros(3))
+    _one_error_line(pykolm_cmd("run", config, "--output", copy, "--resume", "--no-progress"),
+                    "lacks config_json")
+
+
+def test_a_relative_output_is_recorded_absolute(tmp_path):
+    """Resuming from the saved config.toml works from any directory."""
+    cfg = write_config(tmp_path / "c.toml", TINY)
+    (tmp_path / "here").mkdir()
+    r = pykolm_cmd("run", cfg, "--output", "rel", "--no-progress", cwd=tmp_path / "here")
+    assert r.returncode == 0, r.stderr
+    saved = tmp_path / "here" / "rel" / "config.toml"
+    assert f'output = "{tmp_path / "here" / "rel"}"' in saved.read_text()
+    r = pykolm_cmd("run", saved, "--resume", "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
 
 
 def test_threads_option_out_of_range_is_one_line():

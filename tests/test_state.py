@@ -55,10 +55,10 @@ def test_edge_values_under_an_offset_keep_their_image():
     the image one box down, so x goes back by the offset (as the C core's wrap).
     Two disks 2e-17 apart stay together."""
     L, off = 10.0, 3.0
-    st = pykolm.State([[1.0, -1e-17], [1.0, 1e-17], [1.0, 30.0], [10.0, -1e-300]],
-                      [0.5] * 4, L, shear_offset=off)
+    st = pykolm.State([[1.0, -1e-17], [1.0, 1e-17], [1.0, 30.0], [10.0, -1e-300],
+                       [1.0, -5e-324]], [0.5] * 5, L, shear_offset=off)
     np.testing.assert_array_equal(st.positions, [[1.0, 0.0], [1.0, 1e-17], [2.0, 0.0],
-                                                 [0.0, 0.0]])
+                                                 [0.0, 0.0], [1.0, 0.0]])
     rng = np.random.default_rng(3)
     pos = rng.uniform(-3 * L, 3 * L, (2000, 2))
     pos[:500, 1] = rng.choice([-1e-17, -1e-300, L, 2 * L, -L, -1e-15], 500)
@@ -68,6 +68,26 @@ def test_edge_values_under_an_offset_keep_their_image():
     assert np.allclose(pos[:, 1] - ky * L, w[:, 1], rtol=0, atol=1e-12 * L)
     dx = pos[:, 0] - ky * off - w[:, 0]
     assert np.allclose(dx - L * np.round(dx / L), 0.0, rtol=0, atol=1e-12 * L)
+
+
+def test_offsets_at_half_box_multiples_stay_in_range_and_simulate():
+    """offset - L floor(offset / L + 1/2) can round to just below -L/2: such a
+    State (and an engine offset set near L/2) must still be in range, which
+    the core's list build now requires."""
+    rng = np.random.default_rng(0)
+    for L in (7.3, 12.345678, 1000.1, 3.0):
+        for off in np.concatenate([(np.arange(-9, 10) + 0.5) * L, rng.uniform(-50, 50, 200) * L,
+                                   [0.5 * L * (1 - 1e-16), -0.5 * L * (1 + 1e-16)]]):
+            st = pykolm.State([[1.0, 1.0]], [0.4], L, shear_offset=off)
+            assert -L / 2 <= st.shear_offset < L / 2, (L, off, st.shear_offset)
+    st = pykolm.State(pykolm.random_packing(50, 0.5, seed=1).positions, np.full(50, 0.4), 7.3,
+                      shear_offset=-4.5 * 7.3)
+    assert pykolm.contact_forces(st).n_contacts >= 0
+    e = pykolm.Simulation(pykolm.random_packing(50, 0.5, seed=1))._engine
+    for off in (0.5 * e.L * (1 - 1e-16), -0.5 * e.L * (1 + 1e-16), 4.5 * e.L, -4.5 * e.L):
+        e.offset = off
+        assert -e.L / 2 <= e.offset < e.L / 2
+        e.forces()
 
 
 def test_offset_wrapped_into_half_open_interval():
