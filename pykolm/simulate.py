@@ -102,8 +102,10 @@ class Simulation:
         """Contacts (forces, energy, stress ...) of the current configuration.
         A list rebuild this needs is the one the next step would make (and is
         counted in n_rebuilds)."""
-        self.n_rebuilds += int(self._engine.update_list())
-        return contacts_from_engine(self._engine)
+        builds = self._engine.builds
+        contacts = contacts_from_engine(self._engine)
+        self.n_rebuilds += self._engine.builds - builds
+        return contacts
 
     def run(self, steps, *, sampler=None, every=10):
         """Advance `steps` steps inside C; `sampler` (optional) accumulates every
