@@ -5,13 +5,12 @@ numpy owns every particle array; the C core gets pointers for the duration
 of a call only. `Engine` keeps disks in the core's storage order (sorted
 along the cell list at each rebuild); `tag` maps storage to user order.
 """
-import numbers
-
 import numpy as np
 cimport numpy as cnp
 from libc.stdint cimport int32_t
 
 from pykolm._ccore cimport *
+from pykolm import _validate
 
 cnp.import_array()
 
@@ -60,9 +59,7 @@ MAX_THREADS = 1 << 16
 
 def set_num_threads(n):
     """Set the number of OpenMP threads of the core (1 <= n <= 65536)."""
-    if isinstance(n, bool) or not isinstance(n, numbers.Integral) or not 1 <= n <= MAX_THREADS:
-        raise ValueError(f"n_threads={n!r} is invalid: expected an integer in [1, {MAX_THREADS}]")
-    pk_set_num_threads(n)
+    pk_set_num_threads(_validate.positive_int("n_threads", n, maximum=MAX_THREADS))
 
 
 def get_num_threads():
@@ -154,9 +151,7 @@ cdef class Engine:
         """Set the Lees-Edwards offset, wrapped into [-L/2, L/2) (offsets L apart
         are the same images)."""
         from .state import wrap_offset
-        if not np.isfinite(value):
-            raise ValueError(f"offset={value!r} is invalid: expected a finite number")
-        self.box.offset = wrap_offset(value, self.box.L)
+        self.box.offset = wrap_offset(_validate.real("offset", value), self.box.L)
 
     @property
     def builds(self):
@@ -177,11 +172,9 @@ cdef class Engine:
         Kolmogorov advection since the build taken off the displacements, an
         adaptive skin adapted before a rebuild), so that looking at contacts
         between two runs changes none of their rebuilds."""
-        for name, value in (("amplitude", amplitude), ("q", q)):
-            if not np.isfinite(value):
-                raise ValueError(f"{name}={value!r} is invalid: expected a finite number")
-        if not (dt >= 0.0 and np.isfinite(dt)):
-            raise ValueError(f"dt={dt!r} is invalid: expected a finite number >= 0")
+        _validate.real("amplitude", amplitude)
+        _validate.real("q", q)
+        _validate.real("dt", dt, low=0.0)
         kolmogorov = flow_kind == PK_FLOW_KOLMOGOROV
         self.advection_amplitude = amplitude if kolmogorov else 0.0
         self.advection_q = q if kolmogorov else 0.0
