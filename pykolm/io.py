@@ -234,8 +234,16 @@ def read_checkpoint(path):
     try:
         with np.load(path, allow_pickle=False) as data:
             return {k: data[k] for k in data.files}
+    except FileNotFoundError:
+        raise
     except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
-        if isinstance(exc, FileNotFoundError):
-            raise
         raise ValueError(f"{str(path)!r} is not a readable checkpoint ({type(exc).__name__}: "
                          f"{exc})") from exc
+
+
+def require_keys(data, keys, what):
+    """ValueError naming the keys of `keys` that the checkpoint dict lacks."""
+    missing = [k for k in keys if k not in data]
+    if missing:
+        raise ValueError(f"{what} lacks {', '.join(missing)} (not a pykolm checkpoint, or a "
+                         "damaged one)")

@@ -16,8 +16,8 @@ from . import _core, profiles
 from ._version import __version__
 from .config import KolmogorovConfig
 from .flows import KolmogorovFlow
-from .io import (KolmogorovResult, atomic_path, read_checkpoint, write_checkpoint, write_result,
-                 write_snapshot)
+from .io import (KolmogorovResult, atomic_path, read_checkpoint, require_keys, write_checkpoint,
+                 write_result, write_snapshot)
 from .minimize import fire_minimize
 from .packing import random_packing
 from .simulate import Simulation
@@ -64,10 +64,7 @@ def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progr
         if not (out / CHECKPOINT).is_file():
             raise ValueError(f"cannot resume: no {CHECKPOINT} in {str(out)!r}")
         ck = read_checkpoint(out / CHECKPOINT)
-        missing = [k for k in RUN_CHECKPOINT_KEYS if k not in ck]
-        if missing:
-            raise ValueError(f"cannot resume {str(out)!r}: its {CHECKPOINT} lacks {', '.join(missing)} "
-                             "(not a pykolm run checkpoint, or a damaged one)")
+        require_keys(ck, RUN_CHECKPOINT_KEYS, f"cannot resume {str(out)!r}: its {CHECKPOINT}")
         saved = json.loads(str(ck["config_json"]))
         a, b = _resumable_keys(saved), _resumable_keys(cfg.to_dict())
         if a != b:

@@ -9,6 +9,7 @@ from . import _core, _validate
 from .contacts import contacts_from_engine
 from .engine import DEFAULT_SKIN, engine_state, make_engine, to_user_order
 from .flows import KolmogorovFlow, NoFlow, SimpleShear
+from .io import require_keys
 
 FLOWS = (NoFlow, KolmogorovFlow, SimpleShear)
 # what from_checkpoint needs (older checkpoints lack list_time and list_skin)
@@ -142,10 +143,7 @@ class Simulation:
     def from_checkpoint(cls, data, flow):
         """A Simulation continuing exactly from `checkpoint()` output."""
         from .state import State
-        missing = [k for k in CHECKPOINT_KEYS if k not in data]
-        if missing:
-            raise ValueError(f"the checkpoint lacks {', '.join(missing)}: not a pykolm "
-                             "Simulation checkpoint, or a damaged one")
+        require_keys(data, CHECKPOINT_KEYS, "the Simulation checkpoint")
         n = len(data["x"])
         pos = np.column_stack([data["x"], data["y"]])
         sim = cls(State(pos, data["radius"], float(data["L"]), float(data["offset"])), flow,
