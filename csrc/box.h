@@ -71,6 +71,16 @@ static inline void pk_move(double x, double y, double dx, double dy, double L,
     *yo = yn;
 }
 
+/* The displacement along x that the neighbour list attributes to the flow
+ * (neighbors.h): a_i = g y_i + T u_i, with u_i = u(y_i) under Kolmogorov
+ * flow as the step computes it, 0 under any other. The run loop, FIRE and
+ * pk_nlist_update all take it from here, so they judge a list in the same
+ * bits. */
+static inline double pk_list_affine_x(double strain, double y, double time, double u)
+{
+    return strain * y + time * u;
+}
+
 /* How far a disk at (x, y) is from (xr, yr), its position at the last list
  * build (Lees-Edwards offset offset_ref then), once the displacement ax
  * along x that the list attributes to the flow is taken off: the squared

@@ -96,8 +96,8 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
         pk_move(xi, yi, dt * vx, dt * vy, L, off_next, &xn[i], &yn[i]);
         m_step = s2 > m_step ? s2 : m_step;
         if (CHECK) {
-            const double ax = lf.strain * yi
-                            + (FLOW == PK_FLOW_KOLMOGOROV ? lf.time * u : 0.0);
+            const double ax = pk_list_affine_x(lf.strain, yi, lf.time,
+                                               FLOW == PK_FLOW_KOLMOGOROV ? u : 0.0);
             const int64_t d2 = pk_order_bits(pk_list_displacement2(
                 xi, yi, xref[i], yref[i], ax, L, inv_L, lf.offset_ref));
             m_disp = d2 > m_disp ? d2 : m_disp;

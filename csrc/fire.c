@@ -104,9 +104,9 @@ mix_move_range(size_t i0, size_t i1, double alpha, double mix, double dt, double
         vx[i] = a;
         vy[i] = b;
         pk_move(x[i], y[i], dt * a, dt * b, L, off, &x[i], &y[i]);
-        const int64_t d2 = pk_order_bits(pk_list_displacement2(x[i], y[i], xref[i], yref[i],
-                                                               strain * y[i], L, inv_L,
-                                                               off_ref));
+        const int64_t d2 = pk_order_bits(pk_list_displacement2(
+            x[i], y[i], xref[i], yref[i], pk_list_affine_x(strain, y[i], 0.0, 0.0), L, inv_L,
+            off_ref));
         m = d2 > m ? d2 : m;
     }
     return m;

@@ -542,12 +542,12 @@ static double max_displacement2(const pk_nlist *nl, const pk_particles *p, const
                                 double amplitude, double q)
 {
     const double L = box->L, inv_L = 1.0 / L, g = pk_nlist_strain(nl, box->offset);
-    const double T = amplitude != 0.0 ? nl->time : 0.0;
     int64_t m = 0;
     #pragma omp parallel for schedule(static) reduction(max:m)
     for (size_t i = 0; i < p->n; i++) {
         const double yi = p->y[i];
-        const double ax = g * yi + (T != 0.0 ? T * (amplitude * pk_sin(q * yi)) : 0.0);
+        const double u = amplitude != 0.0 ? amplitude * pk_sin(q * yi) : 0.0;
+        const double ax = pk_list_affine_x(g, yi, nl->time, u);
         const int64_t d2 = pk_order_bits(pk_list_displacement2(
             p->x[i], yi, nl->xref[i], nl->yref[i], ax, L, inv_L, nl->offset_ref));
         m = d2 > m ? d2 : m;
