@@ -39,6 +39,15 @@ def write_config(path, text):
     return path
 
 
+@pytest.fixture
+def copied_run(tiny_run, tmp_path):
+    """(config, a copy of tiny_run's output) to damage or overwrite."""
+    import shutil
+    config, out = tiny_run
+    shutil.copytree(out, tmp_path / "run")
+    return config, tmp_path / "run"
+
+
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
     root = tmp_path_factory.mktemp("cli")
@@ -235,11 +244,8 @@ def test_older_configs_beyond_the_new_limits_still_load():
         cfg.check_new_run()
 
 
-def test_resume_from_a_foreign_checkpoint_is_one_line(tiny_run, tmp_path):
-    import shutil
-    config, out = tiny_run
-    copy = tmp_path / "run"
-    shutil.copytree(out, copy)
+def test_resume_from_a_foreign_checkpoint_is_one_line(copied_run):
+    config, copy = copied_run
     np.savez(copy / "checkpoint.npz", a=np.zeros(3))
     _one_error_line(pykolm_cmd("run", config, "--output", copy, "--resume", "--no-progress"),
                     "lacks config_json")
@@ -295,14 +301,11 @@ def test_resume_without_checkpoint(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("damage", ["truncated", "a key missing", "tags repeated"])
-def test_resume_from_a_damaged_checkpoint_is_one_line(tiny_run, tmp_path, damage):
+def test_resume_from_a_damaged_checkpoint_is_one_line(copied_run, damage):
     """A truncated or tampered checkpoint is refused with one line naming the
     problem (a truncated one was a BadZipFile traceback, a repeated tag a crash
     of the core)."""
-    import shutil
-    config, out = tiny_run
-    copy = tmp_path / "run"
-    shutil.copytree(out, copy)
+    config, copy = copied_run
     ck = copy / "checkpoint.npz"
     if damage == "truncated":
         ck.write_bytes(ck.read_bytes()[:3000])
@@ -354,13 +357,10 @@ def test_keyboard_interrupt_and_failed_run(tmp_path, capsys, monkeypatch):
     assert err == "pykolm: error: unstable integration at step 7: reduce dt\n"
 
 
-def test_a_forced_run_that_fails_leaves_no_old_figures(tiny_run, tmp_path):
+def test_a_forced_run_that_fails_leaves_no_old_figures(copied_run, tmp_path):
     """--force clears the previous run's files, its figures included (they
     were left next to the new config.toml, looking like its results)."""
-    import shutil
-    _, out = tiny_run
-    copy = tmp_path / "run"
-    shutil.copytree(out, copy)
+    _, copy = copied_run
     cfg = write_config(tmp_path / "c.toml", TINY.replace("dt = 0.1", "dt = 5.0"))  # unstable
     r = pykolm_cmd("run", cfg, "--output", copy, "--force", "--no-progress")
     assert r.returncode == 1, r.stderr
