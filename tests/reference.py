@@ -119,3 +119,15 @@ def check_before_rebuilds(sim, steps):
             checked += 1
         last = (before, sim.velocities.copy())
     return checked
+
+
+def rebuild_steps(sim, steps):
+    """Run `steps` single steps; the (step, skin of the new list) of each one
+    that rebuilt the list, steps counted from 0."""
+    got = []
+    for step in range(steps):
+        rebuilds = sim.n_rebuilds
+        sim.run(1)
+        if sim.n_rebuilds > rebuilds:
+            got.append((step, sim._engine.list_skin))
+    return got

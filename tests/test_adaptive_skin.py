@@ -11,6 +11,7 @@ import pytest
 import pykolm
 from pykolm import _core
 from pykolm.engine import AUTO_SKIN_START
+from reference import rebuild_steps
 
 
 def next_skin(skin, lived):
@@ -54,12 +55,7 @@ def test_rebuilds_and_skins_follow_the_rule(amplitude, steps):
     lifetime scales with the skin). A = 3: the rule asks for more than
     double at each rebuild and is held to 2 skin, then to SKIN_MAX."""
     sim, sigma_max, gradient = free_disks(amplitude)
-    got = []
-    for step in range(steps):
-        rebuilds = sim.n_rebuilds
-        sim.run(1)
-        if sim.n_rebuilds > rebuilds:
-            got.append((step, sim._engine.list_skin))
+    got = rebuild_steps(sim, steps)
     want = expected_schedule(steps, sim.dt, sigma_max, gradient)
     assert [s for s, _ in got] == [s for s, _ in want]
     assert np.allclose([k for _, k in got], [k for _, k in want], rtol=1e-13, atol=0)

@@ -10,7 +10,7 @@ import pytest
 
 import pykolm
 
-from reference import check_before_rebuilds, le_wrap_point, step_and_check
+from reference import check_before_rebuilds, le_wrap_point, rebuild_steps, step_and_check
 
 
 @pytest.mark.parametrize("where", ["middle", "across_edge"])
@@ -132,12 +132,7 @@ def test_affine_motion_alone_does_not_age_the_list(flow):
     rng = np.random.default_rng(16)
     pos = np.column_stack([rng.uniform(0, L, N), (np.arange(N) + 0.5) * L / N])
     sim = pykolm.Simulation(pykolm.State(pos, np.full(N, R), L), flow, dt=dt, skin=skin)
-    got = []
-    for step in range(steps):
-        rebuilds = sim.n_rebuilds
-        sim.run(1)
-        if sim.n_rebuilds > rebuilds:
-            got.append(step)
+    got = [step for step, _ in rebuild_steps(sim, steps)]
     if isinstance(flow, pykolm.KolmogorovFlow):
         gradient = flow.amplitude * 2 * np.pi * flow.mode / L
         aging = lambda k: k * dt * gradient
