@@ -32,7 +32,8 @@ class Simulation:
     Attributes: state (a State in user order), time (t0), step, strain
     (gdot t under shear, A t / d0 under Kolmogorov flow, 0 otherwise),
     velocities ((N, 2), the last step's v = u + F/eta; before the first step
-    those of the current configuration), n_rebuilds.
+    those of the current configuration), n_rebuilds (list builds so far,
+    whatever asked for them: steps, contacts(), velocities, a sampler).
     """
 
     def __init__(self, state, flow=None, *, dt=0.1, skin=DEFAULT_SKIN, max_step=None):
@@ -49,10 +50,21 @@ class Simulation:
         default_step = float(np.min(state.radii)) if state.N else 1.0
         self.max_step = (default_step if max_step is None
                          else _validate.real("max_step", max_step, low=0.0, low_open=True))
+        self.n_rebuilds = 0
         # the list (and the storage order) a first step would build, so that
         # checkpoint() has one to save
-        self.n_rebuilds = int(self._engine.update_list())
+        self._engine.update_list()
         self._stepped = False
+
+    @property
+    def n_rebuilds(self):
+        # counted by the engine, so that no caller that checks the list
+        # (contacts, velocities, a sampler given the engine) is left out
+        return self._rebuilds0 + self._engine.builds - self._builds0
+
+    @n_rebuilds.setter
+    def n_rebuilds(self, value):
+        self._rebuilds0, self._builds0 = int(value), self._engine.builds
 
     @property
     def dt(self):
@@ -103,10 +115,7 @@ class Simulation:
         """Contacts (forces, energy, stress ...) of the current configuration.
         A list rebuild this needs is the one the next step would make (and is
         counted in n_rebuilds)."""
-        builds = self._engine.builds
-        contacts = contacts_from_engine(self._engine)
-        self.n_rebuilds += self._engine.builds - builds
-        return contacts
+        return contacts_from_engine(self._engine)
 
     def run(self, steps, *, sampler=None, every=10):
         """Advance `steps` steps inside C; `sampler` (optional) accumulates every
@@ -114,11 +123,10 @@ class Simulation:
         steps = _validate.positive_int("steps", steps, minimum=0)
         every = _validate.positive_int("every", every)
         kind, amplitude, q, rate = self.flow.core_args(self._engine.L)
-        done, rebuilds, status, worst = self._engine.run(
+        done, _, status, worst = self._engine.run(
             kind, amplitude, q, rate, self.dt, steps, self.max_step, self.step,
             every if sampler is not None else 0, sampler)
         self.step += done
-        self.n_rebuilds += rebuilds
         self._stepped = self._stepped or done > 0
         _core.raise_on_status(
             status, f"Simulation.run at step {self.step}",

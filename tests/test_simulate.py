@@ -9,7 +9,7 @@ import pytest
 
 import pykolm
 from pykolm import _core
-from reference import all_pairs, assert_close_rel, euler_step, le_wrap, ux_of
+from reference import all_pairs, assert_close_rel, euler_step, le_wrap, rebuild_steps, ux_of
 
 DL, DS = 2.8 / 2.4, 2.0 / 2.4
 
@@ -365,6 +365,24 @@ def test_contacts_between_runs_rebuild_nothing_a_run_would_keep(flow):
     assert looked._engine.list_skin == whole._engine.list_skin
     for got, want in zip(looked_bins.read(), whole_bins.read()):
         assert np.array_equal(got, want)
+
+
+def test_a_rebuild_made_by_a_direct_sample_is_counted():
+    """A sampler given the engine between runs makes the rebuild the next
+    step would have made; n_rebuilds counts it there, as an uninterrupted run
+    counts it at that step."""
+    st = pykolm.random_packing(400, 0.84, seed=8)
+    flow = pykolm.KolmogorovFlow(0.05, 1)
+    steps = [s for s, _ in rebuild_steps(pykolm.Simulation(st, flow, dt=0.1), 300)]
+    assert steps, "no rebuild in 300 steps: nothing to test"
+    whole = pykolm.Simulation(st, flow, dt=0.1).run(steps[0] + 20)
+    looked = pykolm.Simulation(st, flow, dt=0.1).run(steps[0])
+    before = looked._engine.builds
+    _core.BinSampler(20, st.L, 1).sample(looked._engine)
+    assert looked._engine.builds == before + 1     # the sample did rebuild
+    looked.run(20)
+    assert looked.n_rebuilds == whole.n_rebuilds
+    assert np.array_equal(looked.state.positions, whole.state.positions)
 
 
 def roundtrip_npz(data):
