@@ -7,6 +7,8 @@ caller sees at once which argument to fix. The scalar checks are pykolm's own
 profiles the models take.
 """
 
+import math
+
 import numpy as np
 
 from .._validate import positive_int, real  # noqa: F401  (positive_int: re-exported)
@@ -66,12 +68,18 @@ def points_in_period(name, y, L):
     return a
 
 
+# bins written as text or float32 still match to this
+_GRID_RTOL = 1e-6
+
+
 def covering_grid(name, y, L, minimum=4):
     """Return ``y`` as a sample grid of the period: increasing, in [0, L), covering it.
 
-    Covering means the periodic wrap-around gap ``L - y[-1] + y[0]`` is at most
-    twice the largest interior spacing, so a profile sampled on only part of
-    the period (or given with the wrong L) is refused.
+    Covering means the periodic wrap-around gap ``L - y[-1] + y[0]`` is no
+    larger than the largest interior spacing, and equal to the spacing of a
+    uniform grid (bins): a profile sampled on only part of the period, or
+    given with an L a bin too long or short, is refused (either would shift
+    or stretch the fitted period).
     """
     a = points_in_period(name, y, L)
     if a.size < minimum:
@@ -83,10 +91,17 @@ def covering_grid(name, y, L, minimum=4):
         raise ValueError(
             f"{name} is not accepted: it must be strictly increasing "
             f"({name}[{i}]={a[i]!r}, {name}[{i + 1}]={a[i + 1]!r})")
-    wrap = L - a[-1] + a[0]
-    if wrap > 2.0 * gaps.max() * (1.0 + 1e-9):
+    wrap, widest = float(L - a[-1] + a[0]), float(gaps.max())
+    if wrap > widest * (1.0 + _GRID_RTOL):
         raise ValueError(
-            f"{name} does not cover [0, L) = [0, {L!r}): it spans [{a[0]!r}, {a[-1]!r}] and the "
-            f"periodic gap L - {name}[-1] + {name}[0] = {wrap!r} exceeds twice the largest "
-            f"spacing ({gaps.max()!r}); sample the whole period or give the right L")
+            f"{name} does not cover [0, L) = [0, {L!r}): it spans [{float(a[0])!r}, {float(a[-1])!r}] and the "
+            f"periodic gap L - {name}[-1] + {name}[0] = {wrap!r} exceeds the largest "
+            f"spacing ({widest!r}); sample the whole period or give the right L")
+    spacing = float(gaps.mean())
+    if np.allclose(gaps, spacing, rtol=_GRID_RTOL, atol=0.0) and \
+            not math.isclose(wrap, spacing, rel_tol=_GRID_RTOL):
+        raise ValueError(
+            f"{name} does not cover [0, L) = [0, {L!r}): its {a.size} points are spaced "
+            f"{spacing!r}, a period of {a.size * spacing!r}, but the periodic gap "
+            f"L - {name}[-1] + {name}[0] is {wrap!r}; give the right L")
     return a

@@ -122,6 +122,8 @@ def test_infer_length():
     ("missing_column", "missing column sigma_local"),
     ("bad_order", "--order"),
     ("wrong_L", "does not cover"),
+    ("L_one_bin_long", "exceeds the largest spacing (0.25)"),
+    ("L_quarter_bin_short", "a period of 20.0"),
     ("no_args", "required"),
 ])
 def test_bad_input_exit_status_2(tmp_path, capsys, case, message):
@@ -135,6 +137,10 @@ def test_bad_input_exit_status_2(tmp_path, capsys, case, message):
         argv = [str(write_csv(tmp_path / "x.csv")), "--order", "3"]
     elif case == "wrong_L":
         argv = [str(write_csv(tmp_path / "x.csv")), "--L", "40"]
+    elif case == "L_one_bin_long":
+        argv = [str(write_csv(tmp_path / "x.csv")), "--L", repr(L + L / Y.size)]
+    elif case == "L_quarter_bin_short":
+        argv = [str(write_csv(tmp_path / "x.csv")), "--L", repr(L - L / Y.size / 4)]
     else:
         argv = []
     assert fit_tool.main(argv + ["--out", str(tmp_path)]) == 2

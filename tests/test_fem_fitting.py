@@ -115,6 +115,10 @@ def test_bad_input_refused():
         fit_nonlocal(Y, sigma, bad, L)
     with pytest.raises(ValueError, match="does not cover"):
         fit_nonlocal(Y[:40], sigma[:40], local[:40], L)
+    h = L / Y.size
+    for wrong in (L + h, L - h / 4):  # a bin too long (it biased xi 1.20 -> 1.25), or short
+        with pytest.raises(ValueError, match=f"does not cover .0, L. = .0, {wrong!r}"):
+            fit_nonlocal(Y, sigma, local, wrong)
     with pytest.raises(ValueError, match="sigma_err"):
         fit_nonlocal(Y, sigma, local, L, sigma_err=np.zeros(Y.size))
     with pytest.raises(ValueError, match="order=3"):
