@@ -214,27 +214,27 @@ static int add_disks(double *chunk, bin_range r, double h, double inv_h, const p
 typedef struct pair_batch {
     double cxx[PAIR_BATCH], cxy[PAIR_BATCH], cyy[PAIR_BATCH], mop[PAIR_BATCH];
     double f0[PAIR_BATCH], lo[PAIR_BATCH], hi[PAIR_BATCH], energy[PAIR_BATCH];
-    int32_t e[PAIR_BATCH], i[PAIR_BATCH], k0[PAIR_BATCH], k1[PAIR_BATCH];
+    double fx[PAIR_BATCH], fy[PAIR_BATCH];
+    int32_t i[PAIR_BATCH], j[PAIR_BATCH], k0[PAIR_BATCH], k1[PAIR_BATCH];
 } pair_batch;
 
-/* For the m pairs b->e[0 .. m) of owners b->i[0 .. m): the stress (cxx, cxy,
+/* For the m pairs (b->i, b->j)[0 .. m) with forces (b->fx, b->fy): the stress (cxx, cxy,
  * cyy) = (f_x dx, -f_x dy, f_y dy), the segment y_j = y_i - dy .. y_i as
  * lo .. hi in bins k0 .. k1 (not wrapped), f0 = the fraction of the segment
  * below the first edge, and the force -f_x sgn(dy) on the edges inside it. */
 static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m,
-                                         const pk_half *half, const pk_particles *p,
+                                         const pk_particles *p,
                                          const pk_box *box, double h,
                                          double inv_h)
 {
     const double L = box->L, inv_L = 1.0 / L, off = box->offset;
-    const double *restrict x = p->x, *restrict y = p->y, *restrict fxy = half->fxy;
-    const int32_t *restrict uj = half->uj;
+    const double *restrict x = p->x, *restrict y = p->y;
     #pragma omp simd simdlen(8)
     for (size_t t = 0; t < m; t++) {
-        const int32_t e = b->e[t], i = b->i[t], j = uj[e];
+        const int32_t i = b->i[t], j = b->j[t];
         double dx = x[i] - x[j], dy = y[i] - y[j];
         pk_min_image(&dx, &dy, L, inv_L, off);
-        const double fx = fxy[2 * e], fy = fxy[2 * e + 1];
+        const double fx = b->fx[t], fy = b->fy[t];
         const double yi = y[i], yj = yi - dy;
         const double lo = yi < yj ? yi : yj, hi = yi < yj ? yj : yi;
         const int32_t k0 = floor_index(lo, inv_h), k1 = floor_index(hi, inv_h);
@@ -277,12 +277,16 @@ static int add_pairs(double *chunk, bin_range r, double *g, double h, double inv
                 uint64_t fx, fy;
                 memcpy(&fx, fxy + 2 * e, sizeof fx);
                 memcpy(&fy, fxy + 2 * e + 1, sizeof fy);
-                /* the owner here: a byte gather would keep pair_geometry scalar */
-                b->e[m] = (int32_t)e;
+                /* copied here, where the loads are contiguous: gathers in
+                 * pair_geometry cost more on this Zen (2% of a sample); the
+                 * owner too, as a byte gather would keep pair_geometry scalar */
+                memcpy(&b->fx[m], &fx, sizeof fx);
+                memcpy(&b->fy[m], &fy, sizeof fy);
+                b->j[m] = half->uj[e];
                 b->i[m] = (int32_t)base + half->ui[e];
                 m += ((fx | fy) << 1) != 0;
             }
-            pair_geometry(b, m, half, p, box, h, inv_h);
+            pair_geometry(b, m, p, box, h, inv_h);
             for (size_t t = 0; t < m; t++) {
                 const double cxx = b->cxx[t], cxy = b->cxy[t], cyy = b->cyy[t];
                 const int32_t k0 = b->k0[t], k1 = b->k1[t];
