@@ -25,7 +25,7 @@ change of sigma_xy between the last two levels, a measure of how much the
 final eps still matters.
 
 Discretisation: C1 cubic Hermite elements for v_x on the periodic mesh
-(:class:`~.periodic.PeriodicLine`), weak form
+(:class:`~.periodic.PeriodicLine` with ``local_basis=True``), weak form
     int sigma_xy w' + n(phi) (v_x - u) w dy = 0   for all periodic w,
 Newton iterations with a Jacobian assembled by scikit-fem (pointwise
 derivatives of the user's laws by central differences), bordered by the
@@ -230,7 +230,12 @@ class _Problem:
         self.eta_s, self.eta_c = eta_s, eta_c
         self.A, self.q, self.L, self.phi_mean = A, q, L, phi_mean
         self.migration, self.bounds = migration, bounds
-        self.line = periodic_line(L, n_elements)
+        # exact shape functions: where sigma_xy saturates (flowing regions of a law
+        # with sigma_xy / sigma_yy constant below phi_J) v_x and phi are set by
+        # 1e-9 relative variations of sigma_xy, below the error of scikit-fem's
+        # global-monomial Hermite basis on fine meshes (phi spikes of 0.07 at 1600
+        # elements, see periodic.py)
+        self.line = periodic_line(L, n_elements, local_basis=True)
         self.basis = self.line.basis
         self.u = A * np.sin(q * self.basis.mapping.F(self.basis.X)[0])
         self._cache = None

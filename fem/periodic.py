@@ -9,6 +9,16 @@ the first through a sparse map ``P`` (full DOFs x periodic DOFs, one 1 per
 row). A periodic problem ``A x = b`` is solved as ``P^T A P z = P^T b``,
 ``x = P z``.
 
+scikit-fem builds ``ElementLineHermite``'s shape functions from the global
+monomials 1, y, y^2, y^3 and an inverted Vandermonde matrix per element,
+which loses about 3 log10(y/h) digits (element matrices wrong by 3e-6 at
+y ~ L = 20 with 1600 elements, 5e-4 with 6400). ``local_basis=True`` uses
+:class:`LocalHermite` instead (same space and DOFs, exact to round-off); the
+local model needs it (:mod:`.local_balance`). The non-local operator keeps
+the scikit-fem element: its fourth-order system is at the round-off floor of
+double precision on such meshes either way (errors growing as ~n^3 from
+5e-10 at 250 elements), and there LocalHermite's floor measured 1.5-4x higher.
+
 Lengths are in units of d0 (the mean disk diameter), like everywhere in
 pykolm.
 """
@@ -18,8 +28,40 @@ import functools
 import numpy as np
 import scipy.sparse as sp
 from skfem import Basis, ElementLineHermite, MeshLine
+from skfem.element.discrete_field import DiscreteField
 
 from . import _checks
+
+
+class LocalHermite(ElementLineHermite):
+    """``ElementLineHermite`` with its shape functions in element-local coordinates.
+
+    Same DOFs (value and d/dy at each vertex, in that order) and the same
+    space; the cubic Hermite polynomials are evaluated in s = (y - y_0) / h
+    instead of scikit-fem's global monomials, so they are exact to round-off
+    on any element, however far from the origin and however small.
+    """
+
+    def gbasis(self, mapping, X, i, tind=None):
+        if tind is None:
+            tind = np.arange(mapping.mesh.t.shape[1])
+        ends = mapping.mesh.p[0, mapping.mesh.t[:, tind]]
+        h = (ends[1] - ends[0])[:, None]
+        # X holds reference coordinates in [0, 1] (as for scikit-fem's affine
+        # mapping y = y_0 + h X): shared points (1, n_points) for quadrature,
+        # or per-element points (1, n_elements, n_points) for probes
+        s = np.broadcast_to(X[0], (h.shape[0], X.shape[-1]))
+        if i == 0:
+            f, d, dd = 1 - s * s * (3 - 2 * s), 6 * s * (s - 1) / h, (12 * s - 6) / h ** 2
+        elif i == 1:
+            f, d, dd = h * s * (1 - s) ** 2, (1 - s) * (1 - 3 * s), (6 * s - 4) / h
+        elif i == 2:
+            f, d, dd = s * s * (3 - 2 * s), 6 * s * (1 - s) / h, (6 - 12 * s) / h ** 2
+        elif i == 3:
+            f, d, dd = h * s * s * (s - 1), s * (3 * s - 2), (6 * s - 2) / h
+        else:
+            self._index_error()
+        return (DiscreteField(value=f, grad=d[None], hess=dd[None, None]),)
 
 
 def periodic_map(basis):
@@ -56,24 +98,27 @@ class PeriodicLine:
         Period (box length) in units of d0, > 0.
     n_elements : int
         Number of elements (>= 2); the element size is h = L / n_elements.
+    local_basis : bool
+        Use :class:`LocalHermite` (shape functions exact to round-off) rather
+        than ``skfem.ElementLineHermite`` (see the module docstring).
 
     Attributes
     ----------
     mesh : skfem.MeshLine
         Nodes ``y_i = i h``, i = 0..n_elements (node n_elements is y = L).
     basis : skfem.Basis
-        ``ElementLineHermite`` basis: DOFs are u and du/dy at each node.
+        Cubic Hermite basis: DOFs are u and du/dy at each node.
     P : scipy.sparse.csr_matrix
         Periodic map, see :func:`periodic_map`.
     nodes : ndarray
         The n_elements distinct node positions in [0, L).
     """
 
-    def __init__(self, L, n_elements):
+    def __init__(self, L, n_elements, local_basis=False):
         self.L = _checks.positive_float("L", L)
         self.n_elements = _checks.positive_int("n_elements", n_elements, minimum=2)
         self.mesh = MeshLine(np.linspace(0.0, self.L, self.n_elements + 1))
-        self.basis = Basis(self.mesh, ElementLineHermite())
+        self.basis = Basis(self.mesh, LocalHermite() if local_basis else ElementLineHermite())
         self.P = periodic_map(self.basis)
         self.nodes = self.mesh.p[0, :-1].copy()
         nodal = np.asarray(self.basis.nodal_dofs)[:, :-1]
@@ -116,6 +161,6 @@ class PeriodicLine:
 
 
 @functools.lru_cache(maxsize=32)
-def periodic_line(L, n_elements):
-    """Cached :class:`PeriodicLine` (one per ``(L, n_elements)``; treat it as read-only)."""
-    return PeriodicLine(L, n_elements)
+def periodic_line(L, n_elements, local_basis=False):
+    """Cached :class:`PeriodicLine` (one per ``(L, n_elements, local_basis)``; treat it as read-only)."""
+    return PeriodicLine(L, n_elements, local_basis)

@@ -186,3 +186,18 @@ def test_a_nan_shear_viscosity_is_named_as_such():
     with pytest.raises(ValueError, match="eta_s gives a non-finite viscosity"):
         solve_local_balance(lambda phi, G: np.full_like(phi, np.nan), law, amplitude=1e-3,
                             mode=1, L=20.0, phi_mean=0.83, eps=1e-3)
+
+
+def test_migration_on_a_fine_mesh_keeps_the_symmetries_of_the_flow():
+    """u = A sin(q y) on a uniform mesh is odd about y = 0 and changes sign under
+    y -> y + L/2, so phi(y) = phi(-y) = phi(y + L/2) node by node. With the
+    global-monomial Hermite basis of scikit-fem (element matrices off by 1e-7 at
+    y ~ L, 800 elements) the saturated sigma_xy = 2 sigma_yy of the flowing
+    regions turned that error into node-to-node wiggles: phi spikes of 0.07 at
+    1600 elements, symmetry broken by 0.02 already at 800."""
+    A, L, n = 1e-3, 20.0, 800
+    sol = solve_local_balance(*yield_laws(), amplitude=A, mode=1, L=L, phi_mean=0.83, n_elements=n)
+    i = np.arange(n)
+    np.testing.assert_allclose(sol.phi[(i + n // 2) % n], sol.phi, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(sol.phi[(-i) % n], sol.phi, rtol=0, atol=1e-6)
+    assert sol.phi.max() > PHI_J > sol.phi.min()  # plugs and flowing regions both present
