@@ -7,8 +7,6 @@ caller sees at once which argument to fix. The scalar checks are pykolm's own
 profiles the models take.
 """
 
-import math
-
 import numpy as np
 
 from .._validate import positive_int, real  # noqa: F401  (positive_int: re-exported)
@@ -68,10 +66,6 @@ def points_in_period(name, y, L):
     return a
 
 
-# bins written as text or float32 still match to this
-_GRID_RTOL = 1e-6
-
-
 def covering_grid(name, y, L, minimum=4):
     """Return ``y`` as a sample grid of the period: increasing, in [0, L), covering it.
 
@@ -79,7 +73,9 @@ def covering_grid(name, y, L, minimum=4):
     larger than the largest interior spacing, and equal to the spacing of a
     uniform grid (bins): a profile sampled on only part of the period, or
     given with an L a bin too long or short, is refused (either would shift
-    or stretch the fitted period).
+    or stretch the fitted period). Both to within the rounding of stored
+    data, 1e-5 L (float32 boxes and positions, text with 6 digits), and at
+    most an eighth of the spacing.
     """
     a = points_in_period(name, y, L)
     if a.size < minimum:
@@ -91,15 +87,14 @@ def covering_grid(name, y, L, minimum=4):
         raise ValueError(
             f"{name} is not accepted: it must be strictly increasing "
             f"({name}[{i}]={a[i]!r}, {name}[{i + 1}]={a[i + 1]!r})")
-    wrap, widest = float(L - a[-1] + a[0]), float(gaps.max())
-    if wrap > widest * (1.0 + _GRID_RTOL):
+    wrap, widest, spacing = float(L - a[-1] + a[0]), float(gaps.max()), float(gaps.mean())
+    tol = min(1e-5 * L, spacing / 8)
+    if wrap > widest + tol:
         raise ValueError(
             f"{name} does not cover [0, L) = [0, {L!r}): it spans [{float(a[0])!r}, {float(a[-1])!r}] and the "
             f"periodic gap L - {name}[-1] + {name}[0] = {wrap!r} exceeds the largest "
             f"spacing ({widest!r}); sample the whole period or give the right L")
-    spacing = float(gaps.mean())
-    if np.allclose(gaps, spacing, rtol=_GRID_RTOL, atol=0.0) and \
-            not math.isclose(wrap, spacing, rel_tol=_GRID_RTOL):
+    if np.all(np.abs(gaps - spacing) <= tol) and abs(wrap - spacing) > tol:
         raise ValueError(
             f"{name} does not cover [0, L) = [0, {L!r}): its {a.size} points are spaced "
             f"{spacing!r}, a period of {a.size * spacing!r}, but the periodic gap "

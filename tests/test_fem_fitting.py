@@ -95,6 +95,23 @@ def test_unweighted_aic_definition():
     assert fit.dof == Y.size - 1
 
 
+def test_rounded_grids_of_the_right_period_accepted():
+    """Bins stored as float32 or as 6-digit text, or a box length stored as
+    float32 (a GSD box), still close their period: only an L a fraction of a
+    bin off is refused."""
+    from pykolm.fem._checks import covering_grid
+
+    L_box = float(np.sqrt(4096 * np.pi * (0.25 + 0.49) / 2 / 0.8))  # a packing's L, ~56
+    for n in (100, 256, 400):
+        y = (np.arange(n) + 0.5) * L_box / n
+        for grid, length in ((y.astype(np.float32).astype(float), L_box),
+                             (np.array([float(f"{v:.6g}") for v in y]), L_box),
+                             (y, float(np.float32(L_box)))):
+            assert covering_grid("y", grid, length).size == n
+        with pytest.raises(ValueError, match="a period of"):
+            covering_grid("y", y, L_box * (1 - 0.25 / n))
+
+
 def test_bad_input_refused():
     local, sigma = exact_profiles(XI, ZETA)
     with pytest.raises(ValueError, match="xi0=0.0"):
