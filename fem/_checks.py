@@ -66,6 +66,18 @@ def points_in_period(name, y, L):
     return a
 
 
+def grid_tolerance(L, spacing):
+    """How far a grid of the period L may be off from closing it or from
+    uniform spacing: the rounding of stored data, 1e-5 L (float32 boxes and
+    positions, text with 6 digits), and at most an eighth of the spacing."""
+    return min(1e-5 * L, spacing / 8)
+
+
+def is_uniform(gaps, tol):
+    """Whether all spacings equal their mean to within tol."""
+    return bool(np.all(np.abs(gaps - gaps.mean()) <= tol))
+
+
 def covering_grid(name, y, L, minimum=4):
     """Return ``y`` as a sample grid of the period: increasing, in [0, L), covering it.
 
@@ -73,9 +85,7 @@ def covering_grid(name, y, L, minimum=4):
     larger than the largest interior spacing, and equal to the spacing of a
     uniform grid (bins): a profile sampled on only part of the period, or
     given with an L a bin too long or short, is refused (either would shift
-    or stretch the fitted period). Both to within the rounding of stored
-    data, 1e-5 L (float32 boxes and positions, text with 6 digits), and at
-    most an eighth of the spacing.
+    or stretch the fitted period). Both to within :func:`grid_tolerance`.
     """
     a = points_in_period(name, y, L)
     if a.size < minimum:
@@ -88,13 +98,13 @@ def covering_grid(name, y, L, minimum=4):
             f"{name} is not accepted: it must be strictly increasing "
             f"({name}[{i}]={a[i]!r}, {name}[{i + 1}]={a[i + 1]!r})")
     wrap, widest, spacing = float(L - a[-1] + a[0]), float(gaps.max()), float(gaps.mean())
-    tol = min(1e-5 * L, spacing / 8)
+    tol = grid_tolerance(L, spacing)
     if wrap > widest + tol:
         raise ValueError(
             f"{name} does not cover [0, L) = [0, {L!r}): it spans [{float(a[0])!r}, {float(a[-1])!r}] and the "
             f"periodic gap L - {name}[-1] + {name}[0] = {wrap!r} exceeds the largest "
             f"spacing ({widest!r}); sample the whole period or give the right L")
-    if np.all(np.abs(gaps - spacing) <= tol) and abs(wrap - spacing) > tol:
+    if is_uniform(gaps, tol) and abs(wrap - spacing) > tol:
         raise ValueError(
             f"{name} does not cover [0, L) = [0, {L!r}): its {a.size} points are spaced "
             f"{spacing!r}, a period of {a.size * spacing!r}, but the periodic gap "

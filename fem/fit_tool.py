@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io import atomic_path
+from . import _checks
 from .fitting import compare_models, model_profile
 from .vtu import write_profiles_vtu
 
@@ -163,13 +164,14 @@ def infer_length(y, path="y"):
         raise FitToolError(f"{path}: cannot infer L from {y.size} bin(s); give --L")
     dy = np.diff(y)
     h = dy.mean()
-    if not np.allclose(dy, h, rtol=1e-6, atol=0):
+    tol = _checks.grid_tolerance(y.size * h, h)
+    if not _checks.is_uniform(dy, tol):
         raise FitToolError(f"{path}: the bins are not uniform, cannot infer L; give --L")
-    if math.isclose(y[0], h / 2, rel_tol=1e-6):
+    if abs(y[0] - h / 2) <= tol:
         return float(y[-1] + y[0])
-    if abs(y[0]) <= 1e-9 * h:
+    if abs(y[0]) <= tol:
         return float(y[-1] + h)
-    raise FitToolError(f"{path}: the first bin y[0]={y[0]!r} is neither centred (dy/2) nor at 0, "
+    raise FitToolError(f"{path}: the first bin y[0]={float(y[0])!r} is neither centred (dy/2) nor at 0, "
                        "cannot infer L; give --L")
 
 

@@ -114,6 +114,10 @@ def test_infer_length():
     assert fit_tool.infer_length(np.arange(10) * 0.5) == pytest.approx(5.0)
     with pytest.raises(fit_tool.FitToolError, match="not uniform"):
         fit_tool.infer_length(np.array([0.5, 1.0, 2.0]))
+    # bins stored as float32 (1e-7 relative) are uniform too, and give L to their rounding
+    L_box = 56.3
+    centres = ((np.arange(300) + 0.5) * L_box / 300).astype(np.float32)
+    assert fit_tool.infer_length(centres) == pytest.approx(L_box, rel=1e-6)
 
 
 @pytest.mark.parametrize("case, message", [
