@@ -82,7 +82,7 @@ update_block(size_t b0, size_t b1, const double *restrict x, const double *restr
      * across disks instead of stalling the update */
     double ub[PK_BLOCK];
     if (FLOW == PK_FLOW_KOLMOGOROV)
-        for (size_t i = b0; i < b1; i++) ub[i - b0] = A * pk_sin(q * y[i]);
+        for (size_t i = b0; i < b1; i++) ub[i - b0] = pk_kolmogorov_u(A, q, y[i]);
     for (size_t i = b0; i < b1; i++) {
         const double xi = x[i], yi = y[i];
         const double u = FLOW == PK_FLOW_KOLMOGOROV ? ub[i - b0]

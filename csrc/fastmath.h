@@ -41,6 +41,14 @@ static inline double pk_sin(double theta)
     return r + r * z * s;
 }
 
+/* The Kolmogorov flow u(y) = A sin(q y), spelled once: the run loop's steps
+ * (dynamics.c) and pk_nlist_update's list check (neighbors.c) must agree on
+ * it bit for bit, or a look between runs rebuilds a list a run would keep. */
+static inline double pk_kolmogorov_u(double amplitude, double q, double y)
+{
+    return amplitude * pk_sin(q * y);
+}
+
 /* asin(x) for |x| <= 1, within 2.3e-16 absolute: fdlibm's rational
  * approximation asin(s) = s + s R(s^2) on |s| < 0.5, and asin(a) = pi/2 -
  * 2 asin(sqrt((1 - a) / 2)) above, both taken without branches. */

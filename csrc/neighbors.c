@@ -536,8 +536,8 @@ int pk_nlist_stale(const pk_nlist *nl, double disp2, double strain, double advec
 double pk_nlist_time(const pk_nlist *nl) { return nl->time; }
 void pk_nlist_advance_(pk_nlist *nl, double dt) { nl->time += dt; }
 
-/* Largest squared displacement since the last build, less a_i = g y_i + T A
- * sin(q y_i): the run loop's (dynamics.c) bits for the same flow. */
+/* Largest squared displacement since the last build, less a_i = g y_i + T u_i
+ * with u_i = A sin(q y_i): the run loop's (dynamics.c) bits for the same flow. */
 static double max_displacement2(const pk_nlist *nl, const pk_particles *p, const pk_box *box,
                                 double amplitude, double q)
 {
@@ -546,7 +546,7 @@ static double max_displacement2(const pk_nlist *nl, const pk_particles *p, const
     #pragma omp parallel for schedule(static) reduction(max:m)
     for (size_t i = 0; i < p->n; i++) {
         const double yi = p->y[i];
-        const double u = amplitude != 0.0 ? amplitude * pk_sin(q * yi) : 0.0;
+        const double u = amplitude != 0.0 ? pk_kolmogorov_u(amplitude, q, yi) : 0.0;
         const double ax = pk_list_affine_x(g, yi, nl->time, u);
         const int64_t d2 = pk_order_bits(pk_list_displacement2(
             p->x[i], yi, nl->xref[i], nl->yref[i], ax, L, inv_L, nl->offset_ref));
