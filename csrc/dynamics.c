@@ -322,7 +322,6 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
 {
     if (!p || !box || !nl || !flow || !io) return PK_ERR_ARG;
     io->steps_done = 0;
-    io->rebuilds = 0;
     io->worst_step = 0.0;
     if (!(io->dt > 0.0) || io->steps < 0 || !(io->max_step > 0.0) || io->every < 0)
         return PK_ERR_ARG;
@@ -342,12 +341,11 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
     const double L = box->L, dt = io->dt;
     const double shift_per_step = flow->kind == PK_FLOW_SHEAR ? flow->rate * L * dt : 0.0;
     const double max_step2 = io->max_step * io->max_step;
-    int rebuilt, st = PK_OK;
+    int st = PK_OK;
 
     /* a list for this n and L; whether it still holds every pair that can
      * touch is checked by each step, for the positions it starts from */
-    if ((st = pk_nlist_ensure(nl, p, box, extra, 2, &rebuilt))) goto done;
-    io->rebuilds += rebuilt;
+    if ((st = pk_nlist_ensure(nl, p, box, extra, 2, NULL))) goto done;
     /* >= the largest displacement less a_i of the positions a step starts
      * from (dispatch; unknown for those this run was given): while it shows
      * the list fresh, the steps skip computing the displacements; the list
@@ -369,7 +367,6 @@ int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
         if (o.stale) {
             pk_nlist_adapt_skin_(nl, dt, o.stale);
             if ((st = pk_nlist_build(nl, p, box, extra, 2))) goto done;
-            io->rebuilds++;
             bound = 0.0; /* the reference positions are these */
             o = dispatch(p, box, nl, xb, yb, io->vx, io->vy, io->force_x, off_next, dt, flow,
                          store, &bound);

@@ -49,8 +49,7 @@ typedef struct pk_run_io {
     double *vx, *vy;        /* out: velocities of the last step, length n */
     double *force_x;        /* scratch for the sampler, length n; needed with 'sample' */
     /* out */
-    long steps_done;
-    long rebuilds;
+    long steps_done;        /* (rebuilds: pk_nlist_builds before and after) */
     double worst_step;      /* largest displacement seen in the failing step */
 } pk_run_io;
 

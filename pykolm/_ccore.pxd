@@ -89,7 +89,6 @@ cdef extern from "dynamics.h" nogil:
         double *vy
         double *force_x
         long steps_done
-        long rebuilds
         double worst_step
     int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
                           const pk_flow *flow, pk_run_io *io)

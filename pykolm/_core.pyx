@@ -232,7 +232,8 @@ cdef class Engine:
 
     def run(self, int flow_kind, double amplitude, double q, double rate, double dt,
             long steps, double max_step, long step0=0, long every=0, sampler=None):
-        """Advance `steps` steps; returns (steps_done, rebuilds, status, worst_step)."""
+        """Advance `steps` steps; returns (steps_done, status, worst_step) (the
+        rebuilds: the change of `builds`)."""
         cdef pk_flow flow
         flow.kind = <pk_flow_kind>flow_kind
         flow.amplitude = amplitude
@@ -260,7 +261,7 @@ cdef class Engine:
             io.vy = &vy[0]
         with nogil:
             st = pk_overdamped_run(&self.p, &self.box, self.nl, &flow, &io)
-        return io.steps_done, io.rebuilds, st, io.worst_step
+        return io.steps_done, st, io.worst_step
 
     def fire(self, dict params):
         """Relax in place with FIRE; returns the report as a dict."""

@@ -123,7 +123,7 @@ class Simulation:
         steps = _validate.positive_int("steps", steps, minimum=0)
         every = _validate.positive_int("every", every)
         kind, amplitude, q, rate = self.flow.core_args(self._engine.L)
-        done, _, status, worst = self._engine.run(
+        done, status, worst = self._engine.run(
             kind, amplitude, q, rate, self.dt, steps, self.max_step, self.step,
             every if sampler is not None else 0, sampler)
         self.step += done

@@ -251,7 +251,7 @@ def test_a_negative_shear_rate_keeps_the_offset_wrapped():
     from reference import all_pairs
     st = pykolm.random_packing(200, 0.8, seed=3)
     e = pykolm.Simulation(st)._engine
-    done, _, status, _ = e.run(_core.FLOW_SHEAR, 0.0, 0.0, -0.2, 0.1, 300, 1.0)
+    done, status, _ = e.run(_core.FLOW_SHEAR, 0.0, 0.0, -0.2, 0.1, 300, 1.0)
     assert status == 0 and done == 300
     assert -e.L / 2 <= e.offset < e.L / 2
     fx, fy, _ = e.forces()
