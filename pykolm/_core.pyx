@@ -54,12 +54,9 @@ def raise_on_status(int status, str context="", str detail=""):
     raise RuntimeError(f"pykolm core{where}: unknown status {status}")
 
 
-MAX_THREADS = 1 << 16
-
-
 def set_num_threads(n):
     """Set the number of OpenMP threads of the core (1 <= n <= 65536)."""
-    pk_set_num_threads(_validate.positive_int("n_threads", n, maximum=MAX_THREADS))
+    pk_set_num_threads(_validate.positive_int("n_threads", n, maximum=_validate.MAX_THREADS))
 
 
 def get_num_threads():

@@ -7,6 +7,8 @@ import numpy as np
 
 # the core counts steps, samples and seeds in 64-bit integers
 INT64_MAX = 2 ** 63 - 1
+# most OpenMP threads the core is asked for (set_num_threads, the config's threads)
+MAX_THREADS = 1 << 16
 
 
 def positive_int(name, value, minimum=1, maximum=INT64_MAX):

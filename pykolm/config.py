@@ -165,7 +165,7 @@ _RULES = {
     "checkpoint_every": ("int", 1, None, False, True),
     "n_blocks": ("int", 2, None, False, False),
     "fire_ftol": ("real", 0.0, None, True, False),
-    "threads": ("int", 1, 1 << 16, False, True),
+    "threads": ("int", 1, _validate.MAX_THREADS, False, True),
     "skin": ("skin", None, None, False, False),
 }
 
@@ -192,7 +192,7 @@ def _check(key, value):
     try:
         if kind == "int":
             return _validate.positive_int(key, value, minimum=low,
-                                          **({} if high is None else {"maximum": high}))
+                                          maximum=_validate.INT64_MAX if high is None else high)
         if kind == "skin":
             return _validate.skin(value)
         return _validate.real(key, value, low=low, high=high, low_open=low_open, high_open=True)
