@@ -86,8 +86,8 @@ def output_stems(paths):
     full = [Path(os.path.abspath(p)) for p in paths]
     for depth in range(max(len(p.parts) for p in full) if full else 1):
         for suffix in (False, True):
-            stems = ["_".join(list(p.parent.parts[len(p.parent.parts) - depth:] if depth else [])
-                              + [p.stem] + ([p.suffix[1:]] if suffix and p.suffix else []))
+            stems = ["_".join([*p.parent.parts[len(p.parent.parts) - depth:], p.stem]
+                              + ([p.suffix[1:]] if suffix and p.suffix else []))
                      for p in full]
             if len(set(stems)) == len(stems):
                 return stems
