@@ -1,9 +1,9 @@
-/* fastmath.h - a vectorisable sine and arcsine accurate to ~1e-16 absolute,
- * and vectorisable maxima.
+/* fastmath.h - a vectorisable sine accurate to ~1e-16 absolute, and
+ * vectorisable maxima.
  *
- * libm's sin() and asin() are scalar calls that block vectorisation of the
- * loops using them. pk_sin: reduce theta to r in [-pi, pi] by Cody-Waite subtraction of
- * k * 2 pi (2 pi split so k * C1 is exact for |k| < 2^29), fold r into
+ * libm's sin() is a scalar call that blocks vectorisation of the loops
+ * using it. pk_sin: reduce theta to r in [-pi, pi] by Cody-Waite subtraction
+ * of k * 2 pi (2 pi split so k * C1 is exact for |k| < 2^29), fold r into
  * [-pi/2, pi/2] by sin(pi - r) = sin(r), then a degree-21 Taylor polynomial
  * whose truncation error is below 1.3e-18 on that interval. Valid for
  * |theta| < 2^28.
@@ -47,26 +47,6 @@ static inline double pk_sin(double theta)
 static inline double pk_kolmogorov_u(double amplitude, double q, double y)
 {
     return amplitude * pk_sin(q * y);
-}
-
-/* asin(x) for |x| <= 1, within 2.3e-16 absolute: fdlibm's rational
- * approximation asin(s) = s + s R(s^2) on |s| < 0.5, and asin(a) = pi/2 -
- * 2 asin(sqrt((1 - a) / 2)) above, both taken without branches. */
-static inline double pk_asin(double x)
-{
-    const double pS0 = 1.66666666666666657415e-01, pS1 = -3.25565818622400915405e-01,
-                 pS2 = 2.01212532134862925881e-01, pS3 = -4.00555345006794114027e-02,
-                 pS4 = 7.91534994289814532176e-04, pS5 = 3.47933107596021167570e-05,
-                 qS1 = -2.40339491173441421878e+00, qS2 = 2.02094576023350569471e+00,
-                 qS3 = -6.88283971605453293030e-01, qS4 = 7.70381505559019352791e-02;
-    const double half_pi = 1.57079632679489661923;
-    const double a = fabs(x);
-    const int small = a < 0.5;
-    const double z = small ? a * a : (1.0 - a) * 0.5;
-    const double num = z * (pS0 + z * (pS1 + z * (pS2 + z * (pS3 + z * (pS4 + z * pS5)))));
-    const double den = 1.0 + z * (qS1 + z * (qS2 + z * (qS3 + z * qS4)));
-    const double s = small ? a : sqrt(z), w = s + s * (num / den);
-    return copysign(small ? w : half_pi - 2.0 * w, x);
 }
 
 /* Maxima of non-negative doubles as integer maxima of their bits with the

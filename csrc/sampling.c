@@ -71,12 +71,23 @@ void pk_sampler_read(const pk_sampler *s, double *bins, long *n_samples,
     if (overflow) *overflow = s->overflow;
 }
 
-/* floor(v / h) for |v / h| < 2^30 without a libm call (no SSE4.1 rounding in
- * the baseline build): truncation of a shifted positive value; 32 bits so
- * that the loops using it vectorise. */
-static inline int32_t floor_index(double v, double inv_h)
+/* The bins of one sample: width h, its inverse, and a whole number of bins
+ * one more than the ghost bins below y = 0 (floor_index), as a double and as
+ * an integer. */
+typedef struct bin_grid {
+    double h, inv_h, shift;
+    int32_t ishift;
+} bin_grid;
+
+/* floor(v / h) without a libm call (no SSE4.1 rounding in the baseline
+ * build), in 32 bits so that the loops using it vectorise: truncation after
+ * adding the whole number 'shift'. All that the checks accept lies above the
+ * ghost bins, v / h >= -shift, where the sum is positive and rounds no more
+ * than v / h does (a shift of 2^30 put values within 2^-22 below an edge into
+ * the bin above it); anything lower gives an index below the ghost bins. */
+static inline int32_t floor_index(double v, bin_grid g)
 {
-    return (int32_t)(v * inv_h + 1073741824.0) - 1073741824;
+    return (int32_t)(v * g.inv_h + g.shift) - g.ishift;
 }
 
 /* A chunk's accumulators hold the bins lo <= k < hi (not wrapped) that its
@@ -99,24 +110,57 @@ static inline double *bin_at(double *chunk, bin_range r, int32_t k)
 }
 
 /* Area of a disk of radius R below height t = tau R above its centre, per
- * R^2 (0 at tau <= -1, pi at tau >= 1). */
+ * R^2 (0 at tau <= -1, pi at tau >= 1): asin tau + tau sqrt(1 - tau^2) + pi/2,
+ * with one square root and no division (the arcsine's sqrt and rational
+ * function, and sqrt(1 - tau^2), were most of the sample's disk part).
+ * With a = |tau|, both halves are polynomials in z in [0, 1/4]:
+ *   a < 1/2:  z = a^2,         F = pi/2 + tau G(z),
+ *             G = asin(sqrt z) / sqrt z + sqrt(1 - z);
+ *   a >= 1/2: z = (1 - a) / 2, the cap beyond a is 2 sqrt(z) z M(z) (from
+ *             asin a = pi/2 - 2 asin sqrt z and sqrt(1 - a^2) = 2 sqrt(z (1 - z))),
+ *             M = (asin(sqrt z) / sqrt z - (1 - 2 z) sqrt(1 - z)) / z,
+ *             F = pi - cap above the centre, cap below it (no cancellation).
+ * G and M are their degree-11 Chebyshev interpolants on [0, 1/4], computed
+ * at 50 digits (truncation below 4e-17); the result is within 4.5e-16 of
+ * the exact area (one unit in the last place of pi), and small caps within
+ * 7e-16 of their own size. */
+static const double area_g[12] = {
+    2.0, -0.3333333333333511, -0.04999999999663193, -0.017857143106917415,
+    -0.008680546021522937, -0.00497180464567741, -0.0031520287203522872, -0.002176278596694781,
+    -0.0013711844439742535, -0.0018117577886640646, 0.0006975413057050447, -0.0026317556400044352 };
+static const double area_m[12] = {
+    2.6666666666666665, -0.8000000000000661, -0.14285714284457604, -0.05555555648747476,
+    -0.028409055338948865, -0.016827720443067948, -0.010926237064443926, -0.00768656077333575,
+    -0.00488202411874802, -0.006629084637020062, 0.002664528882346271, -0.009767076629004485 };
+
 static inline double area_fraction(double tau)
 {
     tau = tau < -1.0 ? -1.0 : tau > 1.0 ? 1.0 : tau;
-    return pk_asin(tau) + tau * sqrt(1.0 - tau * tau) + 0.5 * PK_PI;
+    const double a = fabs(tau);
+    const int small = a < 0.5;
+    const double z = small ? a * a : (1.0 - a) * 0.5;
+    double c[12];
+    for (int k = 0; k < 12; k++) c[k] = small ? area_g[k] : area_m[k];
+    /* Estrin's scheme: a short dependency chain */
+    const double z2 = z * z, z4 = z2 * z2, z8 = z4 * z4;
+    const double poly = ((c[0] + c[1] * z) + z2 * (c[2] + c[3] * z))
+                      + z4 * ((c[4] + c[5] * z) + z2 * (c[6] + c[7] * z))
+                      + z8 * ((c[8] + c[9] * z) + z2 * (c[10] + c[11] * z));
+    const double cap = 2.0 * (sqrt(z) * (z * poly));
+    return small ? 0.5 * PK_PI + tau * poly : tau > 0.0 ? PK_PI - cap : cap;
 }
 
 static inline double area_below(double t, double R) { return area_fraction(t / R); }
 
 /* The area of a disk split at every bin edge that cuts it (used for disks
  * cut by more than two edges). */
-static void add_area_by_edges(double *chunk, bin_range r, double h, double inv_h, double y,
+static void add_area_by_edges(double *chunk, bin_range r, bin_grid g, double y,
                               double R)
 {
-    const int32_t k0 = floor_index(y - R, inv_h), k1 = floor_index(y + R, inv_h);
+    const int32_t k0 = floor_index(y - R, g), k1 = floor_index(y + R, g);
     double below = 0.0, full = PK_PI; /* cumulative area / R^2 */
     for (int32_t k = k0; k < k1; k++) {
-        double cum = area_below((double)(k + 1) * h - y, R);
+        double cum = area_below((double)(k + 1) * g.h - y, R);
         bin_at(chunk, r, k)[PK_BIN_AREA] += (cum - below) * R * R;
         below = cum;
     }
@@ -138,16 +182,16 @@ typedef struct disk_batch {
 
 static PK_SIMD_CLONES void first_edge(disk_batch *restrict b, size_t m,
                                       const double *restrict y, const double *restrict rad,
-                                      double h, double inv_h)
+                                      bin_grid g)
 {
     for (size_t t = 0; t < m; t++) {
         const double yi = y[t], R = rad[t], R2 = R * R;
-        const int32_t k0 = floor_index(yi - R, inv_h), k1 = floor_index(yi + R, inv_h);
-        const double c1 = area_fraction(((double)(k0 + 1) * h - yi) / R);
+        const int32_t k0 = floor_index(yi - R, g), k1 = floor_index(yi + R, g);
+        const double c1 = area_fraction(((double)(k0 + 1) * g.h - yi) / R);
         b->c1[t] = c1;
         b->a0[t] = c1 * R2;
         b->a1[t] = (PK_PI - c1) * R2;
-        b->kc[t] = floor_index(yi, inv_h);
+        b->kc[t] = floor_index(yi, g);
         b->k0[t] = k0;
         b->edges[t] = k1 - k0;
     }
@@ -155,12 +199,12 @@ static PK_SIMD_CLONES void first_edge(disk_batch *restrict b, size_t m,
 
 static PK_SIMD_CLONES void second_edge(disk_batch *restrict b, size_t m2,
                                        const double *restrict y, const double *restrict rad,
-                                       double h)
+                                       bin_grid g)
 {
     for (size_t u = 0; u < m2; u++) {
         const int32_t t = b->two[u];
         const double yi = y[t], R = rad[t], R2 = R * R;
-        const double c2 = area_fraction(((double)(b->k0[t] + 2) * h - yi) / R);
+        const double c2 = area_fraction(((double)(b->k0[t] + 2) * g.h - yi) / R);
         b->s1[u] = (c2 - b->c1[t]) * R2;
         b->s2[u] = (PK_PI - c2) * R2;
     }
@@ -169,19 +213,19 @@ static PK_SIMD_CLONES void second_edge(disk_batch *restrict b, size_t m2,
 /* Count, v_x, contact force F_x and area of disks i0 .. i1 into their bins;
  * 1 if a disk reaches beyond the ghost bins (radii larger than the list's,
  * positions outside the box: nothing is written for it), else 0. */
-static int add_disks(double *chunk, bin_range r, double h, double inv_h, const pk_particles *p,
+static int add_disks(double *chunk, bin_range r, bin_grid g, const pk_particles *p,
                      const double *vx, const double *force_x, size_t i0, size_t i1,
                      disk_batch *b)
 {
     for (size_t d0 = i0; d0 < i1; d0 += DISK_BATCH) {
         const size_t m = d0 + DISK_BATCH < i1 ? DISK_BATCH : i1 - d0;
-        first_edge(b, m, p->y + d0, p->radius + d0, h, inv_h);
+        first_edge(b, m, p->y + d0, p->radius + d0, g);
         size_t m2 = 0;
         for (size_t t = 0; t < m; t++) {
             b->two[m2] = (int32_t)t;
             m2 += b->edges[t] == 2;
         }
-        second_edge(b, m2, p->y + d0, p->radius + d0, h);
+        second_edge(b, m2, p->y + d0, p->radius + d0, g);
         size_t u = 0;
         for (size_t t = 0; t < m; t++) {
             const int32_t k0 = b->k0[t], edges = b->edges[t];
@@ -191,7 +235,7 @@ static int add_disks(double *chunk, bin_range r, double h, double inv_h, const p
             a[PK_BIN_VX] += vx[d0 + t];
             a[PK_BIN_FX] += force_x[d0 + t];
             if (edges > 2) {
-                add_area_by_edges(chunk, r, h, inv_h, p->y[d0 + t], p->radius[d0 + t]);
+                add_area_by_edges(chunk, r, g, p->y[d0 + t], p->radius[d0 + t]);
                 continue;
             }
             /* without branches on the edge count: zeros where there is no
@@ -224,8 +268,7 @@ typedef struct pair_batch {
  * below the first edge, and the force -f_x sgn(dy) on the edges inside it. */
 static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m,
                                          const pk_particles *p,
-                                         const pk_box *box, double h,
-                                         double inv_h)
+                                         const pk_box *box, bin_grid g)
 {
     const double L = box->L, inv_L = 1.0 / L, off = box->offset;
     const double *restrict x = p->x, *restrict y = p->y;
@@ -237,8 +280,8 @@ static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m,
         const double fx = b->fx[t], fy = b->fy[t];
         const double yi = y[i], yj = yi - dy;
         const double lo = yi < yj ? yi : yj, hi = yi < yj ? yj : yi;
-        const int32_t k0 = floor_index(lo, inv_h), k1 = floor_index(hi, inv_h);
-        const double edge = (double)(k0 + 1) * h, top = edge < hi ? edge : hi;
+        const int32_t k0 = floor_index(lo, g), k1 = floor_index(hi, g);
+        const double edge = (double)(k0 + 1) * g.h, top = edge < hi ? edge : hi;
         const double len = hi - lo;
         b->f0[t] = len > 0.0 ? (top - lo) / (len > 0.0 ? len : 1.0) : 1.0;
         b->cxx[t] = fx * dx;
@@ -257,9 +300,9 @@ static PK_SIMD_CLONES void pair_geometry(pair_batch *restrict b, size_t m,
  * the pairs in contact (non-zero force) are picked without branches, their
  * geometry computed in one vector loop, and their stress split along the
  * segment between the bins it crosses (Irving-Kirkwood) and their force
- * added on the bin edges inside it (method of planes). g: the chunk's
+ * added on the bin edges inside it (method of planes). sums: the chunk's
  * global sums. 1 if a contact's segment reaches beyond the ghost bins, else 0. */
-static int add_pairs(double *chunk, bin_range r, double *g, double h, double inv_h,
+static int add_pairs(double *chunk, bin_range r, double *sums, bin_grid g,
                       const pk_half *half, const pk_particles *p, const pk_box *box,
                       size_t i0, size_t i1, pair_batch *b)
 {
@@ -286,7 +329,7 @@ static int add_pairs(double *chunk, bin_range r, double *g, double h, double inv
                 b->i[m] = (int32_t)base + half->ui[e];
                 m += ((fx | fy) << 1) != 0;
             }
-            pair_geometry(b, m, p, box, h, inv_h);
+            pair_geometry(b, m, p, box, g);
             for (size_t t = 0; t < m; t++) {
                 const double cxx = b->cxx[t], cxy = b->cxy[t], cyy = b->cyy[t];
                 const int32_t k0 = b->k0[t], k1 = b->k1[t];
@@ -302,8 +345,8 @@ static int add_pairs(double *chunk, bin_range r, double *g, double h, double inv
                 } else {
                     const double lo = b->lo[t], hi = b->hi[t], inv_len = 1.0 / (hi - lo);
                     for (int32_t k = k0; k <= k1; k++) {
-                        double top = (k + 1) * h < hi ? (k + 1) * h : hi;
-                        double bottom = k * h > lo ? k * h : lo;
+                        double top = (k + 1) * g.h < hi ? (k + 1) * g.h : hi;
+                        double bottom = k * g.h > lo ? k * g.h : lo;
                         double frac = (top - bottom) * inv_len;
                         double *a = bin_at(chunk, r, k);
                         a[PK_BIN_SXX] += frac * cxx; a[PK_BIN_SXY] += frac * cxy;
@@ -319,8 +362,8 @@ static int add_pairs(double *chunk, bin_range r, double *g, double h, double inv
             }
         }
     }
-    g[G_SXX] += sxx; g[G_SXY] += sxy; g[G_SYY] += syy;
-    g[G_ENERGY] += energy; g[G_CONTACTS] += contacts;
+    sums[G_SXX] += sxx; sums[G_SXY] += sxy; sums[G_SYY] += syy;
+    sums[G_ENERGY] += energy; sums[G_CONTACTS] += contacts;
     return 0;
 }
 
@@ -329,7 +372,7 @@ static int add_pairs(double *chunk, bin_range r, double *g, double h, double inv
  * ghosts, within the box's padded range -ghost .. n_bins + ghost. Storage
  * follows the cells along y, so a chunk holds a band of the box; disks that
  * crossed y = 0 or L since the list was built stretch it to the whole box. */
-static bin_range chunk_bins(const double *restrict y, size_t i0, size_t i1, double inv_h,
+static bin_range chunk_bins(const double *restrict y, size_t i0, size_t i1, bin_grid g,
                             int32_t ghost, int32_t n_bins)
 {
     double lo = y[i0], hi = y[i0];
@@ -339,8 +382,8 @@ static bin_range chunk_bins(const double *restrict y, size_t i0, size_t i1, doub
     }
     bin_range r = { -ghost, n_bins + ghost };
     /* a NaN or a position outside [0, L) (refused by the checks): all of it */
-    if (!(lo >= 0.0 && hi * inv_h < (double)n_bins + 1.0)) return r;
-    const int32_t k_lo = floor_index(lo, inv_h) - ghost, k_hi = floor_index(hi, inv_h) + 1 + ghost;
+    if (!(lo >= 0.0 && hi * g.inv_h < (double)n_bins + 1.0)) return r;
+    const int32_t k_lo = floor_index(lo, g) - ghost, k_hi = floor_index(hi, g) + 1 + ghost;
     r.lo = k_lo > r.lo ? k_lo : r.lo;
     r.hi = k_hi < r.hi ? k_hi : r.hi;
     return r;
@@ -352,8 +395,9 @@ int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_
     pk_sampler *s = ctx;
     if (!s || !p || !box || !nl || (p->n && (!vx || !force_x))) return PK_ERR_ARG;
     if (box->L != s->L) return PK_ERR_ARG;
-    const double h = s->h, inv_h = 1.0 / h;
+    const double inv_h = 1.0 / s->h;
     const int32_t ghost = ghost_bins(pk_nlist_sigma_max(nl), inv_h);
+    const bin_grid g = { s->h, inv_h, (double)ghost + 1.0, ghost + 1 };
     const size_t n = p->n, nb = s->n_bins;
     const size_t nchunk = (n + SAMPLE_CHUNK - 1) / SAMPLE_CHUNK;
     if (nchunk + 1 > s->chunk_slots) {
@@ -369,7 +413,7 @@ int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_
     #pragma omp parallel for schedule(static) if(nchunk > 1)
     for (size_t c = 0; c < nchunk; c++) {
         const size_t i0 = c * SAMPLE_CHUNK, i1 = i0 + SAMPLE_CHUNK < n ? i0 + SAMPLE_CHUNK : n;
-        range[c] = chunk_bins(p->y, i0, i1, inv_h, ghost, (int32_t)nb);
+        range[c] = chunk_bins(p->y, i0, i1, g, ghost, (int32_t)nb);
     }
     offset[0] = 0;
     for (size_t c = 0; c < nchunk; c++)
@@ -390,11 +434,11 @@ int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_
         disk_batch db;
         const bin_range r = range[c];
         double *chunk = s->chunk_acc + offset[c];
-        double *g = chunk + (size_t)(r.hi - r.lo) * PK_BIN_NQ;
+        double *sums = chunk + (size_t)(r.hi - r.lo) * PK_BIN_NQ;
         memset(chunk, 0, (offset[c + 1] - offset[c]) * sizeof *chunk);
         size_t i0 = c * SAMPLE_CHUNK, i1 = (c + 1) * SAMPLE_CHUNK < n ? (c + 1) * SAMPLE_CHUNK : n;
-        beyond |= add_disks(chunk, r, h, inv_h, p, vx, force_x, i0, i1, &db)
-               || add_pairs(chunk, r, g, h, inv_h, half, p, box, i0, i1, &b);
+        beyond |= add_disks(chunk, r, g, p, vx, force_x, i0, i1, &db)
+               || add_pairs(chunk, r, sums, g, half, p, box, i0, i1, &b);
     }
     /* the list's sigma_max bounds what a consistent state reaches */
     if (beyond) return PK_ERR_ARG;

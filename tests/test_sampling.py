@@ -141,6 +141,66 @@ def test_bin_areas_equal_exact_circular_segments(request, packing, n_bins):
     assert np.allclose(bins[:, COL["area"]], exact, rtol=1e-12, atol=1e-12 * exact.max())
 
 
+def stable_area_below(t, r):
+    """Area of a disk of radius r below height t above its centre, in long double.
+    The cap beyond |tau| = a is acos(a) - a sqrt((1 - a)(1 + a)) with 1 - a exact,
+    so it keeps its digits at tangency, where sqrt(1 - tau^2) does not."""
+    tau = np.clip(np.asarray(t, np.longdouble) / np.longdouble(r), -1, 1)
+    a = np.abs(tau)
+    cap = np.arccos(a) - a * np.sqrt((1 - a) * (1 + a))
+    pi = np.arccos(np.longdouble(-1))
+    return np.longdouble(r) ** 2 * np.where(tau > 0, pi - cap, cap)
+
+
+@pytest.mark.parametrize("radius", [0.5, 0.7])
+def test_bin_areas_to_rounding_also_at_tangency(radius):
+    """Single disks, each alone in three unit bins, their bottom or top within
+    w R of an edge (w down to 1e-15) or anywhere: every piece within 1e-15 of
+    the exact area. sqrt(1 - tau^2) near |tau| = 1 lost up to ~1e-11 there."""
+    w = np.logspace(-15, -0.5, 60)
+    rng = np.random.default_rng(7)
+    offsets = np.concatenate([radius * (1 - w), radius * (1 + w),      # bottom near y = 1
+                              1 - radius * (1 - w), 1 - radius * (1 + w),  # top near y = 2
+                              rng.uniform(0, 1, 60)])
+    offsets = offsets[(offsets >= 0) & (offsets < 1)]
+    n = len(offsets)
+    y = 3.0 * np.arange(n) + 1.0 + offsets      # centre in bin 3k + 1
+    L = 3.0 * n
+    positions = np.column_stack([np.linspace(0, L, n, endpoint=False), y])
+    state = pykolm.State(positions, np.full(n, radius), L)
+    bins, _, _, e = sampled(state, pykolm.NoFlow(), 3 * n)  # unit bins
+    assert e.L == L
+    edges = np.arange(3 * n + 1, dtype=float)
+    below = stable_area_below(edges[None, :] - y[:, None], radius)  # disk x edge
+    exact = np.zeros(3 * n, np.longdouble)
+    for k in range(n):
+        exact[3 * k:3 * k + 3] += np.diff(below[k, 3 * k:3 * k + 4])
+    error = np.abs(bins[:, COL["area"]] - exact.astype(float))
+    assert error.max() <= 1e-15, f"worst bin {error.argmax()}: {error.max():.2e}"
+
+
+@pytest.mark.parametrize("below", [1e-12, 1e-9, 1e-7])
+def test_positions_just_below_an_edge_are_binned_below_it(below):
+    """A centre, and a contact segment's lower end, `below` under the edge y = 5
+    of unit bins belong to the bin under it: the centre is counted there, and
+    the segment crosses the plane y = 5, so the method of planes has the pair's
+    force there and nowhere else. (A bin index rounded through 2^30 put values
+    within 2.4e-7 of an edge into the bin above.)"""
+    L = 10.0
+    y0 = 5.0 - below
+    positions = np.array([[2.0, y0], [2.6, y0 + 0.3], [7.0, 8.5]])
+    state = pykolm.State(positions, np.array([0.5, 0.5, 0.5]), L)
+    bins, _, _, e = sampled(state, pykolm.NoFlow(), 10)
+    assert e.y[np.argmin(np.abs(e.y - y0))] == y0 < 5.0
+    assert np.array_equal(bins[:, COL["count"]], [0, 0, 0, 0, 1, 1, 0, 0, 1, 0])
+    fx = e.forces()[0]
+    f = np.abs(fx).max()
+    assert f > 0.1
+    mop = bins[:, COL["mop"]]
+    assert np.abs(mop[5]) == pytest.approx(f, rel=1e-12)
+    assert np.all(mop[np.arange(10) != 5] == 0.0)
+
+
 def test_chunks_stretched_across_the_box_edges(several_chunks):
     """Each chunk's accumulators cover the band of bins its disks reach. Disks
     moved across y = L since the list was built (here by hand, less than the
