@@ -189,13 +189,10 @@ def fit_nonlocal(y, sigma, sigma_local, L, *, order=4, sigma_err=None, xi0=None,
 
     def jacobian(p):
         xi, zeta = _lengths(order, p)
-        _, d_xi2, d_c = model.profile_and_sensitivities(xi, zeta)
-        if order == 2:
-            return (weights * 2 * xi * d_xi2 / unit)[:, None]
-        t = p[1]
-        d_xi = 2 * xi * d_xi2 + 4 * xi**3 * (1 - t**4) * d_c
-        d_t = -4 * xi**4 * t**3 * d_c
-        return (weights / unit)[:, None] * np.column_stack([d_xi, d_t])
+        J = _length_jacobian(order, xi, zeta, *model.profile_and_sensitivities(xi, zeta)[1:])
+        if order == 4:  # the optimiser's (xi, t): zeta = t xi
+            J = J @ np.array([[1.0, 0.0], [float(p[1]), xi]])
+        return (weights / unit)[:, None] * J
 
     lower = [xi_min] + ([0.0] if order == 4 else [])
     upper = [xi_max] + ([1.0] if order == 4 else [])
@@ -207,11 +204,7 @@ def fit_nonlocal(y, sigma, sigma_local, L, *, order=4, sigma_err=None, xi0=None,
                         xtol=1e-12, ftol=1e-12, gtol=1e-12)
     xi, zeta = _lengths(order, sol.x)
     prof, d_xi2, d_c = model.profile_and_sensitivities(xi, zeta)
-    # Jacobian in the reported parameters (xi[, zeta])
-    cols = [2 * xi * d_xi2 + (4 * xi**3 * d_c if order == 4 else 0.0)]
-    if order == 4:
-        cols.append(-4 * zeta**3 * d_c)
-    J = weights[:, None] * np.column_stack(cols)
+    J = weights[:, None] * _length_jacobian(order, xi, zeta, d_xi2, d_c)
     chi2 = float(np.sum((weights * (prof - sigma)) ** 2))
     dof = y.size - k
     scale = chi2 / dof if (sigma_err is None and dof > 0) else 1.0
@@ -278,6 +271,14 @@ def _lengths(order, p):
     """(xi, zeta) from the fit parameters (xi[, t = zeta / xi])."""
     xi = float(p[0])
     return (xi, None) if order == 2 else (xi, float(p[1]) * xi)
+
+
+def _length_jacobian(order, xi, zeta, d_xi2, d_c):
+    """d profile / d(xi[, zeta]) from the sensitivities to xi^2 and to
+    c = xi^4 - zeta^4 (the coefficients of the operator)."""
+    if order == 2:
+        return (2 * xi * d_xi2)[:, None]
+    return np.column_stack([2 * xi * d_xi2 + 4 * xi**3 * d_c, -4 * zeta**3 * d_c])
 
 
 def _grid_start(residual, order, xi_min, xi_max):

@@ -142,3 +142,23 @@ def test_bad_input_refused():
         fit_nonlocal(Y, sigma, local, L, order=3)
     with pytest.raises(ValueError, match="orders"):
         compare_models(Y, sigma, local, L, orders=(1,))
+
+
+@pytest.mark.parametrize("order", [2, 4])
+def test_length_jacobian_equals_central_differences(order):
+    """The fit's Jacobian d sigma / d(xi[, zeta]), from the solver's sensitivities to
+    xi^2 and xi^4 - zeta^4, against central differences of the model profile (few
+    elements: the differences divide the solver's round-off by h)."""
+    from pykolm.fem.fitting import _Model, _length_jacobian
+    zeta = ZETA if order == 4 else None
+    local, _ = exact_profiles(XI, zeta)
+    model = _Model(Y, local, L, 100)
+    _, d_xi2, d_c = model.profile_and_sensitivities(XI, zeta)
+    J = _length_jacobian(order, XI, zeta, d_xi2, d_c)
+    h = 1e-4
+    ref = [(model.profile(XI + h, zeta) - model.profile(XI - h, zeta)) / (2 * h)]
+    if order == 4:
+        ref.append((model.profile(XI, ZETA + h) - model.profile(XI, ZETA - h)) / (2 * h))
+    ref = np.column_stack(ref)
+    assert J.shape == ref.shape
+    np.testing.assert_allclose(J, ref, rtol=0, atol=1e-6 * np.abs(ref).max())
