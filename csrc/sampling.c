@@ -71,23 +71,21 @@ void pk_sampler_read(const pk_sampler *s, double *bins, long *n_samples,
     if (overflow) *overflow = s->overflow;
 }
 
-/* The bins of one sample: width h, its inverse, and a whole number of bins
- * one more than the ghost bins below y = 0 (floor_index), as a double and as
- * an integer. */
+/* The bins of one sample: width h and its inverse. */
 typedef struct bin_grid {
-    double h, inv_h, shift;
-    int32_t ishift;
+    double h, inv_h;
 } bin_grid;
 
-/* floor(v / h) without a libm call (no SSE4.1 rounding in the baseline
- * build), in 32 bits so that the loops using it vectorise: truncation after
- * adding the whole number 'shift'. All that the checks accept lies above the
- * ghost bins, v / h >= -shift, where the sum is positive and rounds no more
- * than v / h does (a shift of 2^30 put values within 2^-22 below an edge into
- * the bin above it); anything lower gives an index below the ghost bins. */
+/* floor(v / h), computed as floor(v * (1 / h)), without a libm call (no SSE4.1
+ * rounding in the baseline build), in 32 bits so that the loops using it
+ * vectorise: truncation toward zero, one less where that rounded up. Exact
+ * for |v / h| < 2^31 (adding a whole number before truncating, instead,
+ * rounds: with 2^30, values within 2^-22 below an edge went into the bin
+ * above it, and even a small shift moves values one ulp below an edge). */
 static inline int32_t floor_index(double v, bin_grid g)
 {
-    return (int32_t)(v * g.inv_h + g.shift) - g.ishift;
+    const double s = v * g.inv_h, t = (double)(int32_t)s;
+    return (int32_t)(t > s ? t - 1.0 : t);
 }
 
 /* A chunk's accumulators hold the bins lo <= k < hi (not wrapped) that its
@@ -397,7 +395,7 @@ int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_
     if (box->L != s->L) return PK_ERR_ARG;
     const double inv_h = 1.0 / s->h;
     const int32_t ghost = ghost_bins(pk_nlist_sigma_max(nl), inv_h);
-    const bin_grid g = { s->h, inv_h, (double)ghost + 1.0, ghost + 1 };
+    const bin_grid g = { s->h, inv_h };
     const size_t n = p->n, nb = s->n_bins;
     const size_t nchunk = (n + SAMPLE_CHUNK - 1) / SAMPLE_CHUNK;
     if (nchunk + 1 > s->chunk_slots) {

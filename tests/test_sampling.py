@@ -179,13 +179,14 @@ def test_bin_areas_to_rounding_also_at_tangency(radius):
     assert error.max() <= 1e-15, f"worst bin {error.argmax()}: {error.max():.2e}"
 
 
-@pytest.mark.parametrize("below", [1e-12, 1e-9, 1e-7])
+@pytest.mark.parametrize("below", [5.0 - np.nextafter(5.0, 0.0), 1e-12, 1e-9, 1e-7])
 def test_positions_just_below_an_edge_are_binned_below_it(below):
     """A centre, and a contact segment's lower end, `below` under the edge y = 5
     of unit bins belong to the bin under it: the centre is counted there, and
     the segment crosses the plane y = 5, so the method of planes has the pair's
-    force there and nowhere else. (A bin index rounded through 2^30 put values
-    within 2.4e-7 of an edge into the bin above.)"""
+    force there and nowhere else, down to one ulp below. (A bin index rounded
+    through 2^30 put values within 2.4e-7 of an edge into the bin above; a
+    small shift still moved those one ulp below.)"""
     L = 10.0
     y0 = 5.0 - below
     positions = np.array([[2.0, y0], [2.6, y0 + 0.3], [7.0, 8.5]])
