@@ -17,6 +17,8 @@ cnp.import_array()
 FLOW_NONE = PK_FLOW_NONE
 FLOW_KOLMOGOROV = PK_FLOW_KOLMOGOROV
 FLOW_SHEAR = PK_FLOW_SHEAR
+# the statuses a step's size or a blow-up returns (a smaller dt is the remedy)
+STEP_STATUSES = frozenset((PK_ERR_STEP_TOO_LARGE, PK_ERR_NONFINITE))
 # the adaptive skin's rule (csrc/neighbors.h)
 SKIN_COST_RATIO = PK_SKIN_COST_RATIO
 SKIN_MIN = PK_SKIN_MIN

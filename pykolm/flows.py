@@ -16,7 +16,9 @@ class NoFlow:
     def velocity(self, y, L):
         return np.zeros_like(np.asarray(y, dtype=float))
 
-    def max_speed(self, L):
+    def carried_fraction(self, L, dt):
+        """The largest distance the flow carries a disk in a step of dt, over L
+        (Simulation refuses more than 1/4)."""
         return 0.0
 
     def core_args(self, L):
@@ -48,8 +50,8 @@ class KolmogorovFlow:
     def velocity(self, y, L):
         return self.amplitude * np.sin(self.wavenumber(L) * np.asarray(y, dtype=float))
 
-    def max_speed(self, L):
-        return self.amplitude
+    def carried_fraction(self, L, dt):
+        return self.amplitude * dt / L
 
     def core_args(self, L):
         return (self.kind, self.amplitude, self.wavenumber(L), 0.0)
@@ -73,8 +75,9 @@ class SimpleShear:
     def velocity(self, y, L):
         return self.rate * np.asarray(y, dtype=float)
 
-    def max_speed(self, L):
-        return self.rate * L
+    def carried_fraction(self, L, dt):
+        # as the core tests it (rate dt <= 1/4), so that both refuse the same dt
+        return self.rate * dt
 
     def core_args(self, L):
         return (self.kind, 0.0, 0.0, self.rate)

@@ -76,10 +76,10 @@ class Simulation:
     def dt(self, value):
         dt = _validate.real("dt", value, low=0.0, low_open=True)
         L = self._engine.L
-        advection = self.flow.max_speed(L) * dt
-        if advection > L / 4:
+        carried = self.flow.carried_fraction(L, dt)
+        if carried > 0.25:
             raise ValueError(f"dt={dt!r} is invalid for this flow: the flow carries a disk "
-                             f"{advection:.3g} d0 per step, more than L/4 = {L / 4:.3g}")
+                             f"{carried * L:.3g} d0 per step, more than L/4 = {L / 4:.3g}")
         if hasattr(self, "_dt"):
             self._time0, self._step0 = self.time, self.step
         self._dt = dt
@@ -122,17 +122,22 @@ class Simulation:
         `every` steps (on steps whose global index is a multiple of `every`)."""
         steps = _validate.positive_int("steps", steps, minimum=0)
         every = _validate.positive_int("every", every)
+        if sampler is not None and not isinstance(sampler, _core.BinSampler):
+            raise TypeError(f"sampler={sampler!r} is not accepted: a pykolm BinSampler or None")
+        if sampler is not None and sampler.L != self._engine.L:
+            raise ValueError(f"sampler.L={sampler.L!r} is not accepted: the sampler must be made "
+                             f"for this box, L={self._engine.L!r}")
         kind, amplitude, q, rate = self.flow.core_args(self._engine.L)
         done, status, worst = self._engine.run(
             kind, amplitude, q, rate, self.dt, steps, self.max_step, self.step,
             every if sampler is not None else 0, sampler)
         self.step += done
         self._stepped = self._stepped or done > 0
-        _core.raise_on_status(
-            status, f"Simulation.run at step {self.step}",
+        detail = "" if status not in _core.STEP_STATUSES else (
             f"contact forces moved a disk {worst:.3g} d0 in one step (limit max_step="
             f"{self.max_step:.3g}); dt={self.dt!r} is too large for this configuration: "
             "reduce dt (or relax with fire_minimize first)")
+        _core.raise_on_status(status, f"Simulation.run at step {self.step}", detail)
         return self
 
     def checkpoint(self):

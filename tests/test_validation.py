@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import pykolm
+from pykolm import _core
 
 
 def named(name, value):
@@ -134,6 +135,29 @@ def test_dt_whose_advection_exceeds_a_quarter_box_is_refused():
         pykolm.Simulation(state, pykolm.SimpleShear(0.1), dt=100.0)
     with pytest.raises(ValueError, match=r"dt=1000\.0 is invalid for this flow"):
         pykolm.Simulation(state, pykolm.KolmogorovFlow(0.01 * state.L, 1), dt=1000.0)
+
+
+def test_shear_dt_at_a_quarter_strain_is_refused_where_the_core_refuses_it():
+    """rate dt just above 1/4 while rate L dt rounds to L/4: the dt setter tested the
+    latter and accepted a dt that the core refused at the first step."""
+    L, rate, dt = 669.1215357097013, 0.8333333333333335, 0.3
+    assert rate * dt > 0.25 and not rate * L * dt > L / 4
+    pos = np.column_stack([np.linspace(0, L, 50, endpoint=False)] * 2)
+    state = pykolm.State(pos, np.full(50, 0.5), L)
+    with pytest.raises(ValueError, match=r"dt=0\.3 is invalid for this flow"):
+        pykolm.Simulation(state, pykolm.SimpleShear(rate), dt=dt)
+    sim = pykolm.Simulation(state, pykolm.SimpleShear(rate), dt=np.nextafter(dt, 0))
+    sim.run(1)  # the largest dt the setter accepts is one the core runs
+
+
+def test_run_refuses_a_sampler_of_another_box(state):
+    sim = pykolm.Simulation(state, pykolm.KolmogorovFlow(0.1))
+    other = _core.BinSampler(8, 1.5 * sim.L, 4)
+    with pytest.raises(ValueError, match=r"sampler\.L=.* is not accepted: .* L=") as info:
+        sim.run(5, sampler=other, every=1)
+    assert "dt" not in str(info.value)  # not a step's size
+    with pytest.raises(TypeError, match=r"sampler='bins' is not accepted"):
+        sim.run(5, sampler="bins")
 
 
 @pytest.mark.parametrize("name,args", [("dt", (0.01, 0.1, -1.0)), ("dt", (0.01, 0.1, np.inf)),
