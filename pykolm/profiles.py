@@ -74,13 +74,18 @@ def block_statistics(blocks):
 
 def fourier_coefficients(f, L, mode, harmonics=HARMONICS, y=None):
     """c_m = (2/n) sum_b f(y_b) exp(-i m q_n y_b) for m = 1..harmonics, so that
-    f = Re(c_m) cos + (-Im(c_m)) sin: a profile A sin(q_n y) gives c_1 = -i A."""
+    f = Re(c_m) cos + (-Im(c_m)) sin: a profile A sin(q_n y) gives c_1 = -i A.
+    n points per box resolve m n_mode < n / 2 only: higher harmonics would alias
+    onto lower ones (at 8 bins per wavelength c_3 is c_1's conjugate), so they
+    are NaN. f may carry leading axes (profiles of several blocks)."""
     f = np.asarray(f, dtype=float)
     n = f.shape[-1]
     y = bin_centres(L, n) if y is None else y
     q = 2 * np.pi * mode / L
     m = np.arange(1, harmonics + 1)[:, None]
-    return (2.0 / n) * np.sum(f * np.exp(-1j * m * q * y), axis=-1)
+    c = (2.0 / n) * np.sum(f[..., None, :] * np.exp(-1j * m * q * y), axis=-1)
+    c[..., (m[:, 0] * mode >= n / 2)] = np.nan
+    return c
 
 
 def momentum_residual(profiles, L, mode):

@@ -27,6 +27,23 @@ def test_fourier_coefficients_convention():
     assert abs(c[2]) < 1e-14
 
 
+@pytest.mark.parametrize("per_wavelength,resolved", [(4, 1), (6, 2), (7, 3), (16, 3)])
+def test_fourier_harmonics_beyond_nyquist_are_nan(per_wavelength, resolved):
+    """Bins of a quarter wavelength and wider alias the higher harmonics: a pure
+    sine gave |c_3| = |c_1| at 4 and 8 bins per wavelength. Those are NaN; the
+    resolved ones are exact."""
+    L, mode = 20.0, 2
+    n = per_wavelength * mode
+    y = profiles.bin_centres(L, n)
+    q = 2 * np.pi * mode / L
+    c = profiles.fourier_coefficients(np.sin(q * y) + 0.0 * y, L, mode)
+    assert c[0] == pytest.approx(-1j, abs=1e-14)
+    assert np.all(np.abs(c[1:resolved]) < 1e-14)
+    assert np.all(np.isnan(c[resolved:]))
+    per_block = profiles.fourier_coefficients(np.stack([np.sin(q * y)] * 3), L, mode)
+    assert per_block.shape == (3, 3) and np.array_equal(np.isnan(per_block[0]), np.isnan(c))
+
+
 def test_block_statistics_is_the_standard_error():
     rng = np.random.default_rng(0)
     blocks = [dict(a=rng.normal(size=5)) for _ in range(8)]
