@@ -183,15 +183,18 @@ static PK_SIMD_CLONES void first_edge(disk_batch *restrict b, size_t m,
                                       bin_grid g)
 {
     for (size_t t = 0; t < m; t++) {
-        const double yi = y[t], R = rad[t], R2 = R * R;
+        const double yi = y[t], R = rad[t];
         const int32_t k0 = floor_index(yi - R, g), k1 = floor_index(yi + R, g);
-        const double c1 = area_fraction(((double)(k0 + 1) * g.h - yi) / R);
-        b->c1[t] = c1;
-        b->a0[t] = c1 * R2;
-        b->a1[t] = (PK_PI - c1) * R2;
+        b->c1[t] = ((double)(k0 + 1) * g.h - yi) / R;
         b->kc[t] = floor_index(yi, g);
         b->k0[t] = k0;
         b->edges[t] = k1 - k0;
+    }
+    for (size_t t = 0; t < m; t++) {
+        const double R2 = rad[t] * rad[t], c1 = area_fraction(b->c1[t]);
+        b->c1[t] = c1;
+        b->a0[t] = c1 * R2;
+        b->a1[t] = (PK_PI - c1) * R2;
     }
 }
 
