@@ -185,11 +185,13 @@ static PK_SIMD_CLONES void first_edge(disk_batch *restrict b, size_t m,
     for (size_t t = 0; t < m; t++) {
         const double yi = y[t], R = rad[t];
         const int32_t k0 = floor_index(yi - R, g), k1 = floor_index(yi + R, g);
-        b->c1[t] = ((double)(k0 + 1) * g.h - yi) / R;
+        b->c1[t] = ((double)(k0 + 1) * g.h - yi) / R;  /* tau, until the loop below */
         b->kc[t] = floor_index(yi, g);
         b->k0[t] = k0;
         b->edges[t] = k1 - k0;
     }
+    /* the areas in a loop of their own: in the one above, the polynomials'
+     * blends ran out of registers (3-4% of a sample) */
     for (size_t t = 0; t < m; t++) {
         const double R2 = rad[t] * rad[t], c1 = area_fraction(b->c1[t]);
         b->c1[t] = c1;

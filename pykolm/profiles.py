@@ -76,8 +76,8 @@ def fourier_coefficients(f, L, mode, harmonics=HARMONICS, y=None):
     """c_m = (2/n) sum_b f(y_b) exp(-i m q_n y_b) for m = 1..harmonics, so that
     f = Re(c_m) cos + (-Im(c_m)) sin: a profile A sin(q_n y) gives c_1 = -i A.
     n points per box resolve m n_mode < n / 2 only: higher harmonics would alias
-    onto lower ones (at 8 bins per wavelength c_3 is c_1's conjugate), so they
-    are NaN. f may carry leading axes (profiles of several blocks)."""
+    onto lower ones (at 4 bins per wavelength a pure sine has |c_3| = |c_1|), so
+    they are NaN. f may carry leading axes (profiles of several blocks)."""
     f = np.asarray(f, dtype=float)
     n = f.shape[-1]
     y = bin_centres(L, n) if y is None else y

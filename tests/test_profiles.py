@@ -30,7 +30,7 @@ def test_fourier_coefficients_convention():
 @pytest.mark.parametrize("per_wavelength,resolved", [(4, 1), (6, 2), (7, 3), (16, 3)])
 def test_fourier_harmonics_beyond_nyquist_are_nan(per_wavelength, resolved):
     """Bins of a quarter wavelength and wider alias the higher harmonics: a pure
-    sine gave |c_3| = |c_1| at 4 and 8 bins per wavelength. Those are NaN; the
+    sine gave |c_3| = |c_1| at 4 bins per wavelength. Those are NaN; the
     resolved ones are exact."""
     L, mode = 20.0, 2
     n = per_wavelength * mode
