@@ -51,6 +51,10 @@ class CLIError(Exception):
     """A user-facing error of the command line itself (exit status 2)."""
 
 
+class CLIInterrupt(Exception):
+    """An interrupt whose message says what to do next (exit status 130)."""
+
+
 def _version():
     from ._version import __version__
     return __version__
@@ -168,7 +172,9 @@ def format_summary(result, source=None):
     lines.append(head)
     lines.append(f"  parameters   N={cfg.N} phi={_fmt(cfg.phi)} ratio={_fmt(cfg.ratio)} A={_fmt(A)} "
                  f"n={cfg.mode} dt={_fmt(cfg.dt)} seed={cfg.seed}")
-    w0, w1 = cfg.window
+    # the window as run: its edges rounded to whole blocks (config.window_steps)
+    w0, w1 = (np.asarray(meta["window_steps"], dtype=float) / cfg.steps_per_strain
+              if "window_steps" in meta else cfg.window)
     box = []
     if "L" in meta:
         box.append(f"L={_fmt(meta['L'])} d0")
@@ -223,8 +229,15 @@ def _cmd_run(args):
     if args.threads is not None:
         cfg = dataclasses.replace(cfg, threads=args.threads)
     out = Path(args.output if args.output is not None else cfg.output)
-    result = run_kolmogorov(cfg, output=out, resume=args.resume, force=args.force,
-                            progress=args.progress)
+    try:
+        result = run_kolmogorov(cfg, output=out, resume=args.resume, force=args.force,
+                                progress=args.progress)
+    except KeyboardInterrupt:
+        from .kolmogorov import CHECKPOINT
+        if not (out / CHECKPOINT).is_file():
+            raise CLIInterrupt(f"interrupted before the first checkpoint (during the packing's "
+                               f"FIRE relaxation): nothing to resume; start again with --force") from None
+        raise
     write_figures(result, out)
     print(format_summary(result, str(out / "result.h5")))
     print(f"  figures      {', '.join(str(out / name) for name in FIGURES)}")
@@ -288,6 +301,9 @@ def main(argv=None):
     except SystemExit as exc:  # argparse: --help, --version, usage errors
         code = exc.code
         return code if isinstance(code, int) else (0 if code is None else 2)
+    except CLIInterrupt as exc:
+        _error(str(exc))
+        return 130
     except KeyboardInterrupt:
         _error("interrupted (run `pykolm run --resume` to continue from the last checkpoint)")
         return 130

@@ -78,6 +78,19 @@ class KolmogorovConfig:
         if not end < 2 ** 62:
             raise ConfigError(f"window={list(self.window)}, amplitude={self.amplitude}, dt={self.dt}: "
                               f"the run would take {end:.3g} steps, more than 2^62")
+        # the blocks tile the window in whole units of n_blocks * sample_every
+        # steps, so its edges round to those; by more than 5% of the window the
+        # profiles would average over other times than asked (a start rounded
+        # to 0 takes in the transient)
+        asked = [w * self.steps_per_strain for w in self.window]
+        start, end = self.window_steps
+        unit = self.n_blocks * self.sample_every
+        if max(abs(start - asked[0]), abs(end - asked[1])) > 0.05 * (asked[1] - asked[0]):
+            raise ConfigError(
+                f"window={list(self.window)}: steps {asked[0]:.6g} .. {asked[1]:.6g}, which blocks "
+                f"of n_blocks * sample_every = {unit} steps cover only as {start} .. {end}: "
+                "expected a window of many such units, its edges within 5% (a longer window, "
+                "or a smaller sample_every or n_blocks)")
 
     @property
     def box_length(self):
@@ -143,9 +156,12 @@ class KolmogorovConfig:
 
 def toml_value(v):
     """A config value as TOML: strings quoted and escaped (JSON's escapes are
-    TOML's), windows as arrays of floats, numbers as Python writes them."""
+    TOML's; characters beyond ASCII as themselves, since JSON would write those
+    outside the BMP as surrogate pairs, which TOML refuses; DEL, which JSON
+    leaves alone, escaped), windows as arrays of floats, numbers as Python
+    writes them."""
     if isinstance(v, str):
-        return json.dumps(v)
+        return json.dumps(v, ensure_ascii=False).replace("\x7f", "\\u007f")
     if isinstance(v, (tuple, list)):
         return "[" + ", ".join(repr(float(x)) for x in v) + "]"
     return repr(v)

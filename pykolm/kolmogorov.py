@@ -143,6 +143,10 @@ class _Run:
         longest = max(np.diff([self.sim.step] + targets), default=0)
         # one sampler for the run, emptied after each chunk (chunks end on block edges)
         sampler = _core.BinSampler(self.n_bins, self.L, longest // every + 2)
+        if self.sim.step == 0:
+            # the relaxed packing: an interrupted run resumes after FIRE, which
+            # can take longer than the first checkpoint interval of the flow
+            self.checkpoint()
         bar = tqdm(total=self.end, initial=self.sim.step, disable=not progress, unit="step",
                    unit_scale=True, dynamic_ncols=True, desc="Kolmogorov flow")
         try:

@@ -344,6 +344,12 @@ def test_keyboard_interrupt_and_failed_run(tmp_path, capsys, monkeypatch):
 
     monkeypatch.setattr(pykolm.kolmogorov, "run_kolmogorov", interrupted)
     cfg = write_config(tmp_path / "c.toml", TINY)
+    # before the first checkpoint (during FIRE) there is nothing to resume
+    assert cli.main(["run", str(cfg), "--output", str(tmp_path / "o")]) == 130
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and "--force" in err and "--resume" not in err
+    (tmp_path / "o").mkdir()
+    (tmp_path / "o" / "checkpoint.npz").write_bytes(b"")
     assert cli.main(["run", str(cfg), "--output", str(tmp_path / "o")]) == 130
     err = capsys.readouterr().err
     assert len(err.splitlines()) == 1 and "--resume" in err
@@ -361,7 +367,8 @@ def test_a_forced_run_that_fails_leaves_no_old_figures(copied_run, tmp_path):
     """--force clears the previous run's files, its figures included (they
     were left next to the new config.toml, looking like its results)."""
     _, copy = copied_run
-    cfg = write_config(tmp_path / "c.toml", TINY.replace("dt = 0.1", "dt = 5.0"))  # unstable
+    cfg = write_config(tmp_path / "c.toml", TINY.replace("dt = 0.1", "dt = 5.0")  # unstable
+                       .replace("window = [0.5, 1.0]", "window = [25.0, 50.0]"))  # same steps
     r = pykolm_cmd("run", cfg, "--output", copy, "--force", "--no-progress")
     assert r.returncode == 1, r.stderr
     assert not (copy / "snapshot.png").exists() and not (copy / "profiles.png").exists()

@@ -218,3 +218,56 @@ def test_a_checkpoint_write_that_fails_keeps_the_previous_one(tmp_path, monkeypa
     kept = pio.read_checkpoint(path)
     assert int(kept["sim_step"]) == 100 and np.array_equal(kept["x"], np.arange(5.0))
     assert [f.name for f in tmp_path.iterdir()] == [CHECKPOINT]
+
+
+def test_a_window_the_blocks_cannot_tile_is_refused():
+    """Blocks tile the window in units of n_blocks * sample_every steps. Window
+    [1, 3] at A dt = 0.005 is steps 200 .. 600; units of 500 steps made it 0 .. 500,
+    averaging from the FIRE configuration on (the transient) without a word."""
+    cfg = pykolm.KolmogorovConfig(**dict(TINY, amplitude=0.05, window=[1.0, 3.0],
+                                         n_blocks=10, sample_every=50))
+    with pytest.raises(pykolm.ConfigError, match=r"window=\[1\.0, 3\.0\]: steps 200 \.\. 600, "
+                       r"which blocks of n_blocks \* sample_every = 500 steps cover only as 0 \.\. 500"):
+        cfg.check_new_run()
+    # edges within 5% of the window: accepted (TINY: steps 500 .. 1500 as 480 .. 1520)
+    pykolm.KolmogorovConfig(**TINY).check_new_run()
+    assert pykolm.KolmogorovConfig(**TINY).window_steps == (480, 1520)
+
+
+def test_config_toml_round_trips_any_output_path():
+    """JSON's escapes wrote characters beyond the BMP as surrogate pairs, which
+    TOML refuses, and left DEL unescaped, which TOML forbids."""
+    import tomllib
+    for output in ("emo\U0001F600/run", "del\x7fname", 'q"uo\\te\ttab', "caf\u00e9"):
+        cfg = pykolm.KolmogorovConfig(output=output)
+        assert pykolm.KolmogorovConfig.from_dict(tomllib.loads(cfg.to_toml())) == cfg
+
+
+def test_an_interrupt_in_the_first_chunk_resumes_from_the_relaxed_packing(tmp_path, monkeypatch):
+    """A checkpoint is written right after FIRE: an interrupt before the first
+    interval's checkpoint (FIRE can outlast it) resumes, and equals the whole run."""
+    from pykolm.simulate import Simulation
+    whole = pykolm.run_kolmogorov(TINY, output=tmp_path / "a", progress=False)
+    real_run = Simulation.run
+
+    def interrupted(self, steps, **kwargs):
+        real_run(self, steps // 2, **kwargs)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(Simulation, "run", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        pykolm.run_kolmogorov(TINY, output=tmp_path / "b", progress=False)
+    monkeypatch.undo()
+    assert int(np.load(tmp_path / "b" / CHECKPOINT)["sim_step"]) == 0
+    resumed = pykolm.run_kolmogorov(TINY, output=tmp_path / "b", resume=True, progress=False)
+    assert np.array_equal(resumed.final_state.positions, whole.final_state.positions)
+    assert np.array_equal(resumed.profiles["sigma_xy"], whole.profiles["sigma_xy"])
+    assert resumed.metadata["fire_steps"] == whole.metadata["fire_steps"]
+
+
+def test_the_summary_prints_the_window_as_run(tiny_result):
+    """TINY asks for 1 <= A t/d0 <= 3; whole blocks make it steps 480 .. 1520."""
+    from pykolm.cli import format_summary
+    result, _ = tiny_result
+    assert list(result.metadata["window_steps"]) == [480, 1520]
+    assert "window       0.96 <= A t/d0 <= 3.04 in 4 blocks" in format_summary(result)
