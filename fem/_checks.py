@@ -47,7 +47,7 @@ def finite_array(name, value, size=None):
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise ValueError(
-            f"{name}[{i}]={a[i]!r} is not accepted: all values must be finite "
+            f"{name}[{i}]={float(a[i])!r} is not accepted: all values must be finite "
             f"({int(bad.sum())} non-finite value(s))")
     return a
 

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._version import __version__
 from ..io import atomic_path
 from . import _checks
 from .fitting import compare_models, model_profile
@@ -152,6 +153,14 @@ def read_profiles(path, L=None):
         data, L_file = _read_hdf5(path)
     else:
         data, L_file = _read_csv(path), None
+    for key, column in data.items():
+        if column is not None:
+            bad = np.flatnonzero(~np.isfinite(column))
+            if bad.size:
+                raise FitToolError(f"{path}: {key} has {bad.size} non-finite value(s), the first "
+                                   f"in row {bad[0]} ({float(column[bad[0]])!r})")
+    if not np.all(np.diff(data["y"]) > 0):
+        raise FitToolError(f"{path}: y must increase from row to row (sorted bins)")
     L = L if L is not None else L_file
     data["L"] = float(L) if L is not None else infer_length(data["y"], path)
     return data
@@ -202,8 +211,10 @@ def _read_hdf5(path):
 
 def _read_csv(path):
     try:
+        # utf-8-sig: spreadsheets and pandas write a byte-order mark, which
+        # would otherwise stick to the first column's name
         table = np.genfromtxt(path, delimiter=",", names=True, dtype=float, comments="#",
-                              encoding="utf-8")
+                              encoding="utf-8-sig")
     except ValueError as exc:
         raise FitToolError(f"{path}: not a readable CSV file ({exc})") from None
     if table.dtype.names is None:
@@ -221,18 +232,12 @@ def _read_csv(path):
 
 
 def _report(path, data, cmp):
-    try:
-        from importlib.metadata import version
-
-        pkg_version = version("pykolm")
-    except Exception:  # not installed: the report still records everything else
-        pkg_version = None
     return _clean({
         "input": str(path), "L": data["L"], "n_bins": int(data["y"].size),
         "weighted": data["sigma_xy_err"] is not None, "units": {"y": "d0", "xi": "d0", "zeta": "d0"},
         "best": cmp.best, "delta_aic": cmp.delta_aic, "akaike_weights": cmp.akaike_weights,
         "models": {name: f.summary() for name, f in cmp.fits.items()},
-        "pykolm_version": pkg_version,
+        "pykolm_version": __version__,  # of the code that ran, as run results record it
     })
 
 

@@ -78,6 +78,15 @@ def test_csv_end_to_end(tmp_path, capsys):
     assert not list((tmp_path / "out").glob("*.tmp"))
 
 
+def test_csv_with_a_byte_order_mark(tmp_path):
+    """Spreadsheets and pandas' utf-8-sig write a BOM; it stuck to the first
+    column's name, and 'y' was then missing."""
+    src = write_csv(tmp_path / "bom.csv")
+    src.write_bytes(b"\xef\xbb\xbf" + src.read_bytes())
+    data = fit_tool.read_profiles(src)
+    assert np.array_equal(data["y"], Y) and data["L"] == pytest.approx(L)
+
+
 def test_csv_without_errors_infers_L_and_order_2(tmp_path):
     src = write_csv(tmp_path / "noerr.csv", with_err=False)
     assert fit_tool.main([str(src), "--order", "2", "--out", str(tmp_path)]) == 0
@@ -129,6 +138,8 @@ def test_infer_length():
     ("L_one_bin_long", "exceeds the largest spacing (0.25)"),
     ("L_quarter_bin_short", "a period of 20.0"),
     ("no_args", "required"),
+    ("nan_row", "sigma_xy has 1 non-finite value(s), the first in row 5 (nan)"),
+    ("unsorted", "y must increase from row to row"),
 ])
 def test_bad_input_exit_status_2(tmp_path, capsys, case, message):
     if case == "missing_file":
@@ -145,6 +156,16 @@ def test_bad_input_exit_status_2(tmp_path, capsys, case, message):
         argv = [str(write_csv(tmp_path / "x.csv")), "--L", repr(L + L / Y.size)]
     elif case == "L_quarter_bin_short":
         argv = [str(write_csv(tmp_path / "x.csv")), "--L", repr(L - L / Y.size / 4)]
+    elif case in ("nan_row", "unsorted"):
+        path = write_csv(tmp_path / "x.csv")
+        rows = path.read_text().splitlines()
+        if case == "nan_row":
+            fields = rows[6].split(",")
+            rows[6] = ",".join([fields[0], "nan", *fields[2:]])
+        else:
+            rows[3], rows[4] = rows[4], rows[3]
+        path.write_text("\n".join(rows) + "\n")
+        argv = [str(path)]
     else:
         argv = []
     assert fit_tool.main(argv + ["--out", str(tmp_path)]) == 2
