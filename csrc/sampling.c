@@ -431,7 +431,10 @@ int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_
     const pk_half *half = pk_nlist_half_(nl);
 
     int beyond = 0;
-    #pragma omp parallel for schedule(dynamic, 1) reduction(|:beyond) if(nchunk > 1)
+    /* static: as in the step, each thread takes a contiguous share of the
+     * disks, so it samples those whose data the step just left in its cache
+     * (dynamic scheduling cost 2-3% of the run at two threads) */
+    #pragma omp parallel for schedule(static) reduction(|:beyond) if(nchunk > 1)
     for (size_t c = 0; c < nchunk; c++) {
         pair_batch b;   /* ~40 KB of stack per thread */
         disk_batch db;
