@@ -119,9 +119,9 @@ static inline double *bin_at(double *chunk, bin_range r, int32_t k)
  *             M = (asin(sqrt z) / sqrt z - (1 - 2 z) sqrt(1 - z)) / z,
  *             F = pi - cap above the centre, cap below it (no cancellation).
  * G and M are their degree-11 Chebyshev interpolants on [0, 1/4], computed
- * at 50 digits (truncation below 4e-17); the result is within 4.5e-16 of
- * the exact area (one unit in the last place of pi), and small caps within
- * 7e-16 of their own size. */
+ * at 50 digits (truncation below 4e-17); the result is within 6.5e-16 of
+ * the exact area (1.5 units in the last place of pi: the rounding of pi
+ * and of the final sums), and small caps within 7e-16 of their own size. */
 static const double area_g[12] = {
     2.0, -0.3333333333333511, -0.04999999999663193, -0.017857143106917415,
     -0.008680546021522937, -0.00497180464567741, -0.0031520287203522872, -0.002176278596694781,

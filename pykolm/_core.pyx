@@ -33,11 +33,14 @@ class BoxTooSmallError(ValueError):
     """The box cannot hold the minimum-image convention for these disks."""
 
 
-def raise_on_status(int status, str context="", str detail=""):
+def raise_on_status(int status, str context="", str detail="", str step_detail=""):
     """Map a C status code to a Python exception (the only place that does);
-    `detail` (what happened, what to change) is appended to the message."""
+    `detail` (what happened, what to change) is appended to the message, and
+    `step_detail` too for the statuses of a step too large or a blow-up."""
     if status == PK_OK:
         return
+    if status in STEP_STATUSES and step_detail:
+        detail = f"{detail}; {step_detail}" if detail else step_detail
     where = (f" in {context}" if context else "") + (f": {detail}" if detail else "")
     if status == PK_ERR_ALLOC:
         raise MemoryError(f"pykolm core{where}: out of memory")

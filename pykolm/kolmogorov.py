@@ -46,7 +46,8 @@ def _resumable_keys(d):
 def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progress=True):
     """Run the Kolmogorov-flow protocol of `config` (a KolmogorovConfig or a
     dict; default KolmogorovConfig()) and write into the output directory:
-    config.toml, checkpoint.npz (every config.checkpoint_interval steps),
+    config.toml, checkpoint.npz (the relaxed packing, then every
+    config.checkpoint_interval steps),
     result.h5 and snapshot.gsd. Returns the KolmogorovResult.
 
     resume: continue from output/checkpoint.npz (the config must match).
@@ -80,7 +81,7 @@ def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progr
         for name in (CHECKPOINT, RESULT, SNAPSHOT, *FIGURES):
             (out / name).unlink(missing_ok=True)
         with atomic_path(out / CONFIG) as tmp:
-            tmp.write_text(cfg.to_toml())
+            tmp.write_text(cfg.to_toml(), encoding="utf-8")  # as TOML is read, whatever the locale
         ck = None
     if cfg.threads is not None:
         _core.set_num_threads(cfg.threads)

@@ -133,11 +133,11 @@ class Simulation:
             every if sampler is not None else 0, sampler)
         self.step += done
         self._stepped = self._stepped or done > 0
-        detail = "" if status not in _core.STEP_STATUSES else (
-            f"contact forces moved a disk {worst:.3g} d0 in one step (limit max_step="
-            f"{self.max_step:.3g}); dt={self.dt!r} is too large for this configuration: "
-            "reduce dt (or relax with fire_minimize first)")
-        _core.raise_on_status(status, f"Simulation.run at step {self.step}", detail)
+        _core.raise_on_status(
+            status, f"Simulation.run at step {self.step}", step_detail=(
+                f"contact forces moved a disk {worst:.3g} d0 in one step (limit max_step="
+                f"{self.max_step:.3g}); dt={self.dt!r} is too large for this configuration: "
+                "reduce dt (or relax with fire_minimize first)"))
         return self
 
     def checkpoint(self):

@@ -406,3 +406,4 @@ def test_fit_of_a_runs_result_says_what_it_lacks(tiny_run):
     assert r.returncode == 2 and len(r.stderr.splitlines()) == 1, r.stderr
     assert r.stderr.startswith("pykolm fit: error: ")
     assert "profiles/sigma_local" in r.stderr and "simple-shear calibration" in r.stderr
+

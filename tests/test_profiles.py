@@ -36,12 +36,14 @@ def test_fourier_harmonics_beyond_nyquist_are_nan(per_wavelength, resolved):
     n = per_wavelength * mode
     y = profiles.bin_centres(L, n)
     q = 2 * np.pi * mode / L
-    c = profiles.fourier_coefficients(np.sin(q * y) + 0.0 * y, L, mode)
+    c = profiles.fourier_coefficients(np.sin(q * y), L, mode)
     assert c[0] == pytest.approx(-1j, abs=1e-14)
     assert np.all(np.abs(c[1:resolved]) < 1e-14)
     assert np.all(np.isnan(c[resolved:]))
-    per_block = profiles.fourier_coefficients(np.stack([np.sin(q * y)] * 3), L, mode)
-    assert per_block.shape == (3, 3) and np.array_equal(np.isnan(per_block[0]), np.isnan(c))
+    blocks = np.stack([a * np.sin(q * y) for a in (1.0, 2.0, -0.5, 3.0)])  # 4 blocks
+    per_block = profiles.fourier_coefficients(blocks, L, mode)
+    assert per_block.shape == (4, 3)
+    np.testing.assert_allclose(per_block, [a * c for a in (1.0, 2.0, -0.5, 3.0)], atol=1e-14)
 
 
 def test_block_statistics_is_the_standard_error():

@@ -150,12 +150,22 @@ def test_shear_dt_at_a_quarter_strain_is_refused_where_the_core_refuses_it():
     sim.run(1)  # the largest dt the setter accepts is one the core runs
 
 
+@pytest.mark.parametrize("status", range(-7, 0))
+def test_only_step_statuses_advise_a_smaller_dt(status):
+    """Simulation.run's advice (reduce dt) follows a step too large or a blow-up
+    only; a sampler's refused argument was reported with it too."""
+    with pytest.raises(Exception) as info:
+        _core.raise_on_status(status, "a run", "what happened", step_detail="reduce dt")
+    message = str(info.value)
+    assert "what happened" in message
+    assert ("reduce dt" in message) == (status in _core.STEP_STATUSES)
+
+
 def test_run_refuses_a_sampler_of_another_box(state):
     sim = pykolm.Simulation(state, pykolm.KolmogorovFlow(0.1))
     other = _core.BinSampler(8, 1.5 * sim.L, 4)
-    with pytest.raises(ValueError, match=r"sampler\.L=.* is not accepted: .* L=") as info:
+    with pytest.raises(ValueError, match=r"sampler\.L=.* is not accepted: .* L="):
         sim.run(5, sampler=other, every=1)
-    assert "dt" not in str(info.value)  # not a step's size
     with pytest.raises(TypeError, match=r"sampler='bins' is not accepted"):
         sim.run(5, sampler="bins")
 
