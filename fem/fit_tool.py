@@ -216,7 +216,11 @@ def _read_csv(path):
         table = np.genfromtxt(path, delimiter=",", names=True, dtype=float, comments="#",
                               encoding="utf-8-sig")
     except ValueError as exc:
-        raise FitToolError(f"{path}: not a readable CSV file ({exc})") from None
+        detail = " ".join(str(exc).split())  # numpy lists every bad line: keep the first
+        if len(detail) > 160:
+            detail = detail[:160].rsplit(" ", 1)[0] + " ..."
+        raise FitToolError(f"{path}: not a readable CSV file: expected comma-separated numbers "
+                           f"under a header line of column names ({detail})") from None
     if table.dtype.names is None:
         raise FitToolError(f"{path}: no header line with column names")
     cols = [c.strip() for c in table.dtype.names]

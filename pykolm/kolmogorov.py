@@ -61,6 +61,8 @@ def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progr
     cfg = dataclasses.replace(cfg, output=str(out.resolve()))
     if resume and force:
         raise ValueError("resume and force exclude each other: choose one")
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"output={str(out)!r} is not accepted: it is a file; the output is a directory")
     if resume:
         if not (out / CHECKPOINT).is_file():
             raise ValueError(f"cannot resume: no {CHECKPOINT} in {str(out)!r}")

@@ -407,3 +407,11 @@ def test_fit_of_a_runs_result_says_what_it_lacks(tiny_run):
     assert r.stderr.startswith("pykolm fit: error: ")
     assert "profiles/sigma_local" in r.stderr and "simple-shear calibration" in r.stderr
 
+
+def test_an_output_that_is_a_file_is_refused_by_name(tmp_path, capsys):
+    cfg = write_config(tmp_path / "c.toml", TINY)
+    (tmp_path / "taken").write_text("not a directory")
+    assert cli.main(["run", str(cfg), "--output", str(tmp_path / "taken")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pykolm: error: output=") and "is a file" in err
+    assert len(err.splitlines()) == 1

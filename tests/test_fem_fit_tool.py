@@ -140,6 +140,8 @@ def test_infer_length():
     ("no_args", "required"),
     ("nan_row", "sigma_xy has 1 non-finite value(s), the first in row 5 (nan)"),
     ("unsorted", "y must increase from row to row"),
+    ("semicolons", "expected comma-separated numbers under a header line"),
+    ("prose", "expected comma-separated numbers under a header line"),
 ])
 def test_bad_input_exit_status_2(tmp_path, capsys, case, message):
     if case == "missing_file":
@@ -166,12 +168,20 @@ def test_bad_input_exit_status_2(tmp_path, capsys, case, message):
             rows[3], rows[4] = rows[4], rows[3]
         path.write_text("\n".join(rows) + "\n")
         argv = [str(path)]
+    elif case == "semicolons":
+        path = write_csv(tmp_path / "x.csv")
+        path.write_text(path.read_text().replace(",", ";"))
+        argv = [str(path)]
+    elif case == "prose":  # numpy's error lists each of 300 bad lines
+        path = tmp_path / "notes.csv"
+        path.write_text("a\n" + "".join(f"{k},{k},{k}\n" for k in range(300)))
+        argv = [str(path)]
     else:
         argv = []
     assert fit_tool.main(argv + ["--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("pykolm fit: error: ")
+    assert len(lines) == 1 and lines[0].startswith("pykolm fit: error: ") and len(lines[0]) < 400
     assert message in lines[0] and "Traceback" not in err
 
 
