@@ -118,6 +118,11 @@ def steady_state_check(blocks, L, mode, n_sigma=3.0, tolerance=0.1):
     verdicts, details = [], []
     for name in ("sigma_xy", "v_x"):
         amps = np.array([abs(fourier_coefficients(b[name], L, mode)[0]) for b in blocks])
+        if not np.all(np.isfinite(amps)):
+            # a bin without disks in some block has no mean v_x: no amplitude
+            verdicts.append(False)
+            details.append(f"|{name}(q_n)|: undetermined (a bin held no disk in some block)")
+            continue
         a, b = amps[:half], amps[half:]
         ma, mb = a.mean(), b.mean()
         ea = a.std(ddof=1) / np.sqrt(len(a)) if len(a) > 1 else 0.0

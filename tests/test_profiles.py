@@ -63,3 +63,11 @@ def test_steady_state_check_flags_a_drift():
     assert profiles.steady_state_check([make(1.0 + 0.001 * (k % 2)) for k in range(6)], L, 1)["steady"]
     drifting = profiles.steady_state_check([make(1.0 + 0.5 * k) for k in range(6)], L, 1)
     assert not drifting["steady"] and "DRIFTING" in drifting["details"]
+    # a block with an empty bin (v_x = 0/0 there) leaves the verdict undetermined, not drifting
+    blocks = [make(1.0) for _ in range(6)]
+    blocks[2]["v_x"] = blocks[2]["v_x"].copy()
+    blocks[2]["v_x"][5] = np.nan
+    empty = profiles.steady_state_check(blocks, L, 1)
+    assert not empty["steady"] and "DRIFTING" not in empty["details"]
+    assert "|v_x(q_n)|: undetermined (a bin held no disk in some block)" in empty["details"]
+    assert "|sigma_xy(q_n)|" in empty["details"] and "consistent" in empty["details"]
