@@ -161,6 +161,8 @@ def solve_local_balance(eta_s, eta_c, *, amplitude, mode, L, phi_mean, migration
     mode = _checks.positive_int("mode", mode)
     L = _checks.positive_float("L", L)
     phi_mean = _checks.fraction("phi_mean", phi_mean)
+    if isinstance(phi_bounds, (str, bytes)) or not hasattr(phi_bounds, "__len__") or len(phi_bounds) != 2:
+        raise ValueError(f"phi_bounds={phi_bounds!r} is not accepted: expected a pair (lo, hi)")
     lo, hi = (_checks.finite_float("phi_bounds", b) for b in phi_bounds)
     if not lo < phi_mean < hi:
         raise ValueError(f"phi_bounds={tuple(phi_bounds)!r} is not accepted: it must bracket "

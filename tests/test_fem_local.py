@@ -155,7 +155,10 @@ def test_no_yield_stress_with_migration_reports_pinned_phi():
 @pytest.mark.parametrize("kwargs, match", [
     (dict(amplitude=0.0), "amplitude=0.0"), (dict(mode=0), "mode=0"),
     (dict(phi_mean=1.2), "phi_mean=1.2"), (dict(eps=-1.0), "eps=-1.0"),
-    (dict(phi_bounds=(0.85, 1.0)), "phi_bounds"), (dict(n_elements=2), "n_elements=2")])
+    (dict(phi_bounds=(0.85, 1.0)), "phi_bounds"), (dict(n_elements=2), "n_elements=2"),
+    (dict(phi_bounds=(0.1,)), r"phi_bounds=\(0\.1,\) is not accepted: expected a pair"),
+    (dict(phi_bounds=0.5), r"phi_bounds=0\.5 is not accepted: expected a pair"),
+    (dict(phi_bounds=(0.1, 0.5, 0.9)), "expected a pair")])
 def test_bad_parameters_refused(kwargs, match):
     args = {**dict(amplitude=1e-3, mode=1, L=20.0, phi_mean=0.8), **kwargs}
     with pytest.raises(ValueError, match=match):
