@@ -211,6 +211,10 @@ def green_function(y, L, *, xi, zeta=None, y0=0.0, n_elements=None):
     points ``y`` in [0, L). It is the propagator alpha(y - y0) of the paper
     (units 1/d0) and integrates to 1 over the period. Parameters as in
     :func:`solve_nonlocal`; default ``n_elements = max(512, 2 * len(y))``.
+    At second order (or zeta = xi) the exact G has a kink at y0, which the C1
+    elements cannot follow: there the error at y0 falls only as O(h) (-9e-3
+    of a 0.5 peak at 256 elements for L = 40, xi = 1; -6e-4 at 4096) and is
+    small a few elements away; :func:`green_function_exact` has no such error.
     """
     L = _checks.positive_float("L", L)
     _coefficients(xi, zeta)
