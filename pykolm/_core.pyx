@@ -33,14 +33,13 @@ class BoxTooSmallError(ValueError):
     """The box cannot hold the minimum-image convention for these disks."""
 
 
-def raise_on_status(int status, str context="", str detail="", str step_detail=""):
+def raise_on_status(int status, str context="", str step_detail=""):
     """Map a C status code to a Python exception (the only place that does);
-    `detail` (what happened, what to change) is appended to the message, and
-    `step_detail` too for the statuses of a step too large or a blow-up."""
+    `step_detail` (what happened, what to change) is appended to the message
+    of a step too large or a blow-up (STEP_STATUSES) only."""
     if status == PK_OK:
         return
-    if status in STEP_STATUSES and step_detail:
-        detail = f"{detail}; {step_detail}" if detail else step_detail
+    detail = step_detail if status in STEP_STATUSES else ""
     where = (f" in {context}" if context else "") + (f": {detail}" if detail else "")
     if status == PK_ERR_ALLOC:
         raise MemoryError(f"pykolm core{where}: out of memory")
@@ -255,7 +254,7 @@ cdef class Engine:
         io.sample_ctx = NULL
         io.force_x = NULL
         if sampler is not None:
-            (<BinSampler?>sampler).attach(&io, self.n)
+            (<BinSampler?>sampler).attach(&io, self.n, self.box.L)
         if self.p.n:
             io.xbuf = &xb[0]
             io.ybuf = &yb[0]
@@ -345,7 +344,14 @@ cdef class BinSampler:
         cdef double[::1] f = self.force_x
         return &f[0]
 
-    cdef void attach(self, pk_run_io *io, size_t n):
+    cdef int require_box(self, double L) except -1:
+        if self.L != L:
+            raise ValueError(f"sampler.L={self.L!r} is not accepted: the sampler must be made "
+                             f"for this box, L={L!r}")
+        return 0
+
+    cdef int attach(self, pk_run_io *io, size_t n, double L) except -1:
+        self.require_box(L)
         io.sample = pk_sampler_accumulate
         io.sample_ctx = self.s
         io.force_x = self.force_buffer(n)
@@ -367,6 +373,7 @@ cdef class BinSampler:
         """Add one sample of the engine's current configuration, with the
         velocities of its last step (engine.vx); `step` labels its series
         row."""
+        self.require_box(engine.box.L)
         engine.update_list()
         cdef double[::1] vx = engine.vx
         cdef int st

@@ -124,9 +124,6 @@ class Simulation:
         every = _validate.positive_int("every", every)
         if sampler is not None and not isinstance(sampler, _core.BinSampler):
             raise TypeError(f"sampler={sampler!r} is not accepted: a pykolm BinSampler or None")
-        if sampler is not None and sampler.L != self._engine.L:
-            raise ValueError(f"sampler.L={sampler.L!r} is not accepted: the sampler must be made "
-                             f"for this box, L={self._engine.L!r}")
         kind, amplitude, q, rate = self.flow.core_args(self._engine.L)
         done, status, worst = self._engine.run(
             kind, amplitude, q, rate, self.dt, steps, self.max_step, self.step,

@@ -155,9 +155,9 @@ def test_only_step_statuses_advise_a_smaller_dt(status):
     """Simulation.run's advice (reduce dt) follows a step too large or a blow-up
     only; a sampler's refused argument was reported with it too."""
     with pytest.raises(Exception) as info:
-        _core.raise_on_status(status, "a run", "what happened", step_detail="reduce dt")
+        _core.raise_on_status(status, "a run", step_detail="reduce dt")
     message = str(info.value)
-    assert "what happened" in message
+    assert "in a run" in message
     assert ("reduce dt" in message) == (status in _core.STEP_STATUSES)
 
 
@@ -166,6 +166,9 @@ def test_run_refuses_a_sampler_of_another_box(state):
     other = _core.BinSampler(8, 1.5 * sim.L, 4)
     with pytest.raises(ValueError, match=r"sampler\.L=.* is not accepted: .* L="):
         sim.run(5, sampler=other, every=1)
+    assert sim.step == 0
+    with pytest.raises(ValueError, match=r"sampler\.L=.* is not accepted: .* L="):
+        other.sample(sim._engine)  # a direct sample: the same check
     with pytest.raises(TypeError, match=r"sampler='bins' is not accepted"):
         sim.run(5, sampler="bins")
 
