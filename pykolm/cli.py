@@ -51,10 +51,6 @@ class CLIError(Exception):
     """A user-facing error of the command line itself (exit status 2)."""
 
 
-class CLIInterrupt(Exception):
-    """An interrupt whose message says what to do next (exit status 130)."""
-
-
 def _version():
     from ._version import __version__
     return __version__
@@ -234,10 +230,11 @@ def _cmd_run(args):
                                 progress=args.progress)
     except KeyboardInterrupt:
         from .kolmogorov import CHECKPOINT
-        if not (out / CHECKPOINT).is_file():
-            raise CLIInterrupt(f"interrupted before the first checkpoint (during the packing's "
-                               f"FIRE relaxation): nothing to resume; start again with --force") from None
-        raise
+        if (out / CHECKPOINT).is_file():
+            raise  # main's message: resume from it
+        _error("interrupted before the first checkpoint (during the packing's FIRE "
+               "relaxation): nothing to resume; start again with --force")
+        return 130
     write_figures(result, out)
     print(format_summary(result, str(out / "result.h5")))
     print(f"  figures      {', '.join(str(out / name) for name in FIGURES)}")
@@ -301,9 +298,6 @@ def main(argv=None):
     except SystemExit as exc:  # argparse: --help, --version, usage errors
         code = exc.code
         return code if isinstance(code, int) else (0 if code is None else 2)
-    except CLIInterrupt as exc:
-        _error(str(exc))
-        return 130
     except KeyboardInterrupt:
         _error("interrupted (run `pykolm run --resume` to continue from the last checkpoint)")
         return 130
