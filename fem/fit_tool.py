@@ -155,10 +155,10 @@ def read_profiles(path, L=None):
         data, L_file = _read_csv(path), None
     for key, column in data.items():
         if column is not None:
-            bad = np.flatnonzero(~np.isfinite(column))
-            if bad.size:
-                raise FitToolError(f"{path}: {key} has {bad.size} non-finite value(s), the first "
-                                   f"in row {bad[0]} ({float(column[bad[0]])!r})")
+            try:
+                _checks.finite_array(key, column)
+            except ValueError as exc:  # names the column, the row and the value
+                raise FitToolError(f"{path}: {exc}") from None
     if not np.all(np.diff(data["y"]) > 0):
         raise FitToolError(f"{path}: y must increase from row to row (sorted bins)")
     L = L if L is not None else L_file

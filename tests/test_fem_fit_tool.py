@@ -138,7 +138,7 @@ def test_infer_length():
     ("L_one_bin_long", "exceeds the largest spacing (0.25)"),
     ("L_quarter_bin_short", "a period of 20.0"),
     ("no_args", "required"),
-    ("nan_row", "sigma_xy has 1 non-finite value(s), the first in row 5 (nan)"),
+    ("nan_row", "sigma_xy[5]=nan is not accepted: all values must be finite (1 non-finite"),
     ("unsorted", "y must increase from row to row"),
     ("semicolons", "expected comma-separated numbers under a header line"),
     ("prose", "expected comma-separated numbers under a header line"),
