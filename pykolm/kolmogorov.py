@@ -188,7 +188,7 @@ class _Run:
         err["y"] = err["y_edges"] = np.zeros(self.n_bins)  # exact bin positions
         fourier, fourier_err = {}, {}
         for name in ("v_x", "shear_rate", "sigma_xy", "sigma_yy", "phi"):
-            per_block = np.array([profiles.fourier_coefficients(b[name], L, cfg.mode) for b in blocks])
+            per_block = profiles.fourier_coefficients([b[name] for b in blocks], L, cfg.mode)
             fourier[name] = profiles.fourier_coefficients(mean[name], L, cfg.mode)
             fourier_err[name] = np.abs(per_block).std(axis=0, ddof=1) / np.sqrt(len(blocks))
         res_ik, res_mop = profiles.momentum_residual(mean, L, cfg.mode)

@@ -117,7 +117,7 @@ def steady_state_check(blocks, L, mode, n_sigma=3.0, tolerance=0.1):
     half = len(blocks) // 2
     verdicts, details = [], []
     for name in ("sigma_xy", "v_x"):
-        amps = np.array([abs(fourier_coefficients(b[name], L, mode)[0]) for b in blocks])
+        amps = np.abs(fourier_coefficients([b[name] for b in blocks], L, mode)[:, 0])
         if not np.all(np.isfinite(amps)):
             # a bin without disks in some block has no mean v_x: no amplitude
             verdicts.append(False)
