@@ -62,6 +62,12 @@ class KolmogorovConfig:
         if self.window[1] <= self.window[0]:
             raise ConfigError(f"window={list(self.window)}: expected [start, end] with end > start >= 0")
         L = self.box_length
+        largest = self.largest_diameter
+        if not L > 2 * largest:
+            raise ConfigError(
+                f"N={self.N}: too few disks at phi={self.phi} (the box, L={L:.4g}, must exceed twice "
+                f"the largest diameter, {2 * largest:.4g}, for the minimum-image convention): "
+                f"expected N >= {self.smallest_N()}")
         if self.bin_width is not None and self.bin_width > L / 2:
             raise ConfigError(f"bin_width={self.bin_width}: expected a number in (0, L/2 = {L / 2:.4g}]")
 
@@ -96,6 +102,23 @@ class KolmogorovConfig:
     def box_length(self):
         from .packing import box_length
         return box_length(self.N, self.phi, self.ratio)
+
+    @property
+    def largest_diameter(self):
+        """dL, or dS for a single disk (the first N // 2 disks are large)."""
+        from .packing import diameters
+        large, small = diameters(self.ratio)
+        return large if self.N >= 2 else small
+
+    def smallest_N(self):
+        """The fewest disks (at least 2) whose box at this phi and ratio exceeds
+        twice the large diameter, as the neighbour list needs."""
+        from .packing import box_length, diameters
+        large, small = diameters(self.ratio)
+        n = max(2, math.floor(32 * self.phi * large ** 2 / (math.pi * (large ** 2 + small ** 2))))
+        while not box_length(n, self.phi, self.ratio) > 2 * large:
+            n += 1
+        return n
 
     @property
     def n_bins(self):

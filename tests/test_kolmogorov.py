@@ -188,6 +188,23 @@ def test_central_derivative_option(tmp_path):
         pykolm.KolmogorovConfig(derivative="fft")
 
 
+@pytest.mark.parametrize("phi, ratio", [(0.82, 1.4), (0.5, 1.4), (0.9, 2.0), (0.3, 1.0)])
+def test_config_refuses_too_few_disks_by_N(phi, ratio):
+    """The smallest N a config accepts is the engine's: its packing builds a
+    neighbour list, one disk fewer (two at least) is refused by the core's own
+    box check, and the config names N and that bound."""
+    n = pykolm.KolmogorovConfig(N=64, phi=phi, ratio=ratio).smallest_N()
+    pykolm.Simulation(pykolm.random_packing(n, phi, ratio=ratio), pykolm.NoFlow(), dt=0.1)
+    pykolm.KolmogorovConfig(N=n, phi=phi, ratio=ratio)
+    if n > 2:
+        with pytest.raises(pykolm.BoxTooSmallError):
+            pykolm.Simulation(pykolm.random_packing(n - 1, phi, ratio=ratio), pykolm.NoFlow(), dt=0.1)
+    for few in {1, n - 1} - {n}:
+        with pytest.raises(pykolm.ConfigError, match=rf"N={few}: too few disks at phi={phi} .* "
+                                                     rf"expected N >= {n}$"):
+            pykolm.KolmogorovConfig(N=few, phi=phi, ratio=ratio)
+
+
 def test_config_skin_is_auto_or_a_number(tmp_path):
     assert pykolm.KolmogorovConfig().skin == "auto"
     cfg = pykolm.KolmogorovConfig(N=128, skin=0.2)
