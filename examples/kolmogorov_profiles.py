@@ -43,6 +43,7 @@ def main():
                   title=rf"$n={MODE}$, $\phi={PHI}$, $A={AMPLITUDE:g}$")
     plot_profiles(result, OUTPUT / "profiles.png")
     print(f"figures: {OUTPUT / 'snapshot.png'}, {OUTPUT / 'profiles.png'}")
+    return result
 
 
 if __name__ == "__main__":
