@@ -14,7 +14,7 @@ from .io import require_keys
 FLOWS = (NoFlow, KolmogorovFlow, SimpleShear)
 # what from_checkpoint needs (older checkpoints lack list_time and list_skin)
 CHECKPOINT_KEYS = ("x", "y", "radius", "tag", "vx", "vy", "xref", "yref", "offset_ref", "L",
-                   "offset", "step", "n_rebuilds", "stepped", "dt", "skin", "max_step")
+                   "offset", "step", "n_rebuilds", "dt", "skin", "max_step")
 
 
 class Simulation:
@@ -31,8 +31,9 @@ class Simulation:
 
     Attributes: state (a State in user order), time (t0), step, strain
     (gdot t under shear, A t / d0 under Kolmogorov flow, 0 otherwise),
-    velocities ((N, 2), the last step's v = u + F/eta; before the first step
-    those of the current configuration), n_rebuilds (list builds so far,
+    velocities ((N, 2), v = u + F/eta of the current configuration, as
+    state's positions: the velocities the next step moves by; a force
+    evaluation), n_rebuilds (list builds so far,
     whatever asked for them: steps, contacts(), velocities, a sampler).
     """
 
@@ -54,7 +55,6 @@ class Simulation:
         # the list (and the storage order) a first step would build, so that
         # checkpoint() has one to save
         self._engine.update_list()
-        self._stepped = False
 
     @property
     def n_rebuilds(self):
@@ -103,13 +103,13 @@ class Simulation:
 
     @property
     def velocities(self):
+        # of the positions as they are, not the last step's (those of the
+        # positions before it), so that a snapshot pairs each position with
+        # its own velocity
         e = self._engine
-        if not self._stepped:
-            c = contacts_from_engine(e)
-            u = self.flow.velocity(to_user_order(e, e.y), e.L)
-            return np.column_stack([u, np.zeros_like(u)]) + c.forces
-        vx, vy = to_user_order(e, e.vx, e.vy)
-        return np.column_stack([vx, vy])
+        c = contacts_from_engine(e)
+        u = self.flow.velocity(to_user_order(e, e.y), e.L)
+        return np.column_stack([u, np.zeros_like(u)]) + c.forces
 
     def contacts(self):
         """Contacts (forces, energy, stress ...) of the current configuration.
@@ -129,7 +129,6 @@ class Simulation:
             kind, amplitude, q, rate, self.dt, steps, self.max_step, self.step,
             every if sampler is not None else 0, sampler)
         self.step += done
-        self._stepped = self._stepped or done > 0
         _core.raise_on_status(
             status, f"Simulation.run at step {self.step}", step_detail=(
                 f"contact forces moved a disk {worst:.3g} d0 in one step (limit max_step="
@@ -145,7 +144,7 @@ class Simulation:
         return dict(x=e.x.copy(), y=e.y.copy(), radius=e.radius.copy(), tag=e.tag.copy(),
                     vx=e.vx.copy(), vy=e.vy.copy(), xref=xref, yref=yref,
                     offset_ref=offset_ref, list_time=list_time, L=e.L, offset=e.offset, step=self.step,
-                    n_rebuilds=self.n_rebuilds, stepped=self._stepped, dt=self.dt,
+                    n_rebuilds=self.n_rebuilds, dt=self.dt,
                     skin=self.skin, list_skin=e.list_skin, max_step=self.max_step,
                     time0=self._time0, step0=self._step0)
 
@@ -173,5 +172,4 @@ class Simulation:
         if "time0" in data:  # older checkpoints: dt never changed
             sim._time0, sim._step0 = float(data["time0"]), int(data["step0"])
         sim.n_rebuilds = int(data["n_rebuilds"])
-        sim._stepped = bool(data["stepped"])
         return sim

@@ -19,6 +19,18 @@ def tiny_result(tmp_path_factory):
     return pykolm.run_kolmogorov(TINY, output=out, progress=False), out
 
 
+def test_snapshot_velocities_are_those_of_its_positions(tiny_result):
+    """v = u + F of the stored final configuration (brute-force forces), not
+    the velocities of the step before it."""
+    from reference import all_pairs
+    result, _ = tiny_result
+    st = result.final_state
+    v = all_pairs(st.positions, st.radii, st.L, st.shear_offset)[0]
+    q = 2 * np.pi * TINY["mode"] / st.L
+    v[:, 0] += TINY["amplitude"] * np.sin(q * st.positions[:, 1])
+    assert np.abs(result.final_velocities - v).max() <= 1e-12 * np.abs(v).max()
+
+
 def test_momentum_balance_and_area_fraction(tiny_result):
     result, _ = tiny_result
     assert result.momentum_residual < 0.05

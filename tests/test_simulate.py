@@ -38,6 +38,19 @@ def reference_step(state, flow, dt):
     return le_wrap(new, L, off_new), v, off_new
 
 
+def current_velocities(state, flow):
+    """v = u + F of a configuration, forces by brute force over all pairs."""
+    v = all_pairs(state.positions, state.radii, state.L, state.shear_offset)[0]
+    v[:, 0] += ux_of(flow, state.L)(state.positions[:, 1])
+    return v
+
+
+def last_step_velocities(sim):
+    """What the engine's last step moved by (it stores them in storage order)."""
+    e = sim._engine
+    return np.column_stack(pykolm.engine.to_user_order(e, e.vx, e.vy))
+
+
 def assert_same_offset(got, want, L, tol):
     """Offsets equal modulo L (x = L/2 - tiny and -L/2 + tiny are neighbours)."""
     d = wrap_offset(got - want, L)
@@ -64,17 +77,16 @@ def test_one_step_equals_reference_euler(flow, offset_frac):
     st = pykolm.State(base.positions, base.radii, base.L, offset_frac * base.L)
     dt = 0.1
     sim = pykolm.Simulation(st, flow, dt=dt)
-    # before the first step: velocities of the current configuration
-    f = all_pairs(st.positions, st.radii, st.L, st.shear_offset)[0]
-    v0 = f.copy()
-    v0[:, 0] += ux_of(flow, st.L)(st.positions[:, 1])
-    assert_close_rel(sim.velocities, v0, 1e-12, "initial velocities")
+    # velocities of the current configuration, before and after the step
+    assert_close_rel(sim.velocities, current_velocities(st, flow), 1e-12, "initial velocities")
     sim.run(1)
     want, v, off = reference_step(st, flow, dt)
     assert sim.step == 1 and sim.time == pytest.approx(dt, rel=1e-15)
     assert_same_offset(sim.state.shear_offset, off, st.L, 1e-13 * st.L)
     assert -st.L / 2 <= sim.state.shear_offset < st.L / 2
-    assert_close_rel(sim.velocities, v, 1e-12, "velocities")
+    assert_close_rel(last_step_velocities(sim), v, 1e-12, "the step's velocities")
+    assert_close_rel(sim.velocities, current_velocities(sim.state, flow), 1e-12, "velocities")
+    assert np.abs(sim.velocities - v).max() > 1e-6 * np.abs(v).max()  # not the step's
     tol = 1e-12 * dt * np.max(np.abs(v)) + 4 * np.spacing(st.L)
     assert_positions_close(sim.state.positions, want, st.L, off, tol)
     assert np.array_equal(sim.state.radii, st.radii)
@@ -92,7 +104,8 @@ def test_twenty_steps_follow_reference(flow):
         ref = pykolm.State(pos, ref.radii, ref.L, off)
     assert_same_offset(sim.state.shear_offset, ref.shear_offset, st.L, 1e-12 * st.L)
     assert_positions_close(sim.state.positions, ref.positions, st.L, ref.shear_offset, 1e-11)
-    assert_close_rel(sim.velocities, v, 1e-10, "velocities")
+    assert_close_rel(last_step_velocities(sim), v, 1e-10, "the last step's velocities")
+    assert_close_rel(sim.velocities, current_velocities(sim.state, flow), 1e-12, "velocities")
     assert sim.time == pytest.approx(2.0, rel=1e-14)
 
 
@@ -303,7 +316,7 @@ def test_no_missed_contacts_over_ten_thousand_steps(flow):
         before = sim.state
         sim.run(1)
         want, v, off = reference_step(before, flow, 0.1)
-        assert_close_rel(sim.velocities, v, 1e-12, f"velocities, chunk {chunk}")
+        assert_close_rel(last_step_velocities(sim), v, 1e-12, f"velocities, chunk {chunk}")
         assert_positions_close(sim.state.positions, want, st.L, off,
                                1e-12 * 0.1 * np.max(np.abs(v)) + 4 * np.spacing(st.L))
         now = sim.state
