@@ -110,18 +110,26 @@ def momentum_residual(profiles, L, mode):
     return ik, float(np.sqrt(np.mean(mop ** 2)) / scale) if scale > 0 else 0.0
 
 
-def steady_state_check(blocks, L, mode, n_sigma=3.0, tolerance=0.1):
-    """Compare the q_n Fourier amplitudes of sigma_xy and v_x between the first
-    and second halves of the window. Steady when for both the difference is
-    within n_sigma standard errors or within `tolerance` (relative)."""
+def steady_state_check(blocks, L, mode, n_sigma=3.0, tolerance=0.02):
+    """Compare, between the first and second halves of the window, the q_n
+    Fourier amplitudes of sigma_xy and v_x and the 2 q_n amplitude of phi
+    (migration: phi follows |shear rate|, of period half the flow's, and is
+    the slowest to settle). Steady when for each the difference is within
+    n_sigma standard errors, or below `tolerance` of the amplitude (a drift
+    too small to matter however precise the data). phi's 2 q_n is left out
+    where the bins cannot resolve it."""
     half = len(blocks) // 2
     verdicts, details = [], []
-    for name in ("sigma_xy", "v_x"):
-        amps = np.abs(fourier_coefficients([b[name] for b in blocks], L, mode)[:, 0])
+    for name, m in (("sigma_xy", 1), ("v_x", 1), ("phi", 2)):
+        label = f"|{name}(q_n)|" if m == 1 else f"|{name}({m} q_n)|"
+        amps = np.abs(fourier_coefficients([b[name] for b in blocks], L, mode)[:, m - 1])
+        if name == "phi" and np.all(np.isnan(amps)) and 2 * mode >= len(blocks[0][name]) / 2:
+            details.append(f"{label}: not resolved by the bins")
+            continue
         if not np.all(np.isfinite(amps)):
             # a bin without disks in some block has no mean v_x: no amplitude
             verdicts.append(False)
-            details.append(f"|{name}(q_n)|: undetermined (a bin held no disk in some block)")
+            details.append(f"{label}: undetermined (a bin held no disk in some block)")
             continue
         a, b = amps[:half], amps[half:]
         ma, mb = a.mean(), b.mean()
@@ -130,6 +138,6 @@ def steady_state_check(blocks, L, mode, n_sigma=3.0, tolerance=0.1):
         diff = abs(mb - ma)
         ok = bool(diff <= n_sigma * np.hypot(ea, eb) or diff <= tolerance * max(ma, mb))
         verdicts.append(ok)
-        details.append(f"|{name}(q_n)|: first half {ma:.4g} +- {ea:.2g}, second half {mb:.4g} +- {eb:.2g}"
+        details.append(f"{label}: first half {ma:.4g} +- {ea:.2g}, second half {mb:.4g} +- {eb:.2g}"
                        f" -> {'consistent' if ok else 'DRIFTING'}")
     return dict(steady=all(verdicts), details="; ".join(details))

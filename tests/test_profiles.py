@@ -59,7 +59,8 @@ def test_steady_state_check_flags_a_drift():
     L, n = 10.0, 16
     y = profiles.bin_centres(L, n)
     q = 2 * np.pi / L
-    make = lambda a: dict(sigma_xy=a * np.cos(q * y), v_x=a * np.sin(q * y))
+    make = lambda a: dict(sigma_xy=a * np.cos(q * y), v_x=a * np.sin(q * y),
+                          phi=0.8 + 0.01 * np.cos(2 * q * y))
     assert profiles.steady_state_check([make(1.0 + 0.001 * (k % 2)) for k in range(6)], L, 1)["steady"]
     drifting = profiles.steady_state_check([make(1.0 + 0.5 * k) for k in range(6)], L, 1)
     assert not drifting["steady"] and "DRIFTING" in drifting["details"]
@@ -71,3 +72,32 @@ def test_steady_state_check_flags_a_drift():
     assert not empty["steady"] and "DRIFTING" not in empty["details"]
     assert "|v_x(q_n)|: undetermined (a bin held no disk in some block)" in empty["details"]
     assert "|sigma_xy(q_n)|" in empty["details"] and "consistent" in empty["details"]
+
+
+def test_steady_state_check_flags_significant_drifts_of_stress_and_migration():
+    """A 10% rise of sigma_xy's amplitude at 7 standard errors is a drift (a
+    10% relative tolerance used to accept it); so is phi's 2 q_n amplitude
+    still growing (migration) while the flow is steady; a drift below 2% of
+    the amplitude passes however small the errors; phi's 2 q_n is left out
+    where 4 bins per wavelength cannot resolve it."""
+    L, n = 40.0, 40
+    y = profiles.bin_centres(L, n)
+    q = 2 * np.pi / L
+    rng = np.random.default_rng(0)
+
+    def blocks(stress_rise=0.0, phi_rise=0.0, bins=n, noise=1e-4):
+        yb = profiles.bin_centres(L, bins)
+        return [dict(sigma_xy=(1 + stress_rise * k) * np.cos(q * yb) + noise * rng.standard_normal(bins),
+                     v_x=np.sin(q * yb) + noise * rng.standard_normal(bins),
+                     phi=0.8 + 0.01 * (1 + phi_rise * k) * np.cos(2 * q * yb)
+                     + noise * rng.standard_normal(bins)) for k in range(10)]
+
+    check = profiles.steady_state_check(blocks(stress_rise=0.02), L, 1)
+    assert not check["steady"] and "|sigma_xy(q_n)|: first half 1.04" in check["details"]
+    assert "DRIFTING; |v_x(q_n)|" in check["details"]
+    check = profiles.steady_state_check(blocks(phi_rise=0.03), L, 1)
+    assert not check["steady"] and check["details"].endswith("-> DRIFTING")
+    assert "|phi(2 q_n)|: first half 0.0106" in check["details"]
+    assert profiles.steady_state_check(blocks(stress_rise=0.002, noise=1e-9), L, 1)["steady"]
+    coarse = profiles.steady_state_check(blocks(phi_rise=0.03, bins=4), L, 1)
+    assert coarse["steady"] and coarse["details"].endswith("|phi(2 q_n)|: not resolved by the bins")
