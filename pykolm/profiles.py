@@ -34,9 +34,12 @@ def derivative(f, L, method="spectral"):
     raise ValueError(f"method={method!r} is invalid: expected 'spectral' or 'central'")
 
 
-def profiles_from_sums(bins, n_samples, L, *, method="spectral"):
+def profiles_from_sums(bins, n_samples, L, *, method="spectral", shear_rate=0.0):
     """Profiles of one block from the sampler's bin sums (n_bins, 8) over
-    n_samples samples. Bins without disks give NaN velocities."""
+    n_samples samples. Bins without disks give NaN velocities. shear_rate:
+    the imposed rate of a simple shear (Lees-Edwards), whose v_x jumps by
+    shear_rate L across y = 0 / L: the derivative is taken of the periodic
+    v_x - shear_rate y, and shear_rate added back."""
     n_bins = bins.shape[0]
     h = L / n_bins
     slab = L * h * n_samples
@@ -52,12 +55,14 @@ def profiles_from_sums(bins, n_samples, L, *, method="spectral"):
         sigma_xx=bins[:, COL["sxx"]] / slab,
         phi=bins[:, COL["area"]] / slab,
         number_density=count / slab,
-        # eta n (v_x - u): the drag force density on the disks of the bin
+        # the contact force density, = eta n (v_x - u) = d sigma_xy / dy in
+        # steady state: it balances the reservoir drag, -eta n (v_x - u)
         drag=bins[:, COL["fx"]] / slab,
         # method of planes at the lower bin edges y = k h
         sigma_xy_mop=bins[:, COL["mop"]] / (L * n_samples),
     )
-    out["shear_rate"] = derivative(v_x, L, method)
+    y = bin_centres(L, n_bins)
+    out["shear_rate"] = derivative(v_x - shear_rate * y, L, method) + shear_rate
     return out
 
 

@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+import pykolm
 from pykolm import profiles
 
 
@@ -101,3 +102,29 @@ def test_steady_state_check_flags_significant_drifts_of_stress_and_migration():
     assert profiles.steady_state_check(blocks(stress_rise=0.002, noise=1e-9), L, 1)["steady"]
     coarse = profiles.steady_state_check(blocks(phi_rise=0.03, bins=4), L, 1)
     assert coarse["steady"] and coarse["details"].endswith("|phi(2 q_n)|: not resolved by the bins")
+
+
+def test_shear_rate_of_a_simple_shear_profile():
+    """Under Lees-Edwards shear v_x jumps by gdot L across the box edge: with
+    shear_rate=gdot the derivative is gdot + that of the periodic rest
+    (exact for a sampled sine), and a sheared packing's mean shear rate is
+    gdot to rounding (the periodic rest has none)."""
+    from pykolm import _core
+    L, n, gdot, B = 12.0, 24, 0.01, 0.002
+    y = profiles.bin_centres(L, n)
+    q = 2 * np.pi / L
+    bins = np.zeros((n, len(profiles.COL)))
+    bins[:, profiles.COL["count"]] = 7.0
+    bins[:, profiles.COL["vx"]] = 7.0 * (gdot * y + B * np.sin(q * y))
+    for method in ("spectral", "central"):
+        got = profiles.profiles_from_sums(bins, 1, L, method=method, shear_rate=gdot)["shear_rate"]
+        exact = gdot + B * q * np.cos(q * y) * (1.0 if method == "spectral" else np.sin(q * L / n) / (q * L / n))
+        assert np.allclose(got, exact, rtol=0, atol=1e-15)
+    sim = pykolm.Simulation(pykolm.random_packing(512, 0.82, seed=3), pykolm.SimpleShear(gdot), dt=0.1)
+    sim.run(200)
+    sampler = _core.BinSampler(8, sim.L, 40)
+    sim.run(400, sampler=sampler, every=10)
+    sums, n_samples, _, _ = sampler.read()
+    rate = profiles.profiles_from_sums(sums, n_samples, sim.L, shear_rate=gdot)["shear_rate"]
+    assert rate.mean() == pytest.approx(gdot, rel=1e-12)
+    assert np.all(np.abs(rate - gdot) < 0.5 * gdot)
