@@ -76,5 +76,17 @@ class LocalLaw:
             return np.sign(g) * np.where(m > 0, self.viscosity(phi, m) * m, 0.0)
 
     def _sigma_y(self, phi):
-        s = np.asarray(self.yield_stress(np.maximum(phi, self.phi_J)), dtype=float)
-        return np.where(phi > self.phi_J, np.broadcast_to(s, np.shape(phi)), 0.0)
+        at = np.maximum(phi, self.phi_J)
+        try:
+            s = np.broadcast_to(np.asarray(self.yield_stress(at), dtype=float), np.shape(phi))
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"yield_stress={self.yield_stress!r} is not accepted: it must return "
+                             f"numbers of phi's shape {np.shape(phi)} ({exc})") from None
+        used = np.asarray(phi) > self.phi_J
+        bad = used & ~(s >= 0.0)  # negative or NaN (inf is a rigid plug, allowed)
+        if np.any(bad):
+            k = np.flatnonzero(bad.ravel())[0]
+            raise ValueError(
+                f"yield_stress={self.yield_stress!r} is not accepted: sigma_o(phi={at.ravel()[k]:.6g}) "
+                f"= {s.ravel()[k]:.6g}, expected >= 0 (a negative one would oppose the shear rate)")
+        return np.where(used, s, 0.0)

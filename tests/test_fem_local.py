@@ -46,6 +46,17 @@ def test_local_law_refuses_bad_parameters(bad, match):
         LocalLaw(**{**SHEAR, "phi_J": PHI_J, **bad})
 
 
+def test_local_law_refuses_a_negative_or_non_numeric_yield_stress():
+    """Checked where it is used (phi > phi_J): a negative sigma_o would give
+    a stress opposite to the shear rate; below phi_J it is never asked for."""
+    negative = LocalLaw(**SHEAR, phi_J=PHI_J, yield_stress=lambda phi: -5.0 * (phi - PHI_J))
+    assert negative.stress(0.8, 1e-4) > 0
+    with pytest.raises(ValueError, match=r"sigma_o\(phi=0\.9\) = -0\.29, expected >= 0"):
+        negative.stress(np.array([0.8, 0.9]), 1e-4)
+    with pytest.raises(ValueError, match=r"must return numbers of phi's shape \(2,\)"):
+        LocalLaw(**SHEAR, phi_J=PHI_J, yield_stress=lambda phi: "x").viscosity(np.array([0.9, 0.8]), 1e-4)
+
+
 @pytest.mark.parametrize("mode", [1, 3])
 def test_no_migration_constant_viscosity_is_exact(mode):
     A, L, phi_mean, eta = 1e-3, 20.0, 0.8, 2.5
