@@ -39,7 +39,13 @@ class NonlocalFit:
 
     ``order`` is 0 (local model), 2 or 4. ``xi``, ``zeta`` (d0) and their
     standard errors ``xi_err``, ``zeta_err`` are ``None`` where the model has
-    no such parameter. ``chi2`` is the sum of squared (weighted) residuals,
+    no such parameter. The model depends on zeta only through zeta^4 (in
+    c = xi^4 - zeta^4), nearly linearly: ``zeta4_err`` is the standard
+    error of zeta^4, and ``zeta_range`` the interval zeta^4 +- zeta4_err
+    (within [0, xi^4]) as zeta, asymmetric; quote that. ``zeta_err`` is
+    its linearisation in zeta, dzeta = dzeta^4 / (4 zeta^3), which
+    overstates the precision unless zeta_range is nearly symmetric (it is
+    infinite at zeta = 0, where zeta_range is still meaningful). ``chi2`` is the sum of squared (weighted) residuals,
     ``dof`` = N - k, ``aic`` as described in the module docstring.
     ``sigma_fit`` is the model profile at ``y``, ``residuals`` = sigma -
     sigma_fit (unweighted). ``at_bound`` is True when the optimum sits on a
@@ -65,6 +71,16 @@ class NonlocalFit:
     sigma_local: np.ndarray = field(repr=False)
     sigma_fit: np.ndarray = field(repr=False)
     residuals: np.ndarray = field(repr=False)
+    zeta4_err: float | None = None
+
+    @property
+    def zeta_range(self):
+        """(low, high) of zeta from zeta^4 +- zeta4_err within [0, xi^4]; None
+        below order 4."""
+        if self.zeta is None:
+            return None
+        w, e = self.zeta ** 4, self.zeta4_err
+        return (float(max(w - e, 0.0) ** 0.25), float(min(w + e, self.xi ** 4) ** 0.25))
 
     @property
     def name(self):
@@ -79,7 +95,7 @@ class NonlocalFit:
     def summary(self):
         """Scalars as a JSON-ready dict (no profiles)."""
         d = {k: v for k, v in asdict(self).items() if not isinstance(v, np.ndarray)}
-        d["name"], d["reduced_chi2"] = self.name, self.reduced_chi2
+        d["name"], d["reduced_chi2"], d["zeta_range"] = self.name, self.reduced_chi2, self.zeta_range
         return d
 
 
@@ -98,11 +114,12 @@ class ModelComparison:
 
     def table(self):
         """Plain-text table of the fits, one line per model."""
-        lines = [f"{'model':<6} {'xi':>18} {'zeta':>18} {'chi2':>12} {'dof':>5} "
+        lines = [f"{'model':<6} {'xi':>18} {'zeta [1 s.e. range]':>24} {'chi2':>12} {'dof':>5} "
                  f"{'AIC':>12} {'dAIC':>9} {'weight':>7}"]
         for name, f in self.fits.items():
+            zeta = "-" if f.zeta is None else f"{f.zeta:.4g} [{f.zeta_range[0]:.3g}, {f.zeta_range[1]:.3g}]"
             lines.append(
-                f"{name:<6} {_pm(f.xi, f.xi_err):>18} {_pm(f.zeta, f.zeta_err):>18} "
+                f"{name:<6} {_pm(f.xi, f.xi_err):>18} {zeta:>24} "
                 f"{f.chi2:12.5g} {f.dof:5d} {f.aic:12.5g} {self.delta_aic[name]:9.3g} "
                 f"{self.akaike_weights[name]:7.3f}" + ("  <- best" if name == self.best else ""))
         return "\n".join(lines)
@@ -204,16 +221,22 @@ def fit_nonlocal(y, sigma, sigma_local, L, *, order=4, sigma_err=None, xi0=None,
                         xtol=1e-12, ftol=1e-12, gtol=1e-12)
     xi, zeta = _lengths(order, sol.x)
     prof, d_xi2, d_c = model.profile_and_sensitivities(xi, zeta)
-    J = weights[:, None] * _length_jacobian(order, xi, zeta, d_xi2, d_c)
+    J_lengths = _length_jacobian(order, xi, zeta, d_xi2, d_c)
+    J = weights[:, None] * J_lengths
     chi2 = float(np.sum((weights * (prof - sigma)) ** 2))
     dof = y.size - k
     scale = chi2 / dof if (sigma_err is None and dof > 0) else 1.0
     errs = _standard_errors(J, scale)
+    zeta4_err = None
+    if order == 4:
+        # in (xi, zeta^4), where the model is nearly linear (and regular at zeta = 0)
+        errs[0], zeta4_err = _standard_errors(
+            weights[:, None] * np.column_stack([J_lengths[:, 0], -d_c]), scale)
     span = np.array(upper) - np.array(lower)
     at_bound = bool(np.any(np.abs(sol.x - lower) <= 1e-6 * span)
                     or np.any(np.abs(sol.x - upper) <= 1e-6 * span))
     return _result(prof, weights, xi, zeta if order == 4 else None, errs[0],
-                   errs[1] if order == 4 else None, at_bound, **kw)
+                   errs[1] if order == 4 else None, at_bound, zeta4_err=zeta4_err, **kw)
 
 
 def compare_models(y, sigma, sigma_local, L, *, orders=(0, 2, 4), sigma_err=None, n_elements=None):
@@ -304,7 +327,7 @@ def _standard_errors(J, scale):
 
 
 def _result(prof, weights, xi, zeta, xi_err, zeta_err, at_bound, *, order, weighted, L,
-            n_elements, y, sigma, sigma_local):
+            n_elements, y, sigma, sigma_local, zeta4_err=None):
     k = _N_PARAMS[order]
     chi2 = float(np.sum((weights * (prof - sigma)) ** 2))
     n = sigma.size
@@ -315,7 +338,7 @@ def _result(prof, weights, xi, zeta, xi_err, zeta_err, at_bound, *, order, weigh
     return NonlocalFit(order=order, xi=xi, zeta=zeta, xi_err=xi_err, zeta_err=zeta_err, chi2=chi2,
                        dof=n - k, aic=float(aic), n_params=k, weighted=weighted, at_bound=at_bound,
                        L=L, n_elements=n_elements, y=y, sigma=sigma, sigma_local=sigma_local,
-                       sigma_fit=prof, residuals=sigma - prof)
+                       sigma_fit=prof, residuals=sigma - prof, zeta4_err=zeta4_err)
 
 
 def _pm(value, err):

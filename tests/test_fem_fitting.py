@@ -162,3 +162,36 @@ def test_length_jacobian_equals_central_differences(order):
     ref = np.column_stack(ref)
     assert J.shape == ref.shape
     np.testing.assert_allclose(J, ref, rtol=0, atol=1e-6 * np.abs(ref).max())
+
+
+@pytest.mark.parametrize("true_zeta, seed", [(0.0, 1), (1.0, 2)])
+def test_zeta_range_is_the_profile_likelihood_interval(true_zeta, seed):
+    """zeta^4 +- zeta4_err, taken back to zeta, against an independent
+    profile-likelihood interval (chi^2 minimised over xi at each zeta, by
+    scipy on solve_nonlocal, crossing min + 1): within 0.04 d0. The
+    linearised zeta +- zeta_err misses its lower end by more than 0.1."""
+    from scipy.optimize import brentq, minimize_scalar
+
+    from pykolm.fem import solve_nonlocal
+    L, nb = 40.0, 80
+    y = (np.arange(nb) + 0.5) * L / nb
+    c = np.cos(2 * np.pi * 2 * y / L)
+    src = np.sign(c) * np.abs(c) ** 0.5
+    err = np.full(nb, 0.01)
+    data = solve_nonlocal(y, src, L, xi=1.5, zeta=true_zeta) + err * np.random.default_rng(seed).standard_normal(nb)
+    fit = fit_nonlocal(y, data, src, L, order=4, sigma_err=err)
+
+    def profile(zeta):
+        chi2 = lambda xi: np.sum(((solve_nonlocal(y, src, L, xi=xi, zeta=zeta, n_elements=fit.n_elements)
+                                   - data) / err) ** 2)
+        return minimize_scalar(chi2, bounds=(max(zeta, 1e-3), 3.0), method="bounded",
+                               options=dict(xatol=1e-7)).fun - fit.chi2 - 1.0
+
+    low = brentq(profile, 0.0, fit.zeta) if profile(0.0) > 0 else 0.0
+    high = brentq(profile, fit.zeta, fit.xi) if profile(fit.xi) > 0 else fit.xi
+    assert fit.zeta_range[0] == pytest.approx(low, abs=0.04)
+    assert fit.zeta_range[1] == pytest.approx(high, abs=0.04)
+    assert fit.zeta_range[0] < fit.zeta < fit.zeta_range[1]
+    assert fit.zeta4_err == pytest.approx(4 * fit.zeta ** 3 * fit.zeta_err, rel=1e-6)
+    if true_zeta == 0.0:
+        assert fit.zeta - fit.zeta_err > low + 0.1
