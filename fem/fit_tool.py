@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._version import __version__
+from .._version import __version__, source_revision
 from ..io import atomic_path
 from . import _checks
 from .fitting import compare_models, model_profile
@@ -242,6 +242,7 @@ def _report(path, data, cmp):
         "best": cmp.best, "delta_aic": cmp.delta_aic, "akaike_weights": cmp.akaike_weights,
         "models": {name: f.summary() for name, f in cmp.fits.items()},
         "pykolm_version": __version__,  # of the code that ran, as run results record it
+        "pykolm_source": source_revision(),
     })
 
 

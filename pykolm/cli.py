@@ -205,7 +205,9 @@ def format_summary(result, source=None):
         run.append(f"{meta['steps']} steps")
     if run:
         lines.append("  run          " + ", ".join(run))
-    lines.append(f"  version      pykolm {meta.get('pykolm_version', '?')}")
+    source = meta.get("pykolm_source")  # results before it was recorded have none
+    lines.append(f"  version      pykolm {meta.get('pykolm_version', '?')}"
+                 + (f" (source {source})" if source else ""))
     return "\n".join(lines)
 
 

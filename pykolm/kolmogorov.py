@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _core, profiles
-from ._version import __version__
+from ._version import __version__, source_revision
 from .config import KolmogorovConfig
 from .flows import KolmogorovFlow
 from .io import (KolmogorovResult, atomic_path, read_checkpoint, require_keys, write_checkpoint,
@@ -197,7 +197,8 @@ class _Run:
         series["time"] = series["step"] * cfg.dt
         series["strain"] = series["time"] * self.flow.strain_rate
         # what the run measured or chose; the parameters are in cfg
-        metadata = dict(pykolm_version=__version__, wall_time=self.wall,
+        metadata = dict(pykolm_version=__version__, pykolm_source=source_revision(),
+                        wall_time=self.wall,
                         threads_used=_core.get_num_threads(), L=L, q_n=self.flow.wavenumber(L),
                         n_bins=self.n_bins, checkpoint_interval=cfg.checkpoint_interval,
                         steps=self.sim.step,

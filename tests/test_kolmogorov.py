@@ -51,6 +51,7 @@ def test_result_file_contents(tiny_result):
         for name in ("sigma_xy", "sigma_yy", "energy", "n_contacts"):
             assert len(f[f"series/{name}"]) == len(f["series/step"]) > 0
         assert f.attrs["seed"] == 0 and f.attrs["pykolm_version"] == pykolm.__version__
+        assert f.attrs["pykolm_source"] == pykolm._version.source_revision()
         assert "d0" in f.attrs["units"]
         # every parameter, those left at their default None too (they were dropped)
         for name in pykolm.KolmogorovConfig.__dataclass_fields__:
