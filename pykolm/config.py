@@ -7,6 +7,7 @@ import dataclasses
 import json
 import math
 import numbers
+import os
 import tomllib
 from dataclasses import dataclass
 
@@ -15,6 +16,19 @@ from . import _validate
 
 class ConfigError(ValueError):
     """A configuration key is unknown, of the wrong type or out of range."""
+
+
+# what a run holds per disk, rounded up: the engine and its list (~175 B,
+# benchmarks/RESULTS.md), the State copies and FIRE's work arrays
+RUN_BYTES_PER_DISK = 512
+
+
+def _physical_memory():
+    """Bytes of physical memory, or None where the system does not say."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):
+        return None
 
 
 @dataclass(frozen=True)
@@ -74,9 +88,21 @@ class KolmogorovConfig:
     def check_new_run(self):
         """What a new run needs beyond a readable config (older results and
         checkpoints written before these limits still load and resume)."""
+        L = self.box_length
+        if not L / self.mode >= 2.0:
+            raise ConfigError(f"mode={self.mode}: the wavelength L/mode = {L / self.mode:.3g} d0 is "
+                              f"shorter than two disk diameters: expected mode <= {math.floor(L / 2)} "
+                              f"at N={self.N}")
+        if self.n_bins > self.N:
+            raise ConfigError(f"bin_width={self.bin_width}: {self.n_bins} bins for {self.N} disks: "
+                              f"expected at most one bin per disk (bin_width >= {L / self.N:.4g})")
+        memory = _physical_memory()
+        if memory and RUN_BYTES_PER_DISK * self.N > memory:
+            raise ConfigError(f"N={self.N}: a run needs about {RUN_BYTES_PER_DISK * self.N / 2**30:.3g} "
+                              f"GiB, more than this machine's {memory / 2**30:.3g} GiB")
         # the profiles' Fourier amplitudes at q_n and the shear rate need at
         # least 4 bins per wavelength (2 give c_n = 0 and a residual of 1)
-        widest = self.box_length / self.mode / 4
+        widest = L / self.mode / 4
         if self.bin_width is not None and self.bin_width > widest:
             raise ConfigError(f"bin_width={self.bin_width}: expected a number in (0, L/(4 mode) = "
                               f"{widest:.4g}]: at least 4 bins per wavelength")

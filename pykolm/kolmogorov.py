@@ -14,13 +14,13 @@ import numpy as np
 
 from . import _core, profiles
 from ._version import __version__, source_revision
-from .config import KolmogorovConfig
+from .config import ConfigError, KolmogorovConfig
 from .flows import KolmogorovFlow
 from .io import (KolmogorovResult, atomic_path, read_checkpoint, require_keys, write_checkpoint,
                  write_result, write_snapshot)
 from .minimize import fire_minimize
 from .packing import random_packing
-from .simulate import Simulation
+from .simulate import CHECKPOINT_KEYS as SIM_CHECKPOINT_KEYS, Simulation
 
 CHECKPOINT = "checkpoint.npz"
 RESULT = "result.h5"
@@ -41,6 +41,40 @@ def _resumable_keys(d):
     # threads and skin change the speed only (a resumed run takes the skin the
     # checkpoint's list had); output is where the run is
     return {k: v for k, v in d.items() if k not in ("output", "threads", "skin")}
+
+
+def _resumable_checkpoint(ck, cfg, what):
+    """The config a run checkpoint was written for, once its parts are seen to
+    fit together and the run (N, L, dt, bins, window) it claims: a damaged or
+    edited file is refused by name instead of failing deep inside the run."""
+    require_keys(ck, RUN_CHECKPOINT_KEYS + tuple("sim_" + k for k in SIM_CHECKPOINT_KEYS), what)
+    try:
+        saved, fire = json.loads(str(ck["config_json"])), json.loads(str(ck["fire_json"]))
+    except ValueError as exc:
+        raise ValueError(f"{what} is damaged: its config or FIRE record is not JSON ({exc})") from None
+    if not isinstance(saved, dict) or not isinstance(fire, dict):
+        raise ValueError(f"{what} is damaged: its config or FIRE record is not a table")
+    try:
+        own = KolmogorovConfig.from_dict(saved)
+    except ConfigError as exc:
+        raise ValueError(f"{what} holds a config that is not valid: {exc}") from None
+    n_q, n_s = len(_core.BIN_COLUMNS), len(_core.SERIES_COLUMNS)
+    checks = [
+        ("sim_x", np.shape(ck["sim_x"]) == (own.N,), f"{own.N} positions"),
+        ("sim_L", np.shape(ck["sim_L"]) == () and abs(float(ck["sim_L"]) - own.box_length)
+         <= 1e-12 * own.box_length, f"L = {own.box_length!r}"),
+        ("sim_dt", np.shape(ck["sim_dt"]) == () and float(ck["sim_dt"]) == own.dt, f"dt = {own.dt!r}"),
+        ("sim_step", np.shape(ck["sim_step"]) == () and 0 <= int(ck["sim_step"]) <= own.window_steps[1],
+         f"a step in 0 .. {own.window_steps[1]}"),
+        ("block_bins", np.ndim(ck["block_bins"]) == 3 and np.shape(ck["block_bins"])[1:] == (own.n_bins, n_q)
+         and len(ck["block_samples"]) == len(ck["block_bins"]), f"blocks of {own.n_bins} bins"),
+        ("current", np.shape(ck["current"]) == (own.n_bins, n_q), f"{own.n_bins} bins"),
+        ("series", np.ndim(ck["series"]) == 2 and np.shape(ck["series"])[1] == n_s, f"{n_s} columns"),
+    ]
+    for key, ok, expected in checks:
+        if not ok:
+            raise ValueError(f"{what} is damaged or not its config's run: {key} does not hold {expected}")
+    return saved
 
 
 def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progress=True):
@@ -67,12 +101,12 @@ def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progr
         if not (out / CHECKPOINT).is_file():
             raise ValueError(f"cannot resume: no {CHECKPOINT} in {str(out)!r}")
         ck = read_checkpoint(out / CHECKPOINT)
-        require_keys(ck, RUN_CHECKPOINT_KEYS, f"cannot resume {str(out)!r}: its {CHECKPOINT}")
-        saved = json.loads(str(ck["config_json"]))
+        saved = _resumable_checkpoint(ck, cfg, f"cannot resume {str(out)!r}: its {CHECKPOINT}")
         a, b = _resumable_keys(saved), _resumable_keys(cfg.to_dict())
         if a != b:
-            diff = sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k))
-            raise ValueError(f"cannot resume {str(out)!r}: the config differs from the checkpoint's in {', '.join(diff)}")
+            diff = "; ".join(f"{k}: checkpoint {a.get(k)!r}, config {b.get(k)!r}"
+                             for k in sorted(a.keys() | b.keys()) if a.get(k) != b.get(k))
+            raise ValueError(f"cannot resume {str(out)!r}: the config differs from the checkpoint's ({diff})")
         # the resumed run goes on with the checkpoint's skin: record that one
         cfg = dataclasses.replace(cfg, skin=KolmogorovConfig.from_dict(saved).skin)
     else:

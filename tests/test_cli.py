@@ -300,11 +300,22 @@ def test_resume_without_checkpoint(tmp_path, capsys):
     assert len(err.splitlines()) == 1 and "checkpoint" in err
 
 
-@pytest.mark.parametrize("damage", ["truncated", "a key missing", "tags repeated"])
+EDITS = {  # a checkpoint entry changed, and what the refusal must say
+    "dt edited": ("sim_dt", lambda v: v / 2, "sim_dt does not hold dt = 0.1"),
+    "L edited": ("sim_L", lambda v: v * 1e3, "sim_L does not hold L = "),
+    "step negative": ("sim_step", lambda v: -5 + 0 * v, "sim_step does not hold a step in 0 .. "),
+    "FIRE record a list": ("fire_json", lambda v: np.array("[1]"), "FIRE record is not a table"),
+    "config not JSON": ("config_json", lambda v: np.array("{N: 5"), "is not JSON"),
+    "bins of another grid": ("current", lambda v: v[:-1], "current does not hold "),
+}
+
+
+@pytest.mark.parametrize("damage", ["truncated", "a key missing", "tags repeated", *EDITS])
 def test_resume_from_a_damaged_checkpoint_is_one_line(copied_run, damage):
     """A truncated or tampered checkpoint is refused with one line naming the
     problem (a truncated one was a BadZipFile traceback, a repeated tag a crash
-    of the core)."""
+    of the core; an edited dt, L or step resumed and wrote a result that
+    claimed the config's; a FIRE record that was a list was a traceback)."""
     config, copy = copied_run
     ck = copy / "checkpoint.npz"
     if damage == "truncated":
@@ -315,7 +326,10 @@ def test_resume_from_a_damaged_checkpoint_is_one_line(copied_run, damage):
             data = {k: z[k] for k in z.files}
         if damage == "a key missing":
             del data["sim_vx"]
-            needle = "lacks vx"
+            needle = "lacks sim_vx"
+        elif damage in EDITS:
+            key, edit, needle = EDITS[damage]
+            data[key] = edit(data[key])
         else:
             data["sim_tag"][5] = data["sim_tag"][6]
             needle = "tag is not a permutation"

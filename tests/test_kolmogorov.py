@@ -136,7 +136,7 @@ def test_existing_output_is_refused(tiny_result):
     _, out = tiny_result
     with pytest.raises(OutputExistsError, match="exists"):
         pykolm.run_kolmogorov(TINY, output=out, progress=False)
-    with pytest.raises(ValueError, match="differs"):
+    with pytest.raises(ValueError, match=r"differs from the checkpoint's \(seed: checkpoint 0, config 3\)$"):
         pykolm.run_kolmogorov(dict(TINY, seed=3), output=out, resume=True, progress=False)
 
 
@@ -216,6 +216,24 @@ def test_config_refuses_too_few_disks_by_N(phi, ratio):
         with pytest.raises(pykolm.ConfigError, match=rf"N={few}: too few disks at phi={phi} .* "
                                                      rf"expected N >= {n}$"):
             pykolm.KolmogorovConfig(N=few, phi=phi, ratio=ratio)
+
+
+def test_new_runs_that_cannot_be_profiles_or_do_not_fit_are_refused_before_anything_is_written(tmp_path):
+    """A wavelength below two disk diameters, more bins than disks, or more
+    memory than the machine has: refused by name before the output directory
+    exists (they failed as out-of-memory runs that left a config.toml behind)."""
+    import os
+    out = tmp_path / "run"
+    L256 = pykolm.KolmogorovConfig(N=256).box_length
+    cases = [(dict(N=256, mode=1000), rf"mode=1000: the wavelength L/mode = .* expected mode <= {int(L256 // 2)}"),
+             (dict(N=4096, bin_width=1e-9), r"bin_width=1e-09: \d+ bins for 4096 disks: expected at most one"),
+             (dict(N=10 ** 14), r"N=100000000000000: a run needs about .* GiB, more than this machine's")]
+    for cfg, match in cases:
+        with pytest.raises(pykolm.ConfigError, match=match):
+            pykolm.run_kolmogorov(cfg, output=out, progress=False)
+        assert not out.exists()
+    memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    assert pykolm.config.RUN_BYTES_PER_DISK * 10 ** 14 > memory
 
 
 def test_config_skin_is_auto_or_a_number(tmp_path):
