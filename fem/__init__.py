@@ -3,7 +3,7 @@
 Units as in the rest of pykolm: lengths in d0 (mean disk diameter), times in
 t0 = eta/k, stresses in the 2D unit k; the domain is the period y in [0, L).
 
-- :func:`solve_nonlocal` -- second/fourth order non-local stress (Eqs. 7-10)
+- :func:`solve_nonlocal` -- second/fourth order non-local stress (Eqs. 7-8 and the fourth-order relation after them)
   on the periodic domain with C1 Hermite elements;
 - :func:`green_function`, :func:`green_function_exact`, :func:`nonlocal_symbol`
   -- propagator of those models (FEM, closed form, Fourier symbol);

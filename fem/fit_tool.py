@@ -72,7 +72,10 @@ def run(args):
         out.mkdir(parents=True, exist_ok=True)
         paths = [Path(p) for p in args.profiles]
         for path, stem in zip(paths, output_stems(paths)):
-            _fit_one(path, stem, orders, out, args.L, args.n_elements)
+            try:
+                _fit_one(path, stem, orders, out, args.L, args.n_elements)
+            except (TypeError, KeyError) as exc:  # an HDF5 file whose parts are not ours
+                raise FitToolError(f"cannot read {str(path)!r} as profiles: {_one_line(exc)}") from None
     except (FitToolError, ValueError, OSError, argparse.ArgumentTypeError) as exc:
         print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
         return 2

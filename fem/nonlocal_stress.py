@@ -1,4 +1,5 @@
-"""Non-local constitutive relations for the shear stress (paper Eqs. 7-10).
+"""Non-local constitutive relations for the shear stress (paper Eqs. 7-8 and
+the unnumbered fourth-order relation after them).
 
 Second order (Helmholtz, Eq. 7):
     (1 - xi^2 d^2/dy^2) sigma = s

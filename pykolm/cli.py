@@ -19,7 +19,10 @@ directory, missing or unreadable file, invalid argument: one line
 """
 import argparse
 import dataclasses
+import os
+import signal
 import sys
+import threading
 import textwrap
 from pathlib import Path
 
@@ -200,7 +203,7 @@ def format_summary(result, source=None):
     if wall is not None:
         run.append(f"wall time {_fmt(wall, '.3g')} s")
     if meta.get("threads_used") is not None:
-        run.append(f"{meta['threads_used']} threads")
+        run.append(f"{meta['threads_used']} thread{'s' if meta['threads_used'] != 1 else ''}")
     if meta.get("steps") is not None:
         run.append(f"{meta['steps']} steps")
     if run:
@@ -261,12 +264,16 @@ def write_figures(result, out):
 def _cmd_show(args):
     from .io import load_result
 
+    from .kolmogorov import RESULT
+
     path = Path(args.result)
+    if path.is_dir():  # a run's output directory
+        path = path / RESULT
     if not path.exists():
         raise FileNotFoundError(f"result file {str(path)!r} does not exist")
     try:
         result = load_result(path)
-    except (OSError, KeyError) as exc:
+    except (OSError, KeyError, TypeError, ValueError) as exc:  # missing, foreign or damaged parts
         raise CLIError(f"cannot read {str(path)!r} as a pykolm result: {_one_line(exc)}") from None
     print(format_summary(result, str(path)))
     return 0
@@ -287,8 +294,24 @@ def _error(message):
     print(f"{PROG}: error: {message}", file=sys.stderr)
 
 
+def _terminate(signum, frame):
+    # SIGTERM (a batch system's stop, `kill`) as an interrupt: temporary files
+    # are removed, and the message says how to resume
+    raise KeyboardInterrupt
+
+
 def main(argv=None):
     """Entry point of ``pykolm`` / ``python -m pykolm``; returns the exit status."""
+    if threading.current_thread() is not threading.main_thread():  # only it may set handlers
+        return _main(argv)
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        return _main(argv)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv):
     try:
         argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
         parser = build_parser(with_fit=_command(argv) == "fit")
@@ -311,4 +334,10 @@ def main(argv=None):
     except (RuntimeError, FloatingPointError, MemoryError) as exc:
         # a run that failed: unstable integration (StepTooLargeError), out of memory
         _error(_one_line(exc))
+        return 1
+    except Exception as exc:  # a bug of ours: still one line, the traceback on request
+        if os.environ.get("PYKOLM_TRACEBACK"):
+            raise
+        _error(f"internal error ({type(exc).__name__}: {_one_line(exc)}); "
+               "PYKOLM_TRACEBACK=1 shows where")
         return 1

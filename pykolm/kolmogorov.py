@@ -119,6 +119,11 @@ def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progr
         with atomic_path(out / CONFIG) as tmp:
             tmp.write_text(cfg.to_toml(), encoding="utf-8")  # as TOML is read, whatever the locale
         ck = None
+    # a process killed while writing (SIGKILL, a power loss) leaves its
+    # temporary file (io.atomic_path's name) behind: this run owns the names
+    for name in (CHECKPOINT, RESULT, SNAPSHOT, CONFIG, *FIGURES):
+        for stale in out.glob(f".{name}.*.tmp"):
+            stale.unlink(missing_ok=True)
     if cfg.threads is not None:
         _core.set_num_threads(cfg.threads)
     return _Run(cfg, out, ck).execute(progress)

@@ -429,3 +429,54 @@ def test_an_output_that_is_a_file_is_refused_by_name(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.startswith("pykolm: error: output=") and "is a file" in err
     assert len(err.splitlines()) == 1
+
+
+def test_sigterm_while_writing_a_checkpoint_resumes_bit_identically(tiny_run, tmp_path):
+    """SIGTERM (a batch system's stop) in the middle of writing the second
+    checkpoint: exit 130 with the resume hint, no temporary file left, and
+    --resume gives the uninterrupted run's result. A stale temporary file (what
+    a SIGKILL leaves) is removed by the resumed run."""
+    import h5py
+    config, whole = tiny_run
+    out = tmp_path / "run"
+    code = ("import os, signal, sys\n"
+            "import numpy as np\n"
+            "from pykolm import cli\n"
+            "savez, calls = np.savez, []\n"
+            "def savez_then_term(*args, **kwargs):\n"
+            "    savez(*args, **kwargs)\n"
+            "    calls.append(1)\n"
+            "    if len(calls) == 2:\n"
+            "        os.kill(os.getpid(), signal.SIGTERM)\n"
+            "np.savez = savez_then_term\n"
+            "sys.exit(cli.main(['run', sys.argv[1], '--output', sys.argv[2], '--no-progress']))\n")
+    proc = subprocess.run([sys.executable, "-c", code, str(config), str(out)], capture_output=True,
+                          text=True, timeout=300, env=dict(os.environ, OMP_NUM_THREADS="1"))
+    assert proc.returncode == 130, proc.stderr
+    assert proc.stderr.strip().splitlines() == [
+        "pykolm: error: interrupted (run `pykolm run --resume` to continue from the last checkpoint)"]
+    assert not list(out.glob(".*.tmp")) and (out / "checkpoint.npz").is_file()
+    (out / ".checkpoint.npz.stale.tmp").write_bytes(b"left by a killed writer")
+    r = pykolm_cmd("run", config, "--output", out, "--resume", "--no-progress")
+    assert r.returncode == 0, r.stderr
+    assert not list(out.glob(".*.tmp"))
+    with h5py.File(whole / "result.h5") as a, h5py.File(out / "result.h5") as b:
+        for name in ("sigma_xy", "v_x", "phi"):
+            assert np.array_equal(a["profiles"][name][()], b["profiles"][name][()])
+
+
+def test_show_takes_a_run_directory_and_refuses_damaged_results_in_one_line(copied_run, tmp_path):
+    import h5py
+    config, out = copied_run
+    r = pykolm_cmd("show", out)
+    assert r.returncode == 0 and f"pykolm result: {out / 'result.h5'}" in r.stdout
+    with h5py.File(out / "result.h5", "a") as f:
+        f.attrs["config_json"] = 5                 # a number where JSON text goes
+    _one_error_line(pykolm_cmd("show", out / "result.h5"), "as a pykolm result", "JSON object must be str")
+    with h5py.File(out / "result.h5", "a") as f:
+        del f["profiles/y"]
+        f.create_group("profiles/y")               # a group where the bin centres go
+    _one_error_line(pykolm_cmd("show", out), "as a pykolm result")
+    r = pykolm_cmd("fit", out / "result.h5", "--out", tmp_path / "fit")
+    assert r.returncode == 2 and len(r.stderr.splitlines()) == 1 and "Traceback" not in r.stderr
+    assert "as profiles" in r.stderr
