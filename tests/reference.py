@@ -81,6 +81,13 @@ def le_wrap(pos, L, off):
 
 
 # --------------------------------------------------- neighbour-list checks
+def last_step_velocities(sim):
+    """The velocities the engine's last step moved by (v = u + F of the
+    positions before it, from the step's own neighbour list), in user order."""
+    e = sim._engine
+    return np.column_stack(pykolm.engine.to_user_order(e, e.vx, e.vy))
+
+
 def le_wrap_point(x, y, L, offset):
     return tuple(le_wrap([[x, y]], L, offset)[0])
 
@@ -103,7 +110,7 @@ def step_and_check(sim, what):
     """One step, checked against brute force (check_velocities)."""
     before = sim.state
     sim.run(1)
-    return check_velocities(sim, before, sim.velocities, what)
+    return check_velocities(sim, before, last_step_velocities(sim), what)
 
 
 def check_before_rebuilds(sim, steps):
@@ -117,7 +124,7 @@ def check_before_rebuilds(sim, steps):
         if sim.n_rebuilds > rebuilds and last is not None:
             check_velocities(sim, *last, f"step {sim.step - 1}, before a rebuild")
             checked += 1
-        last = (before, sim.velocities.copy())
+        last = (before, last_step_velocities(sim))
     return checked
 
 

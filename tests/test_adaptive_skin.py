@@ -11,7 +11,7 @@ import pytest
 import pykolm
 from pykolm import _core
 from pykolm.engine import AUTO_SKIN_START
-from reference import rebuild_steps
+from reference import last_step_velocities, rebuild_steps
 
 
 def next_skin(skin, lived):
@@ -97,7 +97,7 @@ def test_the_skin_changes_the_speed_never_the_trajectory(relaxed, flow):
     assert auto._engine.list_skin not in (AUTO_SKIN_START, 0.3)
     assert auto._engine.list_size != fixed._engine.list_size
     assert np.array_equal(auto.state.positions, fixed.state.positions)
-    assert np.array_equal(auto.velocities, fixed.velocities)
+    assert np.array_equal(last_step_velocities(auto), last_step_velocities(fixed))
 
 
 def test_fire_takes_its_own_fixed_skin_for_auto(monkeypatch):

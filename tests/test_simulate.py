@@ -9,7 +9,8 @@ import pytest
 
 import pykolm
 from pykolm import _core
-from reference import all_pairs, assert_close_rel, euler_step, le_wrap, rebuild_steps, ux_of
+from reference import (all_pairs, assert_close_rel, euler_step, last_step_velocities, le_wrap,
+                       rebuild_steps, ux_of)
 
 DL, DS = 2.8 / 2.4, 2.0 / 2.4
 
@@ -43,12 +44,6 @@ def current_velocities(state, flow):
     v = all_pairs(state.positions, state.radii, state.L, state.shear_offset)[0]
     v[:, 0] += ux_of(flow, state.L)(state.positions[:, 1])
     return v
-
-
-def last_step_velocities(sim):
-    """What the engine's last step moved by (it stores them in storage order)."""
-    e = sim._engine
-    return np.column_stack(pykolm.engine.to_user_order(e, e.vx, e.vy))
 
 
 def assert_same_offset(got, want, L, tol):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import pykolm
-from reference import all_pairs
+from reference import all_pairs, last_step_velocities
 
 
 @pytest.fixture(autouse=True)
@@ -76,7 +76,7 @@ def test_whole_run_bit_identical(flow, restore_threads):
     assert n_a == n_b == 50
     assert np.array_equal(bins_a, bins_b) and np.array_equal(series_a, series_b)
     assert np.array_equal(a.state.positions, b.state.positions)
-    assert np.array_equal(a.velocities, b.velocities)
+    assert np.array_equal(last_step_velocities(a), last_step_velocities(b))
     assert a.state.shear_offset == b.state.shear_offset
     ca, cb = a.contacts(), b.contacts()
     assert np.array_equal(ca.forces, cb.forces)
