@@ -181,6 +181,10 @@ def fit_nonlocal(y, sigma, sigma_local, L, *, order=4, sigma_err=None, xi0=None,
     if n_elements is None:
         n_elements = max(256, 2 * y.size)
     n_elements = _checks.positive_int("n_elements", n_elements, minimum=2)
+    if n_elements < y.size:
+        # coarser elements than bins bias the lengths (zeta by 9% at 16 for 160 bins)
+        raise ValueError(f"n_elements={n_elements} is not accepted: expected at least one element "
+                         f"per data point (>= {y.size})")
     k = _N_PARAMS[order]
     if y.size <= k:
         raise ValueError(f"y has {y.size} points: order {order} needs more than {k}")

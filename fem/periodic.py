@@ -33,6 +33,10 @@ from skfem.element.discrete_field import DiscreteField
 from . import _checks
 
 
+# a mesh beyond this (~1e6 elements) needs GBs to assemble: refused before it is built
+MAX_ELEMENTS = 2 ** 20
+
+
 class LocalHermite(ElementLineHermite):
     """``ElementLineHermite`` with its shape functions in element-local coordinates.
 
@@ -116,7 +120,8 @@ class PeriodicLine:
 
     def __init__(self, L, n_elements, local_basis=False):
         self.L = _checks.positive_float("L", L)
-        self.n_elements = _checks.positive_int("n_elements", n_elements, minimum=2)
+        self.n_elements = _checks.positive_int("n_elements", n_elements, minimum=2,
+                                               maximum=MAX_ELEMENTS)
         self.mesh = MeshLine(np.linspace(0.0, self.L, self.n_elements + 1))
         self.basis = Basis(self.mesh, LocalHermite() if local_basis else ElementLineHermite())
         self.P = periodic_map(self.basis)

@@ -27,6 +27,8 @@ def real(name, value, *, low=None, high=None, low_open=False, high_open=False):
     v = float(value)
     lo = "(" if low_open else "["
     hi = ")" if high_open else "]"
+    # unbounded ends as "(-inf" and "inf)": a finite number never reaches them
+    lo, hi = ("(" if low is None else lo), (")" if high is None else hi)
     accepted = f"a finite number in {lo}{'-inf' if low is None else low}, {'inf' if high is None else high}{hi}"
     bad = not np.isfinite(v)
     if low is not None and (v < low or (low_open and v == low)):
@@ -40,6 +42,8 @@ def real(name, value, *, low=None, high=None, low_open=False, high_open=False):
 
 def array(name, value, shape):
     """A finite float64 array; shape entries of None match any length."""
+    if np.iscomplexobj(value):  # float64() would drop the imaginary parts with only a warning
+        raise TypeError(f"{name} is invalid: expected a real numeric array of shape {shape}, not complex")
     try:
         a = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
@@ -50,6 +54,13 @@ def array(name, value, shape):
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} contains non-finite values: expected finite numbers")
     return a
+
+
+def flag(name, value):
+    """A bool (an int or a string would be taken as true by bool())."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name}={value!r} is invalid: expected True or False")
+    return bool(value)
 
 
 def skin(value):

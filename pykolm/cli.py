@@ -187,6 +187,11 @@ def format_summary(result, source=None):
     verdict = "yes" if steady.get("steady") else "NO"
     details = str(steady.get("details", "")).replace("\n", " ").strip()
     lines.append(f"  steady state {verdict}" + (f" ({details})" if details else ""))
+    if meta.get("fire_converged") is not None:
+        lines.append(f"  FIRE         {'converged' if meta['fire_converged'] else 'NOT converged'}"
+                     f" in {meta.get('fire_steps', '?')} steps, max force "
+                     f"{_fmt(meta.get('fire_max_force', float('nan')), '.3g')} "
+                     f"(fire_ftol {_fmt(cfg.fire_ftol, '.3g')})")
     lines.append(f"  momentum balance residual  Irving-Kirkwood {_fmt(result.momentum_residual, '.3g')}"
                  f", method of planes {_fmt(result.momentum_residual_mop, '.3g')}")
     fourier = result.fourier or {}

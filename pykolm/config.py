@@ -237,9 +237,10 @@ _RULES = {
 
 def _check(key, value):
     if key == "output":
-        if not isinstance(value, str) or not value:
-            raise ConfigError(f"output={value!r}: expected a non-empty directory path string")
-        return value
+        if not isinstance(value, str) or not value or "\0" in value:
+            raise ConfigError(f"output={value!r}: expected a non-empty directory path string "
+                              "(without NUL characters)")
+        return os.path.expanduser(value)  # "~/runs/a" as a shell would take it
     if key == "derivative":
         if value not in ("spectral", "central"):
             raise ConfigError(f"derivative={value!r}: expected 'spectral' or 'central'")

@@ -57,7 +57,7 @@ def fire_minimize(state, *, ftol=1e-12, max_steps=1_000_000, dt_init=0.1, dt_max
         alpha0=_validate.real("alpha0", alpha0, low=0.0, high=1.0, low_open=True, high_open=True),
         f_alpha=_validate.real("f_alpha", f_alpha, low=0.0, high=1.0, low_open=True),
         n_negative_max=_validate.positive_int("n_negative_max", n_negative_max),
-        initial_delay=bool(initial_delay),
+        initial_delay=_validate.flag("initial_delay", initial_delay),
     )
     # FIRE never adapts the skin ("auto" is FIRE_SKIN): the rule is the run loop's
     engine = make_engine(state, skin, auto_start=FIRE_SKIN)

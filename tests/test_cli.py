@@ -162,6 +162,9 @@ def test_show_prints_verdict_and_residual(tiny_run, capsys):
     assert f"steady state {'yes' if steady else 'NO'}" in text
     assert "momentum balance residual" in text and "method of planes" in text
     assert "|v_x(q_n)|/A" in text and "wall time" in text
+    meta = pykolm.load_result(out / "result.h5").metadata
+    assert (f"  FIRE         converged in {meta['fire_steps']} steps, max force "
+            f"{meta['fire_max_force']:.3g} (fire_ftol 1e-12)") in text
     assert f"pykolm {pykolm.__version__}" in text
     ratio = float(text.split("|v_x(q_n)|/A")[1].split()[0])
     assert 0.5 < ratio <= 1.05  # soft disks at phi = 0.5 follow the flow closely

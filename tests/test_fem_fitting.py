@@ -195,3 +195,15 @@ def test_zeta_range_is_the_profile_likelihood_interval(true_zeta, seed):
     assert fit.zeta4_err == pytest.approx(4 * fit.zeta ** 3 * fit.zeta_err, rel=1e-6)
     if true_zeta == 0.0:
         assert fit.zeta - fit.zeta_err > low + 0.1
+
+
+def test_n_elements_between_the_data_and_the_memory():
+    """Fewer elements than data points bias the lengths; more than 2^20 would
+    take GBs before failing: both refused by name."""
+    from pykolm.fem.periodic import PeriodicLine
+    L, nb = 40.0, 160
+    y = (np.arange(nb) + 0.5) * L / nb
+    with pytest.raises(ValueError, match=r"n_elements=16 is not accepted: .* \(>= 160\)"):
+        fit_nonlocal(y, np.cos(y), np.cos(y), L, n_elements=16)
+    with pytest.raises(ValueError, match=r"n_elements=100000000 is invalid: expected an integer in \[2, 1048576\]"):
+        PeriodicLine(L, 10 ** 8)

@@ -142,3 +142,10 @@ def test_python_defaults_are_the_cores():
     sig = inspect.signature(pykolm.fire_minimize).parameters
     core = _core.fire_default_params()
     assert {k: sig[k].default for k in core} == core
+
+
+def test_initial_delay_must_be_a_bool():
+    # bool("no") is True: a string or a number is refused, not taken as true
+    for bad in ("no", 0, None):
+        with pytest.raises(TypeError, match=re.escape(f"initial_delay={bad!r} is invalid: expected True or False")):
+            pykolm.fire_minimize(pykolm.random_packing(64, 0.8), initial_delay=bad)

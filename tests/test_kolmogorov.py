@@ -236,6 +236,13 @@ def test_new_runs_that_cannot_be_profiles_or_do_not_fit_are_refused_before_anyth
     assert pykolm.config.RUN_BYTES_PER_DISK * 10 ** 14 > memory
 
 
+def test_config_output_expands_the_home_directory_and_refuses_nul(monkeypatch, tmp_path):
+    monkeypatch.setenv("HOME", str(tmp_path))
+    assert pykolm.KolmogorovConfig(output="~/runs/a").output == str(tmp_path / "runs" / "a")
+    with pytest.raises(pykolm.ConfigError, match="without NUL characters"):
+        pykolm.KolmogorovConfig(output="a\0b")
+
+
 def test_config_skin_is_auto_or_a_number(tmp_path):
     assert pykolm.KolmogorovConfig().skin == "auto"
     cfg = pykolm.KolmogorovConfig(N=128, skin=0.2)

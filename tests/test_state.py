@@ -176,3 +176,12 @@ def test_bad_offset_rejected(bad):
 def test_non_numeric_positions_rejected():
     with pytest.raises(TypeError, match=r"positions is invalid"):
         pykolm.State([["a", "b"]], [0.5], 10.0)
+
+
+def test_complex_and_unbounded_inputs_are_refused_by_name():
+    """Complex positions used to lose their imaginary parts with a warning only;
+    an infinite offset's message named an interval that contains it."""
+    with pytest.raises(TypeError, match=r"positions is invalid: expected a real numeric array .* not complex"):
+        pykolm.State(np.full((2, 2), 1.0 + 1j), [0.5, 0.5], 10.0)
+    with pytest.raises(ValueError, match=re.escape("shear_offset=inf is invalid: expected a finite number in (-inf, inf)")):
+        pykolm.State([[0.0, 0.0], [1.0, 1.0]], [0.5, 0.5], 10.0, np.inf)
