@@ -12,6 +12,34 @@ from pathlib import Path
 import numpy as np
 
 UNITS = "lengths d0 = (dL + dS)/2; times t0 = eta/k; stresses k (2D, force per length); eta = k = 1"
+# (units, meaning) of each profile and series, written as the datasets' attributes
+FIELDS = {
+    "y": ("d0", "bin centres"),
+    "y_edges": ("d0", "lower bin edges (where sigma_xy_mop is)"),
+    "v_x": ("d0/t0", "mean v_x of the disks whose centres are in the bin"),
+    "u": ("d0/t0", "mean imposed flow u(y_i) at those disks"),
+    "shear_rate": ("1/t0", "d v_x / d y"),
+    "sigma_xy": ("k", "shear stress, Irving-Kirkwood (Cauchy sign: > 0 where the shear rate is)"),
+    "sigma_yy": ("k", "normal stress (pressure-like, > 0), Irving-Kirkwood"),
+    "sigma_xx": ("k", "normal stress, Irving-Kirkwood"),
+    "sigma_xy_mop": ("k", "shear stress on the plane y_edges by the method of planes"),
+    "phi": ("1", "area fraction: disk area inside the bin / bin area"),
+    "number_density": ("1/d0^2", "disk centres per area"),
+    "drag": ("k/d0", "contact force density eta n (v_x - u) = d sigma_xy / dy; minus the reservoir drag"),
+    "step": ("1", "step of the sample"),
+    "time": ("t0", "time of the sample"),
+    "strain": ("1", "A t / d0 of the sample"),
+    "energy": ("k d0^2", "contact energy"),
+    "n_contacts": ("1", "number of contacts"),
+}
+
+
+def _describe(dataset, name, kind=""):
+    """The units and meaning of a profile or series (`kind`: what it is of it)."""
+    if name in FIELDS:
+        units, meaning = FIELDS[name]
+        dataset.attrs["units"] = units
+        dataset.attrs["description"] = kind + meaning
 
 
 @contextlib.contextmanager
@@ -83,6 +111,10 @@ class KolmogorovResult:
     final_state: object = None
     final_velocities: np.ndarray = None
     contacts: tuple = field(default=None)
+    # name -> (n_blocks, n_bins): each block's profile, what the errors,
+    # Fourier errors and the steady check are made of (None before 0.1.0's
+    # results recorded them)
+    blocks: dict = None
 
 
 def write_result(path, result):
@@ -110,16 +142,27 @@ def write_result(path, result):
         g = f.create_group("profiles")
         for k, v in result.profiles.items():
             g[k] = v
+            _describe(g[k], k)
         for k, v in result.errors.items():
             g[k + "_err"] = v
+            _describe(g[k + "_err"], k, "block standard error of: ")
+        if result.blocks is not None:
+            g = f.create_group("blocks")
+            g.attrs["layout"] = "(n_blocks, n_bins): the profiles of each block of the window, in order"
+            for k, v in result.blocks.items():
+                g[k] = v
+                _describe(g[k], k, "per block: ")
         g = f.create_group("fourier")
-        g.attrs["harmonics"] = "rows m = 1, 2, 3 of c_m = (2/n) sum f(y) exp(-i m q_n y); columns real, imag"
+        g.attrs["harmonics"] = ("rows m = 1, 2, 3 of c_m = (2/n) sum f(y) exp(-i m q_n y); columns real, "
+                                "imag; NAME_err: the block standard error of |c_m| (blocks/ has the "
+                                "profiles to propagate any other)")
         for k, v in result.fourier.items():
             g[k] = np.column_stack([v.real, v.imag])
             g[k + "_err"] = result.fourier_err[k]
         g = f.create_group("series")
         for k, v in result.series.items():
             g[k] = v
+            _describe(g[k], k, "" if k in ("step", "time", "strain") else "of the whole box: ")
         if result.final_state is not None:
             g = f.create_group("snapshot")
             g["positions"] = result.final_state.positions
@@ -150,6 +193,7 @@ def load_result(path):
                    for k in f["fourier"] if not k.endswith("_err")}
         fourier_err = {k[:-4]: f["fourier"][k][()] for k in f["fourier"] if k.endswith("_err")}
         series = {k: f["series"][k][()] for k in f["series"]}
+        blocks = {k: f["blocks"][k][()] for k in f["blocks"]} if "blocks" in f else None
         skip = set(config.__dataclass_fields__) | {"config_json", "steady", "steady_details", "momentum_residual",
                                         "momentum_residual_mop"}
         meta = {k: (v.tolist() if isinstance(v, np.ndarray) else v.item() if isinstance(v, np.generic) else v)
@@ -165,7 +209,7 @@ def load_result(path):
             series=series, steady=dict(steady=bool(f.attrs["steady"]), details=str(f.attrs["steady_details"])),
             momentum_residual=float(f.attrs["momentum_residual"]),
             momentum_residual_mop=float(f.attrs["momentum_residual_mop"]), metadata=meta,
-            final_state=state, final_velocities=velocities, contacts=contacts)
+            final_state=state, final_velocities=velocities, contacts=contacts, blocks=blocks)
 
 
 def hoomd_positions(state):

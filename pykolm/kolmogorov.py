@@ -251,7 +251,8 @@ class _Run:
             series=series, steady=profiles.steady_state_check(blocks, L, cfg.mode),
             momentum_residual=res_ik, momentum_residual_mop=res_mop, metadata=metadata,
             final_state=state, final_velocities=self.sim.velocities,
-            contacts=(e.tag[ci], e.tag[cj], ov))
+            contacts=(e.tag[ci], e.tag[cj], ov),
+            blocks={k: np.array([b[k] for b in blocks]) for k in blocks[0]})
         write_result(self.out / RESULT, result)
         write_snapshot(self.out / SNAPSHOT, state, result.final_velocities, self.sim.step)
         return result

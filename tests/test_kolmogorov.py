@@ -31,6 +31,30 @@ def test_snapshot_velocities_are_those_of_its_positions(tiny_result):
     assert np.abs(result.final_velocities - v).max() <= 1e-12 * np.abs(v).max()
 
 
+def test_result_file_holds_the_blocks_and_describes_its_datasets(tiny_result):
+    """The per-block profiles are stored: their mean and standard error are the
+    profiles and errors (block_statistics), their |c_1| spread the Fourier
+    error; every profile and series names its units."""
+    import h5py
+    result, out = tiny_result
+    loaded = pykolm.load_result(out / "result.h5")
+    n = TINY["n_blocks"]
+    for name in ("sigma_xy", "v_x", "phi", "drag"):
+        b = loaded.blocks[name]
+        assert b.shape == (n, len(result.profiles["y"]))
+        assert np.allclose(b.mean(axis=0), result.profiles[name], rtol=1e-14, atol=0)
+        assert np.allclose(b.std(axis=0, ddof=1) / np.sqrt(n), result.errors[name], rtol=1e-12, atol=0)
+    c1 = np.abs(pykolm.profiles.fourier_coefficients(loaded.blocks["sigma_xy"], result.metadata["L"],
+                                                     TINY["mode"])[:, 0])
+    assert np.isclose(c1.std(ddof=1) / np.sqrt(n), result.fourier_err["sigma_xy"][0], rtol=1e-12)
+    with h5py.File(out / "result.h5") as f:
+        assert f["profiles/sigma_xy"].attrs["units"] == "k"
+        assert f["profiles/drag"].attrs["units"] == "k/d0"
+        assert f["profiles/v_x_err"].attrs["description"].startswith("block standard error of: ")
+        assert f["series/energy"].attrs["units"] == "k d0^2"
+        assert all("units" in f["profiles"][k].attrs for k in f["profiles"])
+
+
 def test_momentum_balance_and_area_fraction(tiny_result):
     result, _ = tiny_result
     assert result.momentum_residual < 0.05
