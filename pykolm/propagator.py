@@ -1,0 +1,139 @@
+"""The propagator alpha(q_n) from measured profiles, and the paper's Eq. (6).
+
+Saitoh & Tighe (PRL 122, 188001) measure the non-locality of the flow by
+
+    alpha(q_n) = sigma_hat_xy(q_n) / sigma_hat_L(q_n),
+
+the ratio of the Fourier coefficients, at the imposed wave number, of the
+measured shear stress and of the local stress sigma_L(y) = sigma(phi(y),
+gdot(y)) that the local law gives at the measured area fraction and shear
+rate (their Fig. 3a diamonds; DESIGN.md section 3, step 4). alpha -> 1 for a
+local material. Over several runs (n, or L) they fit Eq. (6),
+
+    alpha(q) = alpha0 + psi |q| - (xi q)^2,
+
+whose lengths psi and xi they report against phi and A (Fig. 4b, c).
+
+The local law is any object with ``stress(phi, gdot)`` (odd in gdot), such as
+:class:`pykolm.fem.LocalLaw` with parameters from simple shear. Errors are
+jackknife estimates over the run's blocks: sigma_L is non-linear in the
+profiles, so it is recomputed from the profiles of all blocks but one.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _validate
+from .profiles import fourier_coefficients
+
+
+@dataclass(frozen=True)
+class PropagatorPoint:
+    """alpha at q = q_n of one run. alpha is the real part of the ratio (the
+    transform of a symmetric propagator is real); phase is the ratio's
+    argument (radians), ~0 when sigma_xy follows sigma_L in phase. NaN where
+    a bin held no disk in some block (no shear rate there)."""
+
+    q: float
+    alpha: float
+    alpha_err: float
+    phase: float
+    mode: int
+    L: float
+
+
+def local_stress(profiles, law):
+    """sigma_L(y) = law.stress(phi(y), shear_rate(y)) of measured profiles (a
+    dict with 'phi' and 'shear_rate', e.g. result.profiles)."""
+    if not callable(getattr(law, "stress", None)):
+        raise TypeError(f"law={law!r} is invalid: expected an object with stress(phi, gdot), "
+                        "such as pykolm.fem.LocalLaw")
+    return np.asarray(law.stress(profiles["phi"], profiles["shear_rate"]), dtype=float)
+
+
+def propagator_from_blocks(blocks, L, mode, law):
+    """:class:`PropagatorPoint` from per-block profiles (name -> (n_blocks,
+    n_bins) arrays with 'sigma_xy', 'phi' and 'shear_rate') of a run with box
+    length L and flow mode n."""
+    L = _validate.real("L", L, low=0.0, low_open=True)
+    mode = _validate.positive_int("mode", mode)
+    stack = {k: np.asarray(blocks[k], dtype=float) for k in ("sigma_xy", "phi", "shear_rate")}
+    n = len(stack["phi"])
+    if n < 2 or any(v.ndim != 2 or v.shape != stack["phi"].shape for v in stack.values()):
+        raise ValueError("blocks must hold sigma_xy, phi and shear_rate as (n_blocks, n_bins) "
+                         f"arrays of one shape with n_blocks >= 2 (got {n} blocks)")
+
+    def ratio(keep):
+        mean = {k: v[keep].mean(axis=0) for k, v in stack.items()}
+        c_sigma, c_local = fourier_coefficients(
+            np.array([mean["sigma_xy"], local_stress(mean, law)]), L, mode)[:, 0]
+        return c_sigma / c_local if c_local != 0 else complex("nan")
+
+    full = ratio(np.ones(n, dtype=bool))
+    leave_one_out = np.array([ratio(np.arange(n) != i) for i in range(n)]).real
+    err = np.sqrt((n - 1) / n * np.sum((leave_one_out - leave_one_out.mean()) ** 2))
+    return PropagatorPoint(q=2 * np.pi * mode / L, alpha=float(full.real), alpha_err=float(err),
+                           phase=float(np.angle(full)), mode=mode, L=L)
+
+
+def measure_propagator(result, law):
+    """:class:`PropagatorPoint` of a Kolmogorov run (a KolmogorovResult, e.g.
+    from pykolm.load_result) with the local law `law`."""
+    if getattr(result, "blocks", None) is None:
+        raise ValueError("the result holds no per-block profiles (written before pykolm "
+                         "recorded them): rerun or resume it to measure the propagator")
+    return propagator_from_blocks(result.blocks, result.metadata["L"], result.config.mode, law)
+
+
+@dataclass(frozen=True)
+class PropagatorFit:
+    """Eq. (6) fitted to alpha(q): alpha0, psi (d0) and xi2 = xi^2 (d0^2)
+    with standard errors; xi = sqrt(xi2) (NaN where xi2 < 0) and its error
+    xi2_err / (2 xi). psi is 0 (err None) when fitted without the linear term.
+    chi2 is weighted by 1/alpha_err^2 when errors were given; without them
+    the errors are scaled by the reduced chi2."""
+
+    alpha0: float
+    alpha0_err: float
+    psi: float
+    psi_err: float | None
+    xi2: float
+    xi2_err: float
+    xi: float
+    xi_err: float
+    chi2: float
+    dof: int
+
+
+def fit_propagator(q, alpha, alpha_err=None, *, linear_term=True):
+    """Least squares of alpha(q) = alpha0 + psi |q| - xi^2 q^2 (linear in
+    alpha0, psi, xi^2); linear_term=False fits alpha0 - xi^2 q^2 (psi = 0,
+    the paper's large-A case). Points: PropagatorPoint.q, .alpha, .alpha_err
+    of several runs."""
+    q = np.abs(_validate.array("q", q, (None,)))
+    alpha = _validate.array("alpha", alpha, (len(q),))
+    k = 3 if linear_term else 2
+    if len(q) < k:
+        raise ValueError(f"q has {len(q)} points: the fit needs at least {k}")
+    if alpha_err is None:
+        w = np.ones_like(q)
+    else:
+        err = _validate.array("alpha_err", alpha_err, (len(q),))
+        if not np.all(err > 0):
+            i = int(np.argmin(err > 0))
+            raise ValueError(f"alpha_err[{i}]={float(err[i])!r} is not accepted: errors must be > 0")
+        w = 1.0 / err
+    X = np.column_stack([np.ones_like(q), q, -q ** 2] if linear_term else [np.ones_like(q), -q ** 2])
+    coef, *_ = np.linalg.lstsq(w[:, None] * X, w * alpha, rcond=None)
+    chi2 = float(np.sum((w * (X @ coef - alpha)) ** 2))
+    dof = len(q) - k
+    scale = chi2 / dof if alpha_err is None and dof > 0 else 1.0
+    cov = np.linalg.inv((w[:, None] * X).T @ (w[:, None] * X)) * scale
+    errs = np.sqrt(np.diag(cov))
+    xi2, xi2_err = float(coef[-1]), float(errs[-1])
+    xi = float(np.sqrt(xi2)) if xi2 >= 0 else float("nan")
+    return PropagatorFit(alpha0=float(coef[0]), alpha0_err=float(errs[0]),
+                         psi=float(coef[1]) if linear_term else 0.0,
+                         psi_err=float(errs[1]) if linear_term else None,
+                         xi2=xi2, xi2_err=xi2_err, xi=xi,
+                         xi_err=xi2_err / (2 * xi) if xi > 0 else float("nan"), chi2=chi2, dof=dof)
