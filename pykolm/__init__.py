@@ -15,11 +15,12 @@ from .state import State
 from .io import KolmogorovResult, load_result
 from .kolmogorov import OutputExistsError, run_kolmogorov
 from .propagator import fit_propagator, local_stress, measure_propagator
+from .rheology import fit_local_law, run_shear
 
 __all__ = [
     "BoxTooSmallError", "ConfigError", "Contacts", "KolmogorovConfig", "KolmogorovResult",
     "OutputExistsError", "load_result", "run_kolmogorov", "FireResult", "KolmogorovFlow", "NoFlow", "SimpleShear",
     "Simulation", "State", "StepTooLargeError", "box_length", "contact_forces", "diameters",
     "fire_minimize", "get_num_threads", "have_openmp", "random_packing", "set_num_threads",
-    "fit_propagator", "local_stress", "measure_propagator",
+    "fit_propagator", "local_stress", "measure_propagator", "fit_local_law", "run_shear",
 ]

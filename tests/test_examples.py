@@ -35,3 +35,17 @@ def test_kolmogorov_profiles_example_writes_a_consistent_run(tmp_path, monkeypat
     for name in ("snapshot.png", "profiles.png"):
         assert (out / name).read_bytes().startswith(PNG)
     assert "momentum balance residual" in capsys.readouterr().out
+
+
+def test_local_law_and_propagator_example_runs_the_chain(tmp_path, capsys):
+    """Shear -> Eq. (1) -> three Kolmogorov runs -> alpha(q_n) -> Eq. (6): a
+    local law that fits its shear data, alpha near 1 and in phase, and
+    alpha0 = 1 within its error (the paper: 1 +- 0.1)."""
+    fit, alphas, eq6 = runpy.run_path(str(EXAMPLES / "local_law_and_propagator.py"))["main"](
+        ["--out", str(tmp_path)])
+    assert fit.chi2 / fit.dof < 5
+    for a in alphas:
+        assert 0.5 < a.alpha < 1.5 and abs(a.phase) < 0.2 and 0 < a.alpha_err < 0.2
+    assert abs(eq6.alpha0 - 1.0) < 3 * eq6.alpha0_err
+    assert (tmp_path / "n2" / "result.h5").is_file()
+    assert "Eq. (6): alpha0 = " in capsys.readouterr().out

@@ -1,0 +1,153 @@
+"""Simple shear: the local constitutive law from homogeneous flows.
+
+The paper calibrates its local law, Eq. (1), by simple shear over a grid of
+(phi, gdot) (DESIGN.md section 3, step 1). :func:`run_shear` measures the
+steady stresses of one such flow (a FIRE-relaxed random packing, Lees-Edwards
+boundaries); :func:`fit_local_law` fits Eq. (1) below jamming,
+
+    sigma = etabar gdot / (gdot^a + c (phi_J - phi)^b),
+
+to the measurements and returns a :class:`pykolm.fem.LocalLaw`, which gives
+the local stress of the Kolmogorov profiles (:mod:`pykolm.propagator`).
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _validate
+from ._version import __version__
+from .flows import SimpleShear
+from .minimize import fire_minimize
+from .packing import random_packing
+from .simulate import Simulation
+
+
+@dataclass(frozen=True)
+class ShearPoint:
+    """Steady simple shear at (phi, rate): the window means of sigma_xy and
+    sigma_yy (k) with block standard errors, and the power balance residual
+    |sigma_xy gdot L^2 - <sum_i F_i^2> / eta| / (sigma_xy gdot L^2), which
+    vanishes in a steady state (DESIGN.md section 2)."""
+
+    phi: float
+    rate: float
+    sigma_xy: float
+    sigma_xy_err: float
+    sigma_yy: float
+    sigma_yy_err: float
+    power_residual: float
+    N: int
+    seed: int
+    window: tuple
+    n_samples: int
+    pykolm_version: str
+
+
+def run_shear(N, phi, rate, *, window=(1.0, 3.0), dt=0.1, seed=0, ratio=1.4, samples=200,
+              n_blocks=10, fire_ftol=1e-12):
+    """Shear a relaxed packing of N disks at area fraction phi with rate
+    gdot (1/t0); average over the strain window gdot t in [window[0],
+    window[1]] (the transient before it discarded) from `samples` equally
+    spaced samples in n_blocks blocks. Returns a :class:`ShearPoint`."""
+    N = _validate.positive_int("N", N, minimum=2)
+    phi = _validate.real("phi", phi, low=0.0, high=1.0, low_open=True, high_open=True)
+    rate = _validate.real("rate", rate, low=0.0, low_open=True)
+    window = tuple(float(w) for w in _validate.array("window", window, (2,)))
+    if not 0 <= window[0] < window[1]:
+        raise ValueError(f"window={list(window)} is invalid: expected [start, end] with end > start >= 0")
+    n_blocks = _validate.positive_int("n_blocks", n_blocks, minimum=2)
+    samples = _validate.positive_int("samples", samples, minimum=n_blocks)
+    start, end = (int(round(w / (rate * dt))) for w in window)
+    every = (end - start) // samples
+    if every < 1:
+        raise ValueError(f"samples={samples} is not accepted: the window has {end - start} steps "
+                         f"at rate={rate!r}, dt={dt!r}: expected at most that many samples")
+    relaxed = fire_minimize(random_packing(N, phi, ratio=ratio, seed=seed), ftol=fire_ftol).state
+    sim = Simulation(relaxed, SimpleShear(rate), dt=dt)
+    sim.run(start)
+    sxy, syy, power = np.empty(samples), np.empty(samples), np.empty(samples)
+    for k in range(samples):
+        sim.run(every)
+        c = sim.contacts()
+        sxy[k], syy[k] = c.stress[0, 1], c.stress[1, 1]
+        power[k] = np.sum(c.forces ** 2)
+
+    def mean_and_error(series):
+        blocks = series[: samples // n_blocks * n_blocks].reshape(n_blocks, -1).mean(axis=1)
+        return float(series.mean()), float(blocks.std(ddof=1) / np.sqrt(n_blocks))
+
+    (mxy, exy), (myy, eyy) = mean_and_error(sxy), mean_and_error(syy)
+    work = mxy * rate * sim.L ** 2
+    return ShearPoint(phi=phi, rate=rate, sigma_xy=mxy, sigma_xy_err=exy, sigma_yy=myy,
+                      sigma_yy_err=eyy, power_residual=float(abs(work - power.mean()) / abs(work)),
+                      N=N, seed=seed, window=window, n_samples=samples, pykolm_version=__version__)
+
+
+@dataclass(frozen=True)
+class LocalLawFit:
+    """Eq. (1) below jamming fitted to simple-shear stresses: ``law`` (a
+    LocalLaw), the parameters with standard errors (from the Jacobian in
+    log stress; scaled by the reduced chi2 without errors), chi2, dof."""
+
+    law: object
+    etabar: float
+    etabar_err: float
+    a: float
+    a_err: float
+    b: float
+    b_err: float
+    c: float
+    c_err: float
+    phi_J: float
+    chi2: float
+    dof: int
+
+
+def fit_local_law(phi, rate, sigma, sigma_err=None, *, phi_J=0.842):
+    """Fit sigma = etabar gdot / (gdot^a + c (phi_J - phi)^b) to measured
+    stresses (> 0) at area fractions below phi_J (fixed) and rates > 0, by
+    least squares in log sigma (weights sigma / sigma_err: relative
+    errors). Use it for the shear stress (sigma_xy) or the normal one
+    (sigma_yy). Returns a :class:`LocalLawFit`."""
+    from scipy.optimize import least_squares
+
+    from .fem import LocalLaw
+    phi = _validate.array("phi", phi, (None,))
+    n = len(phi)
+    rate = _validate.array("rate", rate, (n,))
+    sigma = _validate.array("sigma", sigma, (n,))
+    phi_J = _validate.real("phi_J", phi_J, low=0.0, high=1.0, low_open=True, high_open=True)
+    for name, v, ok, accepted in (("phi", phi, phi < phi_J, f"below phi_J={phi_J}"),
+                                  ("rate", rate, rate > 0, "> 0"), ("sigma", sigma, sigma > 0, "> 0")):
+        if not np.all(ok):
+            i = int(np.argmin(ok))
+            raise ValueError(f"{name}[{i}]={float(v[i])!r} is not accepted: expected {accepted}")
+    if n <= 4:
+        raise ValueError(f"phi has {n} points: the four parameters need more")
+    rel = np.ones(n) if sigma_err is None else _validate.array("sigma_err", sigma_err, (n,)) / sigma
+    if not np.all(rel > 0):
+        raise ValueError("sigma_err is not accepted: errors must be > 0")
+    dphi, log_sigma = phi_J - phi, np.log(sigma)
+
+    def model(p):  # p = log etabar, a, log c, b
+        return p[0] + np.log(rate) - np.log(rate ** p[1] + np.exp(p[2]) * dphi ** p[3])
+
+    def residual(p):
+        return (model(p) - log_sigma) / rel
+
+    # start: a plateau viscosity ~ sigma / rate at the smallest rates
+    p0 = [float(np.median(log_sigma - np.log(rate))), 0.5, 0.0, 2.0]
+    sol = least_squares(residual, p0, bounds=([-np.inf, 0.0, -np.inf, 1e-9], np.inf),
+                        xtol=1e-12, ftol=1e-12, gtol=1e-12)
+    chi2, dof = float(np.sum(sol.fun ** 2)), n - 4
+    scale = chi2 / dof if sigma_err is None and dof > 0 else 1.0
+    try:
+        cov = np.linalg.inv(sol.jac.T @ sol.jac) * scale
+        err = np.sqrt(np.abs(np.diag(cov)))
+    except np.linalg.LinAlgError:
+        err = np.full(4, np.inf)
+    etabar, a, c, b = np.exp(sol.x[0]), sol.x[1], np.exp(sol.x[2]), sol.x[3]
+    return LocalLawFit(law=LocalLaw(etabar=float(etabar), a=float(a), b=float(b), c=float(c), phi_J=phi_J),
+                       etabar=float(etabar), etabar_err=float(etabar * err[0]), a=float(a),
+                       a_err=float(err[1]), b=float(b), b_err=float(err[3]), c=float(c),
+                       c_err=float(c * err[2]), phi_J=phi_J, chi2=chi2, dof=dof)
