@@ -11,8 +11,8 @@
 
     python examples/local_law_and_propagator.py [--out DIR]
 
-The defaults take about half a minute on two cores: small systems, large
-amplitudes, short windows. The paper's runs are N = 131072 at A = 1e-3 over
+The defaults take 10-15 s (one thread: the systems are small), with large
+amplitudes and short windows. The paper's runs are N = 131072 at A = 1e-3 over
 20 <= A t/d0 <= 50 (hours each).
 """
 import argparse

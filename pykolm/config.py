@@ -94,8 +94,10 @@ class KolmogorovConfig:
                               f"shorter than two disk diameters: expected mode <= {math.floor(L / 2)} "
                               f"at N={self.N}")
         if self.n_bins > self.N:
-            raise ConfigError(f"bin_width={self.bin_width}: {self.n_bins} bins for {self.N} disks: "
-                              f"expected at most one bin per disk (bin_width >= {L / self.N:.4g})")
+            width = (f"bin_width={self.bin_width}" if self.bin_width is not None
+                     else f"N={self.N} (the default bin width, {L / self.n_bins:.4g} at mode={self.mode})")
+            raise ConfigError(f"{width}: {self.n_bins} bins for {self.N} disks: expected at most one "
+                              f"bin per disk (bin_width >= {L / self.N:.4g}, or more disks)")
         memory = _physical_memory()
         if memory and RUN_BYTES_PER_DISK * self.N > memory:
             raise ConfigError(f"N={self.N}: a run needs about {RUN_BYTES_PER_DISK * self.N / 2**30:.3g} "

@@ -145,7 +145,8 @@ def write_result(path, result):
             _describe(g[k], k)
         for k, v in result.errors.items():
             g[k + "_err"] = v
-            _describe(g[k + "_err"], k, "block standard error of: ")
+            _describe(g[k + "_err"], k, "zero, exact: " if k in ("y", "y_edges")
+                      else "block standard error of: ")
         if result.blocks is not None:
             g = f.create_group("blocks")
             g.attrs["layout"] = "(n_blocks, n_bins): the profiles of each block of the window, in order"

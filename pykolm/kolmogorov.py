@@ -43,7 +43,7 @@ def _resumable_keys(d):
     return {k: v for k, v in d.items() if k not in ("output", "threads", "skin")}
 
 
-def _resumable_checkpoint(ck, cfg, what):
+def _resumable_checkpoint(ck, what):
     """The config a run checkpoint was written for, once its parts are seen to
     fit together and the run (N, L, dt, bins, window) it claims: a damaged or
     edited file is refused by name instead of failing deep inside the run."""
@@ -101,7 +101,7 @@ def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progr
         if not (out / CHECKPOINT).is_file():
             raise ValueError(f"cannot resume: no {CHECKPOINT} in {str(out)!r}")
         ck = read_checkpoint(out / CHECKPOINT)
-        saved = _resumable_checkpoint(ck, cfg, f"cannot resume {str(out)!r}: its {CHECKPOINT}")
+        saved = _resumable_checkpoint(ck, f"cannot resume {str(out)!r}: its {CHECKPOINT}")
         a, b = _resumable_keys(saved), _resumable_keys(cfg.to_dict())
         if a != b:
             diff = "; ".join(f"{k}: checkpoint {a.get(k)!r}, config {b.get(k)!r}"
@@ -150,6 +150,7 @@ class _Run:
             self.series = np.zeros((0, len(_core.SERIES_COLUMNS)))
             self.wall = time.perf_counter() - t0
             self.resumed = 0
+            self.sources = []
         else:
             self.fire_info = json.loads(str(ck["fire_json"]))
             sim_keys = [k[4:] for k in ck if k.startswith("sim_")]
@@ -161,6 +162,12 @@ class _Run:
             self.series = ck["series"]
             self.wall = float(ck["wall"])
             self.resumed = int(ck["resumed"]) + 1
+            self.sources = json.loads(str(ck["sources_json"])) if "sources_json" in ck else []
+        # the source as the run starts (a tree edited or checked out during a
+        # long run must not be recorded), once per part that differs
+        source = source_revision()
+        if not self.sources or self.sources[-1] != source:
+            self.sources.append(source)
         self.L = self.sim.L
 
     def boundaries(self):
@@ -175,6 +182,7 @@ class _Run:
                     current=self.current, current_samples=self.current_samples,
                     series=self.series, wall=self.wall, resumed=self.resumed,
                     config_json=json.dumps(self.cfg.to_dict()), fire_json=json.dumps(self.fire_info),
+                    sources_json=json.dumps(self.sources),
                     version=__version__)
         write_checkpoint(self.out / CHECKPOINT, data)
 
@@ -236,7 +244,7 @@ class _Run:
         series["time"] = series["step"] * cfg.dt
         series["strain"] = series["time"] * self.flow.strain_rate
         # what the run measured or chose; the parameters are in cfg
-        metadata = dict(pykolm_version=__version__, pykolm_source=source_revision(),
+        metadata = dict(pykolm_version=__version__, pykolm_source=" then ".join(self.sources),
                         wall_time=self.wall,
                         threads_used=_core.get_num_threads(), L=L, q_n=self.flow.wavenumber(L),
                         n_bins=self.n_bins, checkpoint_interval=cfg.checkpoint_interval,

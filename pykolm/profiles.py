@@ -116,14 +116,25 @@ def momentum_residual(profiles, L, mode):
 
 
 def steady_state_check(blocks, L, mode, n_sigma=3.0, tolerance=0.02):
-    """Compare, between the first and second halves of the window, the q_n
-    Fourier amplitudes of sigma_xy and v_x and the 2 q_n amplitude of phi
+    """Look for a trend over the window's blocks in the q_n Fourier
+    amplitudes of sigma_xy and v_x and in the 2 q_n amplitude of phi
     (migration: phi follows |shear rate|, of period half the flow's, and is
-    the slowest to settle). Steady when for each the difference is within
-    n_sigma standard errors, or below `tolerance` of the amplitude (a drift
-    too small to matter however precise the data). phi's 2 q_n is left out
-    where the bins cannot resolve it."""
-    half = len(blocks) // 2
+    the slowest to settle). Per quantity, a straight line through the block
+    amplitudes gives the change over the window and its standard error;
+    steady when the change is not significant (Student's t with n_blocks - 2
+    degrees of freedom, at the two-sided level of n_sigma normal standard
+    deviations: errors from a few blocks need the t quantile, or steady runs
+    are called drifting), or is below `tolerance` of the mean amplitude (a
+    drift too small to matter however precise the data). phi's 2 q_n is left
+    out where the bins cannot resolve it; fewer than 4 blocks leave the
+    verdict undetermined (no error of a trend)."""
+    from scipy import stats
+    n = len(blocks)
+    if n < 4:
+        return dict(steady=False, details=f"undetermined: {n} blocks give no error of a trend "
+                                          "(n_blocks >= 4 do)")
+    threshold = stats.t.isf(stats.norm.sf(n_sigma), n - 2)
+    k = np.arange(n) - (n - 1) / 2
     verdicts, details = [], []
     for name, m in (("sigma_xy", 1), ("v_x", 1), ("phi", 2)):
         label = f"|{name}(q_n)|" if m == 1 else f"|{name}({m} q_n)|"
@@ -136,13 +147,13 @@ def steady_state_check(blocks, L, mode, n_sigma=3.0, tolerance=0.02):
             verdicts.append(False)
             details.append(f"{label}: undetermined (a bin held no disk in some block)")
             continue
-        a, b = amps[:half], amps[half:]
-        ma, mb = a.mean(), b.mean()
-        ea = a.std(ddof=1) / np.sqrt(len(a)) if len(a) > 1 else 0.0
-        eb = b.std(ddof=1) / np.sqrt(len(b)) if len(b) > 1 else 0.0
-        diff = abs(mb - ma)
-        ok = bool(diff <= n_sigma * np.hypot(ea, eb) or diff <= tolerance * max(ma, mb))
+        mean = amps.mean()
+        slope = np.sum(k * (amps - mean)) / np.sum(k * k)
+        rest = amps - mean - slope * k
+        slope_err = np.sqrt(np.sum(rest ** 2) / (n - 2) / np.sum(k * k))
+        change, change_err = slope * (n - 1), slope_err * (n - 1)
+        ok = bool(abs(change) <= threshold * change_err or abs(change) <= tolerance * mean)
         verdicts.append(ok)
-        details.append(f"{label}: first half {ma:.4g} +- {ea:.2g}, second half {mb:.4g} +- {eb:.2g}"
+        details.append(f"{label}: {mean:.4g}, change over the window {change:+.2g} +- {change_err:.2g}"
                        f" -> {'consistent' if ok else 'DRIFTING'}")
     return dict(steady=all(verdicts), details="; ".join(details))

@@ -48,6 +48,9 @@ def local_stress(profiles, law):
     if not callable(getattr(law, "stress", None)):
         raise TypeError(f"law={law!r} is invalid: expected an object with stress(phi, gdot), "
                         "such as pykolm.fem.LocalLaw")
+    if not hasattr(profiles, "__getitem__"):
+        raise TypeError(f"profiles={type(profiles).__name__} is invalid: expected a dict of "
+                        "profiles such as result.profiles")
     return np.asarray(law.stress(profiles["phi"], profiles["shear_rate"]), dtype=float)
 
 
@@ -57,11 +60,17 @@ def propagator_from_blocks(blocks, L, mode, law):
     length L and flow mode n."""
     L = _validate.real("L", L, low=0.0, low_open=True)
     mode = _validate.positive_int("mode", mode)
-    stack = {k: np.asarray(blocks[k], dtype=float) for k in ("sigma_xy", "phi", "shear_rate")}
+    names = ("sigma_xy", "phi", "shear_rate")
+    missing = [k for k in names if k not in blocks]
+    if missing:
+        raise ValueError(f"blocks lack {', '.join(missing)}: expected per-block profiles of "
+                         f"{', '.join(names)}")
+    stack = {k: np.asarray(blocks[k], dtype=float) for k in names}
+    shapes = {k: v.shape for k, v in stack.items()}
     n = len(stack["phi"])
     if n < 2 or any(v.ndim != 2 or v.shape != stack["phi"].shape for v in stack.values()):
-        raise ValueError("blocks must hold sigma_xy, phi and shear_rate as (n_blocks, n_bins) "
-                         f"arrays of one shape with n_blocks >= 2 (got {n} blocks)")
+        raise ValueError(f"blocks have shapes {shapes}: expected (n_blocks, n_bins) arrays of one "
+                         "shape with n_blocks >= 2")
 
     def ratio(keep):
         mean = {k: v[keep].mean(axis=0) for k, v in stack.items()}
@@ -127,7 +136,9 @@ def fit_propagator(q, alpha, alpha_err=None, *, linear_term=True):
     coef, *_ = np.linalg.lstsq(w[:, None] * X, w * alpha, rcond=None)
     chi2 = float(np.sum((w * (X @ coef - alpha)) ** 2))
     dof = len(q) - k
-    scale = chi2 / dof if alpha_err is None and dof > 0 else 1.0
+    # without errors they come from the scatter, which an interpolation (dof
+    # = 0) does not have: NaN then
+    scale = (chi2 / dof if dof > 0 else float("nan")) if alpha_err is None else 1.0
     cov = np.linalg.inv((w[:, None] * X).T @ (w[:, None] * X)) * scale
     errs = np.sqrt(np.diag(cov))
     xi2, xi2_err = float(coef[-1]), float(errs[-1])

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _validate
-from ._version import __version__
+from ._version import __version__, source_revision
 from .flows import SimpleShear
 from .minimize import fire_minimize
 from .packing import random_packing
@@ -25,9 +25,12 @@ from .simulate import Simulation
 @dataclass(frozen=True)
 class ShearPoint:
     """Steady simple shear at (phi, rate): the window means of sigma_xy and
-    sigma_yy (k) with block standard errors, and the power balance residual
-    |sigma_xy gdot L^2 - <sum_i F_i^2> / eta| / (sigma_xy gdot L^2), which
-    vanishes in a steady state (DESIGN.md section 2)."""
+    sigma_yy (k) with block standard errors. The power balance of
+    overdamped disks, sigma_xy gdot L^2 = <sum_i F_i^2> / eta + dU/dt
+    (DESIGN.md section 2): energy_drift = (Delta U / T) / (sigma_xy gdot L^2)
+    over the window, ~0 in a steady state, and power_residual = |work -
+    dissipation - Delta U / T| / work, which the samples resolve to their
+    sampling noise. window: the strain window as run (its edges on steps)."""
 
     phi: float
     rate: float
@@ -35,52 +38,65 @@ class ShearPoint:
     sigma_xy_err: float
     sigma_yy: float
     sigma_yy_err: float
+    energy_drift: float
     power_residual: float
     N: int
     seed: int
     window: tuple
     n_samples: int
     pykolm_version: str
+    pykolm_source: str
 
 
 def run_shear(N, phi, rate, *, window=(1.0, 3.0), dt=0.1, seed=0, ratio=1.4, samples=200,
               n_blocks=10, fire_ftol=1e-12):
     """Shear a relaxed packing of N disks at area fraction phi with rate
     gdot (1/t0); average over the strain window gdot t in [window[0],
-    window[1]] (the transient before it discarded) from `samples` equally
-    spaced samples in n_blocks blocks. Returns a :class:`ShearPoint`."""
+    window[1]] (the transient before it discarded) from `samples` samples
+    spread evenly over it, in n_blocks blocks of equal size. Returns a
+    :class:`ShearPoint`."""
     N = _validate.positive_int("N", N, minimum=2)
     phi = _validate.real("phi", phi, low=0.0, high=1.0, low_open=True, high_open=True)
     rate = _validate.real("rate", rate, low=0.0, low_open=True)
+    dt = _validate.real("dt", dt, low=0.0, low_open=True)
     window = tuple(float(w) for w in _validate.array("window", window, (2,)))
     if not 0 <= window[0] < window[1]:
         raise ValueError(f"window={list(window)} is invalid: expected [start, end] with end > start >= 0")
     n_blocks = _validate.positive_int("n_blocks", n_blocks, minimum=2)
     samples = _validate.positive_int("samples", samples, minimum=n_blocks)
+    if samples % n_blocks:
+        raise ValueError(f"samples={samples} is not accepted: expected a multiple of n_blocks={n_blocks}")
     start, end = (int(round(w / (rate * dt))) for w in window)
-    every = (end - start) // samples
-    if every < 1:
+    if end - start < samples:
         raise ValueError(f"samples={samples} is not accepted: the window has {end - start} steps "
                          f"at rate={rate!r}, dt={dt!r}: expected at most that many samples")
+    source = source_revision()
     relaxed = fire_minimize(random_packing(N, phi, ratio=ratio, seed=seed), ftol=fire_ftol).state
     sim = Simulation(relaxed, SimpleShear(rate), dt=dt)
     sim.run(start)
+    energy0 = sim.contacts().energy
     sxy, syy, power = np.empty(samples), np.empty(samples), np.empty(samples)
-    for k in range(samples):
-        sim.run(every)
+    # sample k at step start + (k + 1) (end - start) / samples, rounded: the
+    # samples reach the window's end
+    targets = start + np.rint(np.arange(1, samples + 1) * ((end - start) / samples)).astype(int)
+    for k, target in enumerate(targets):
+        sim.run(int(target) - sim.step)
         c = sim.contacts()
         sxy[k], syy[k] = c.stress[0, 1], c.stress[1, 1]
         power[k] = np.sum(c.forces ** 2)
 
     def mean_and_error(series):
-        blocks = series[: samples // n_blocks * n_blocks].reshape(n_blocks, -1).mean(axis=1)
+        blocks = series.reshape(n_blocks, -1).mean(axis=1)
         return float(series.mean()), float(blocks.std(ddof=1) / np.sqrt(n_blocks))
 
     (mxy, exy), (myy, eyy) = mean_and_error(sxy), mean_and_error(syy)
     work = mxy * rate * sim.L ** 2
+    change = (c.energy - energy0) / ((end - start) * dt)
     return ShearPoint(phi=phi, rate=rate, sigma_xy=mxy, sigma_xy_err=exy, sigma_yy=myy,
-                      sigma_yy_err=eyy, power_residual=float(abs(work - power.mean()) / abs(work)),
-                      N=N, seed=seed, window=window, n_samples=samples, pykolm_version=__version__)
+                      sigma_yy_err=eyy, energy_drift=float(change / work),
+                      power_residual=float(abs(work - power.mean() - change) / abs(work)),
+                      N=N, seed=seed, window=(start * rate * dt, end * rate * dt),
+                      n_samples=samples, pykolm_version=__version__, pykolm_source=source)
 
 
 @dataclass(frozen=True)
@@ -124,6 +140,9 @@ def fit_local_law(phi, rate, sigma, sigma_err=None, *, phi_J=0.842):
             raise ValueError(f"{name}[{i}]={float(v[i])!r} is not accepted: expected {accepted}")
     if n <= 4:
         raise ValueError(f"phi has {n} points: the four parameters need more")
+    for name, v, what in (("phi", phi, "b and c"), ("rate", rate, "a")):
+        if len(np.unique(v)) < 2:
+            raise ValueError(f"{name} has one value ({float(v[0])!r}): {what} need at least two")
     rel = np.ones(n) if sigma_err is None else _validate.array("sigma_err", sigma_err, (n,)) / sigma
     if not np.all(rel > 0):
         raise ValueError("sigma_err is not accepted: errors must be > 0")

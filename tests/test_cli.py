@@ -483,3 +483,21 @@ def test_show_takes_a_run_directory_and_refuses_damaged_results_in_one_line(copi
     r = pykolm_cmd("fit", out / "result.h5", "--out", tmp_path / "fit")
     assert r.returncode == 2 and len(r.stderr.splitlines()) == 1 and "Traceback" not in r.stderr
     assert "as profiles" in r.stderr
+
+
+def test_a_resumed_run_records_the_source_of_each_part(copied_run):
+    """pykolm_source is taken as each part of a run starts (a tree edited
+    during a long run is not what ran) and kept across resumes."""
+    import h5py
+    from pykolm._version import source_revision
+    config, out = copied_run
+    ck = out / "checkpoint.npz"
+    with np.load(ck) as z:
+        data = {k: z[k] for k in z.files}
+    assert str(data["sources_json"]) == f'["{source_revision()}"]'
+    data["sources_json"] = np.array('["an-earlier-commit"]')
+    np.savez(ck, **data)
+    r = pykolm_cmd("run", config, "--output", out, "--resume", "--no-progress")
+    assert r.returncode == 0, r.stderr
+    with h5py.File(out / "result.h5") as f:
+        assert f.attrs["pykolm_source"] == f"an-earlier-commit then {source_revision()}"

@@ -76,13 +76,14 @@ def test_steady_state_check_flags_a_drift():
 
 
 def test_steady_state_check_flags_significant_drifts_of_stress_and_migration():
-    """A 10% rise of sigma_xy's amplitude at 7 standard errors is a drift (a
-    10% relative tolerance used to accept it); so is phi's 2 q_n amplitude
-    still growing (migration) while the flow is steady; a drift below 2% of
-    the amplitude passes however small the errors; phi's 2 q_n is left out
-    where 4 bins per wavelength cannot resolve it."""
+    """A 20% rise of sigma_xy's amplitude over the window at 1e-4 noise is a
+    drift (a 10% relative tolerance on the halves used to accept it); so is
+    phi's 2 q_n amplitude still growing (migration) while the flow is
+    steady; a drift below 2% of the amplitude passes however small the
+    errors; phi's 2 q_n is left out where 4 bins per wavelength cannot
+    resolve it; a linear ramp is a drift however large it is (halves
+    compared by their spread had called a 250% ramp consistent)."""
     L, n = 40.0, 40
-    y = profiles.bin_centres(L, n)
     q = 2 * np.pi / L
     rng = np.random.default_rng(0)
 
@@ -94,14 +95,15 @@ def test_steady_state_check_flags_significant_drifts_of_stress_and_migration():
                      + noise * rng.standard_normal(bins)) for k in range(10)]
 
     check = profiles.steady_state_check(blocks(stress_rise=0.02), L, 1)
-    assert not check["steady"] and "|sigma_xy(q_n)|: first half 1.04" in check["details"]
+    assert not check["steady"] and "|sigma_xy(q_n)|: 1.09, change over the window +0.18" in check["details"]
     assert "DRIFTING; |v_x(q_n)|" in check["details"]
     check = profiles.steady_state_check(blocks(phi_rise=0.03), L, 1)
     assert not check["steady"] and check["details"].endswith("-> DRIFTING")
-    assert "|phi(2 q_n)|: first half 0.0106" in check["details"]
-    assert profiles.steady_state_check(blocks(stress_rise=0.002, noise=1e-9), L, 1)["steady"]
+    assert "|phi(2 q_n)|: 0.01135, change over the window +0.0027" in check["details"]
+    assert profiles.steady_state_check(blocks(stress_rise=0.001, noise=1e-9), L, 1)["steady"]
     coarse = profiles.steady_state_check(blocks(phi_rise=0.03, bins=4), L, 1)
     assert coarse["steady"] and coarse["details"].endswith("|phi(2 q_n)|: not resolved by the bins")
+    assert not profiles.steady_state_check(blocks(stress_rise=0.25, noise=0.0), L, 1)["steady"]
 
 
 def test_shear_rate_of_a_simple_shear_profile():
@@ -128,3 +130,23 @@ def test_shear_rate_of_a_simple_shear_profile():
     rate = profiles.profiles_from_sums(sums, n_samples, sim.L, shear_rate=gdot)["shear_rate"]
     assert rate.mean() == pytest.approx(gdot, rel=1e-12)
     assert np.all(np.abs(rate - gdot) < 0.5 * gdot)
+
+
+@pytest.mark.parametrize("n_blocks", [4, 10])
+def test_steady_state_check_rarely_calls_a_steady_run_drifting(n_blocks):
+    """Stationary blocks (6.7% amplitude noise per block): each of the three
+    trend tests is a t test at the 3-sigma level (0.27%), so a false
+    'drifting' comes in ~1% of runs (measured 1.1% and 0.9% of 2000); halves
+    compared with a normal threshold on their few-block errors gave 26% (4
+    blocks) and 4.8% (10). Two blocks give no trend error: undetermined."""
+    L, n = 40.0, 40
+    y = profiles.bin_centres(L, n)
+    q = 2 * np.pi / L
+    rng = np.random.default_rng(1)
+    noisy = lambda f: f * (1 + 0.067 * rng.standard_normal())
+    false = sum(not profiles.steady_state_check(
+        [dict(sigma_xy=noisy(np.cos(q * y)), v_x=noisy(np.sin(q * y)), phi=0.8 + noisy(0.01 * np.cos(2 * q * y)))
+         for _ in range(n_blocks)], L, 1)["steady"] for _ in range(1000))
+    assert false < 25
+    two = profiles.steady_state_check([dict(sigma_xy=np.cos(q * y), v_x=np.sin(q * y), phi=0.8 + 0 * y)] * 2, L, 1)
+    assert not two["steady"] and two["details"].startswith("undetermined: 2 blocks give no error of a trend")

@@ -38,17 +38,18 @@ def test_fit_local_law_against_scipy_curve_fit_and_the_truth():
 
 def test_run_shear_is_a_steady_positive_stress_that_balances_the_dissipation():
     """Cauchy sign (sigma_xy > 0 under positive shear), pressure-like sigma_yy >
-    0, the power balance sigma_xy gdot L^2 = <sum F^2> within a few percent,
-    stresses growing with the rate, and the same numbers for the same seed."""
-    # N = 1024 over 2 strain units: the residual measured 0.4-1.4% for three seeds
+    0, the power balance sigma_xy gdot L^2 = <sum F^2> + dU/dt (residual
+    3e-5..3e-4 measured for three seeds; without dU/dt it was the energy
+    drift, up to 4%), stresses growing with the rate, the window as run
+    (samples up to its end), and the same numbers for the same seed."""
     slow = run_shear(1024, 0.8, 2e-3, window=(0.3, 2.3))
-    fast = run_shear(1024, 0.8, 2e-2, window=(0.3, 2.3))
+    fast = run_shear(1024, 0.8, 3e-2, window=(0.5, 2.0))
     for p in (slow, fast):
         assert p.sigma_xy > 5 * p.sigma_xy_err > 0 and p.sigma_yy > 5 * p.sigma_yy_err > 0
-        assert p.power_residual < 0.03
+        assert p.power_residual < 2e-3 and abs(p.energy_drift) < 0.1
     assert fast.sigma_xy > slow.sigma_xy and fast.sigma_yy > slow.sigma_yy
-    assert run_shear(1024, 0.8, 2e-2, window=(0.3, 2.3)) == fast
-    assert fast.window == (0.3, 2.3) and fast.n_samples == 200
+    assert run_shear(1024, 0.8, 3e-2, window=(0.5, 2.0)) == fast
+    assert fast.window == pytest.approx((167 * 3e-3, 667 * 3e-3)) and fast.n_samples == 200
 
 
 def test_shear_and_fit_inputs_refused_by_name():
@@ -56,6 +57,10 @@ def test_shear_and_fit_inputs_refused_by_name():
         run_shear(64, 0.8, 1e-2, window=(1.0, 0.5))
     with pytest.raises(ValueError, match="samples=100000 is not accepted: the window has"):
         run_shear(64, 0.8, 1e-2, window=(0.0, 0.5), samples=100000)
+    with pytest.raises(ValueError, match="samples=105 is not accepted: expected a multiple of n_blocks=10"):
+        run_shear(64, 0.8, 1e-2, samples=105)
+    with pytest.raises(ValueError, match=r"dt=0 is invalid: expected a finite number in \(0.0, inf\)"):
+        run_shear(64, 0.8, 1e-2, dt=0)
     phi, rate, sigma, err = synthetic()
     bad = phi.copy()
     bad[3] = 0.85
@@ -63,3 +68,6 @@ def test_shear_and_fit_inputs_refused_by_name():
         fit_local_law(bad, rate, sigma, err)
     with pytest.raises(ValueError, match="phi has 4 points: the four parameters need more"):
         fit_local_law(phi[:4], rate[:4], sigma[:4])
+    one = rate == 1e-3   # a single rate: a is not determined
+    with pytest.raises(ValueError, match=r"rate has one value \(0.001\): a need at least two"):
+        fit_local_law(phi[one].repeat(2), rate[one].repeat(2), sigma[one].repeat(2))

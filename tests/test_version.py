@@ -8,8 +8,14 @@ import pykolm
 from pykolm import _version
 
 
-def test_version_is_the_distributions():
-    # pyproject.toml reads it from pykolm/_version.py: one source
+def test_version_has_one_source():
+    """pyproject.toml takes the version from pykolm/_version.py (no second
+    copy to fall out of step), and the installed distribution says the same."""
+    import tomllib
+    from pathlib import Path
+    project = tomllib.loads((Path(__file__).resolve().parent.parent / "pyproject.toml").read_text())
+    assert "version" not in project["project"] and project["project"]["dynamic"] == ["version"]
+    assert project["tool"]["setuptools"]["dynamic"]["version"] == {"attr": "pykolm._version.__version__"}
     assert pykolm.__version__ == importlib.metadata.version("pykolm")
 
 
