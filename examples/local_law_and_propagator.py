@@ -22,7 +22,7 @@ import numpy as np
 
 import pykolm
 
-N_SHEAR, PHIS, RATES = 1024, (0.78, 0.80, 0.82), (1e-3, 3e-3, 1e-2, 3e-2)
+N_SHEAR, PHIS, RATES = 1024, (0.78, 0.80, 0.82), (3e-4, 1e-3, 3e-3, 1e-2)  # the flows reach |gdot| ~ 1e-3
 N_FLOW, PHI, AMPLITUDE, MODES, WINDOW = 2048, 0.80, 1e-2, (1, 2, 3), (3.0, 9.0)
 
 
