@@ -43,7 +43,7 @@ KEY_HELP = {
     "output": "output directory (overridden by --output)",
     "sample_every": "steps between samples",
     "checkpoint_every": "steps between checkpoints (default: about 1% of the run)",
-    "n_blocks": "blocks of the window for standard errors and the steady-state check (even)",
+    "n_blocks": "blocks of the window for standard errors and the steady-state check (>= 4)",
     "fire_ftol": "FIRE tolerance on the largest per-disk force",
     "threads": "OpenMP threads (default: OMP_NUM_THREADS or all cores; overridden by --threads)",
     "skin": 'Verlet-list skin, d0, or "auto" (adapted to the flow; the trajectory does not depend on it)',

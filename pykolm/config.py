@@ -43,7 +43,7 @@ class KolmogorovConfig:
     least 16 bins per wavelength; at most wavelength / 4); output: result directory; sample_every:
     steps between samples; checkpoint_every: steps between checkpoints (None:
     about 1% of the run); n_blocks: blocks of the window for standard errors
-    and the steady-state check (even, >= 2); fire_ftol: FIRE max-force
+    and the steady-state check's trend (>= 4 for a new run); fire_ftol: FIRE max-force
     tolerance; threads: OpenMP threads (None: OMP_NUM_THREADS or all cores);
     skin: Verlet skin in d0, or "auto" (adapted to the flow; never changes
     the trajectory); derivative: how shear_rate = dv_x/dy is taken,
@@ -71,8 +71,6 @@ class KolmogorovConfig:
     def __post_init__(self):
         for f in dataclasses.fields(self):
             object.__setattr__(self, f.name, _check(f.name, getattr(self, f.name)))
-        if self.n_blocks % 2:
-            raise ConfigError(f"n_blocks={self.n_blocks}: expected an even integer >= 2 (halves are compared)")
         if self.window[1] <= self.window[0]:
             raise ConfigError(f"window={list(self.window)}: expected [start, end] with end > start >= 0")
         L = self.box_length
@@ -88,6 +86,9 @@ class KolmogorovConfig:
     def check_new_run(self):
         """What a new run needs beyond a readable config (older results and
         checkpoints written before these limits still load and resume)."""
+        if self.n_blocks < 4:  # older runs had 2 (their halves were compared): they resume
+            raise ConfigError(f"n_blocks={self.n_blocks}: expected at least 4 (the steady-state "
+                              "check fits a trend over the blocks and needs its error)")
         L = self.box_length
         if not L / self.mode >= 2.0:
             raise ConfigError(f"mode={self.mode}: the wavelength L/mode = {L / self.mode:.3g} d0 is "

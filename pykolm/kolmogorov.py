@@ -54,6 +54,13 @@ def _resumable_checkpoint(ck, what):
         raise ValueError(f"{what} is damaged: its config or FIRE record is not JSON ({exc})") from None
     if not isinstance(saved, dict) or not isinstance(fire, dict):
         raise ValueError(f"{what} is damaged: its config or FIRE record is not a table")
+    if "sources_json" in ck:
+        try:
+            sources = json.loads(str(ck["sources_json"]))
+        except ValueError:
+            sources = None
+        if not (isinstance(sources, list) and all(isinstance(x, str) for x in sources)):
+            raise ValueError(f"{what} is damaged: sources_json is not a JSON list of strings")
     try:
         own = KolmogorovConfig.from_dict(saved)
     except ConfigError as exc:
@@ -162,7 +169,8 @@ class _Run:
             self.series = ck["series"]
             self.wall = float(ck["wall"])
             self.resumed = int(ck["resumed"]) + 1
-            self.sources = json.loads(str(ck["sources_json"])) if "sources_json" in ck else []
+            # checkpoints from before the sources were kept: what ran is unknown
+            self.sources = json.loads(str(ck["sources_json"])) if "sources_json" in ck else ["unknown"]
         # the source as the run starts (a tree edited or checked out during a
         # long run must not be recorded), once per part that differs
         source = source_revision()

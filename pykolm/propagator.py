@@ -100,7 +100,8 @@ class PropagatorFit:
     with standard errors; xi = sqrt(xi2) (NaN where xi2 < 0) and its error
     xi2_err / (2 xi). psi is 0 (err None) when fitted without the linear term.
     chi2 is weighted by 1/alpha_err^2 when errors were given; without them
-    the errors are scaled by the reduced chi2."""
+    the errors are scaled by the reduced chi2, and are NaN for an
+    interpolation (dof = 0)."""
 
     alpha0: float
     alpha0_err: float
@@ -132,6 +133,8 @@ def fit_propagator(q, alpha, alpha_err=None, *, linear_term=True):
             i = int(np.argmin(err > 0))
             raise ValueError(f"alpha_err[{i}]={float(err[i])!r} is not accepted: errors must be > 0")
         w = 1.0 / err
+    if len(np.unique(q)) < k:
+        raise ValueError(f"q has {len(np.unique(q))} distinct |q|: the fit needs at least {k}")
     X = np.column_stack([np.ones_like(q), q, -q ** 2] if linear_term else [np.ones_like(q), -q ** 2])
     coef, *_ = np.linalg.lstsq(w[:, None] * X, w * alpha, rcond=None)
     chi2 = float(np.sum((w * (X @ coef - alpha)) ** 2))

@@ -142,7 +142,8 @@ def fit_local_law(phi, rate, sigma, sigma_err=None, *, phi_J=0.842):
         raise ValueError(f"phi has {n} points: the four parameters need more")
     for name, v, what in (("phi", phi, "b and c"), ("rate", rate, "a")):
         if len(np.unique(v)) < 2:
-            raise ValueError(f"{name} has one value ({float(v[0])!r}): {what} need at least two")
+            raise ValueError(f"{name} has one value ({float(v[0])!r}): {what} cannot be determined; "
+                             "expected at least two")
     rel = np.ones(n) if sigma_err is None else _validate.array("sigma_err", sigma_err, (n,)) / sigma
     if not np.all(rel > 0):
         raise ValueError("sigma_err is not accepted: errors must be > 0")

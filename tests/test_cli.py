@@ -310,6 +310,7 @@ EDITS = {  # a checkpoint entry changed, and what the refusal must say
     "FIRE record a list": ("fire_json", lambda v: np.array("[1]"), "FIRE record is not a table"),
     "config not JSON": ("config_json", lambda v: np.array("{N: 5"), "is not JSON"),
     "bins of another grid": ("current", lambda v: v[:-1], "current does not hold "),
+    "sources not a list": ("sources_json", lambda v: np.array('"abc"'), "sources_json is not a JSON list"),
 }
 
 
@@ -495,9 +496,13 @@ def test_a_resumed_run_records_the_source_of_each_part(copied_run):
     with np.load(ck) as z:
         data = {k: z[k] for k in z.files}
     assert str(data["sources_json"]) == f'["{source_revision()}"]'
-    data["sources_json"] = np.array('["an-earlier-commit"]')
-    np.savez(ck, **data)
-    r = pykolm_cmd("run", config, "--output", out, "--resume", "--no-progress")
-    assert r.returncode == 0, r.stderr
-    with h5py.File(out / "result.h5") as f:
-        assert f.attrs["pykolm_source"] == f"an-earlier-commit then {source_revision()}"
+    for sources, recorded in (('["an-earlier-commit"]', "an-earlier-commit"), (None, "unknown")):
+        if sources is None:   # a checkpoint from before the sources were kept
+            del data["sources_json"]
+        else:
+            data["sources_json"] = np.array(sources)
+        np.savez(ck, **data)
+        r = pykolm_cmd("run", config, "--output", out, "--resume", "--no-progress")
+        assert r.returncode == 0, r.stderr
+        with h5py.File(out / "result.h5") as f:
+            assert f.attrs["pykolm_source"] == f"{recorded} then {source_revision()}"

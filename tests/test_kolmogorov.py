@@ -138,7 +138,7 @@ def test_gsd_snapshot_of_a_sheared_state_lies_in_its_tilted_box(tmp_path):
 
 
 def test_dilute_profile_equals_the_imposed_flow(tmp_path):
-    cfg = dict(N=64, phi=0.02, amplitude=0.05, mode=1, window=[0.5, 1.0], n_blocks=2,
+    cfg = dict(N=64, phi=0.02, amplitude=0.05, mode=1, window=[0.5, 1.0], n_blocks=4, sample_every=5,
                bin_width=2.0, threads=1)
     result = pykolm.run_kolmogorov(cfg, output=tmp_path, progress=False)
     # no contacts: heights never change, so each bin's mean velocity is the mean of
@@ -215,7 +215,7 @@ def _run_until_checkpoint(cfg, out, step):
 
 
 def test_central_derivative_option(tmp_path):
-    cfg = dict(N=64, phi=0.5, amplitude=0.05, mode=1, window=[0.5, 1.0], n_blocks=2, threads=1,
+    cfg = dict(N=64, phi=0.5, amplitude=0.05, mode=1, window=[0.5, 1.0], n_blocks=4, sample_every=5, threads=1,
                derivative="central")
     result = pykolm.run_kolmogorov(cfg, output=tmp_path, progress=False)
     v, L = result.profiles["v_x"], result.metadata["L"]
@@ -249,7 +249,8 @@ def test_new_runs_that_cannot_be_profiles_or_do_not_fit_are_refused_before_anyth
     import os
     out = tmp_path / "run"
     L256 = pykolm.KolmogorovConfig(N=256).box_length
-    cases = [(dict(N=256, mode=1000), rf"mode=1000: the wavelength L/mode = .* expected mode <= {int(L256 // 2)}"),
+    cases = [(dict(N=256, n_blocks=2), r"n_blocks=2: expected at least 4 \(the steady-state check fits a trend"),
+             (dict(N=256, mode=1000), rf"mode=1000: the wavelength L/mode = .* expected mode <= {int(L256 // 2)}"),
              (dict(N=4096, bin_width=1e-9), r"bin_width=1e-09: \d+ bins for 4096 disks: expected at most one"),
              (dict(N=10 ** 14), r"N=100000000000000: a run needs about .* GiB, more than this machine's")]
     for cfg, match in cases:

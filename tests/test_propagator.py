@@ -83,6 +83,8 @@ def test_propagator_inputs_refused_by_name():
         propagator_from_blocks({"sigma_xy": np.ones((2, 4)), "phi": np.ones((2, 4))}, 10.0, 1, LAW)
     interpolation = fit_propagator([0.1, 0.2, 0.3], [1.0, 1.05, 0.9])   # 3 points, 3 parameters
     assert interpolation.dof == 0 and np.isnan([interpolation.alpha0_err, interpolation.xi2_err]).all()
+    with pytest.raises(ValueError, match=r"q has 2 distinct \|q\|: the fit needs at least 3"):
+        fit_propagator([0.1, -0.1, 0.2], [1.0, 1.0, 0.9])
     with pytest.raises(ValueError, match="q has 2 points: the fit needs at least 3"):
         fit_propagator([0.1, 0.2], [1.0, 0.9])
     with pytest.raises(ValueError, match=r"alpha_err\[1\]=0.0 is not accepted"):

@@ -69,5 +69,5 @@ def test_shear_and_fit_inputs_refused_by_name():
     with pytest.raises(ValueError, match="phi has 4 points: the four parameters need more"):
         fit_local_law(phi[:4], rate[:4], sigma[:4])
     one = rate == 1e-3   # a single rate: a is not determined
-    with pytest.raises(ValueError, match=r"rate has one value \(0.001\): a need at least two"):
+    with pytest.raises(ValueError, match=r"rate has one value \(0.001\): a cannot be determined"):
         fit_local_law(phi[one].repeat(2), rate[one].repeat(2), sigma[one].repeat(2))
