@@ -136,7 +136,8 @@ def test_shear_rate_of_a_simple_shear_profile():
 def test_steady_state_check_rarely_calls_a_steady_run_drifting(n_blocks):
     """Stationary blocks (6.7% amplitude noise per block): each of the three
     trend tests is a t test at the 3-sigma level (0.27%), so a false
-    'drifting' comes in ~1% of runs (measured 1.1% and 0.9% of 2000); halves
+    'drifting' comes in 1 - (1 - 0.0027)^3 = 0.8% of runs (a review measured
+    0.77% of 10000 at 4 and 10 blocks); halves
     compared with a normal threshold on their few-block errors gave 26% (4
     blocks) and 4.8% (10). Two blocks give no trend error: undetermined."""
     L, n = 40.0, 40
