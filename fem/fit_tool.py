@@ -69,6 +69,8 @@ def run(args):
     try:
         orders = _ORDERS[_order(str(args.order))]
         out = Path(args.out)
+        if out.exists() and not out.is_dir():
+            raise FitToolError(f"--out {str(out)!r} is a file: expected a directory for the fits")
         out.mkdir(parents=True, exist_ok=True)
         paths = [Path(p) for p in args.profiles]
         for path, stem in zip(paths, output_stems(paths)):

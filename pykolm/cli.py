@@ -223,13 +223,16 @@ def format_summary(result, source=None):
 
 def _cmd_run(args):
     from .config import KolmogorovConfig
-    from .kolmogorov import FIGURES, run_kolmogorov
+    from .kolmogorov import CONFIG, FIGURES, run_kolmogorov
 
     if args.config is not None:
         path = Path(args.config)
         if path.exists() and not path.is_file():
             raise CLIError(f"config file {str(path)!r} is not a file")
         cfg = KolmogorovConfig.from_toml(path)
+    elif args.resume and args.output is not None and (Path(args.output) / CONFIG).is_file():
+        # `run --resume -o DIR`: the run's own config, not the embedded defaults
+        cfg = KolmogorovConfig.from_toml(Path(args.output) / CONFIG)
     else:
         cfg = KolmogorovConfig()
     if args.threads is not None:

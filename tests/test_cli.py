@@ -506,3 +506,16 @@ def test_a_resumed_run_records_the_source_of_each_part(copied_run):
         assert r.returncode == 0, r.stderr
         with h5py.File(out / "result.h5") as f:
             assert f.attrs["pykolm_source"] == f"{recorded} then {source_revision()}"
+
+
+def test_resume_without_a_config_takes_the_runs_own(copied_run, tmp_path):
+    """`run --resume -o DIR` reads DIR/config.toml (it compared the checkpoint
+    with the embedded defaults and refused); `fit --out FILE` names --out."""
+    _, out = copied_run
+    r = pykolm_cmd("run", "--output", out, "--resume", "--no-progress")
+    assert r.returncode == 0, r.stderr
+    assert (out / "result.h5").is_file()
+    (tmp_path / "file").write_text("")
+    r = pykolm_cmd("fit", out / "result.h5", "--out", tmp_path / "file")
+    assert r.returncode == 2 and r.stderr.strip().splitlines() == [
+        f"pykolm fit: error: --out {str(tmp_path / 'file')!r} is a file: expected a directory for the fits"]
