@@ -9,7 +9,7 @@ profiles the models take.
 
 import numpy as np
 
-from .._validate import positive_int, real  # noqa: F401  (positive_int: re-exported)
+from .._validate import elements, positive_int, real  # noqa: F401  (re-exported)
 
 
 def positive_float(name, value):

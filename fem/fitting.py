@@ -26,6 +26,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
+from .._stats import standard_errors
 from . import _checks
 from .nonlocal_stress import nonlocal_operator, periodic_spline
 
@@ -165,9 +166,7 @@ def fit_nonlocal(y, sigma, sigma_local, L, *, order=4, sigma_err=None, xi0=None,
         weights = np.ones_like(sigma)
     else:
         err = _checks.finite_array("sigma_err", sigma_err, size=y.size)
-        if not (err > 0).all():
-            i = int(np.flatnonzero(err <= 0)[0])
-            raise ValueError(f"sigma_err[{i}]={err[i]!r} is not accepted: errors must be > 0")
+        _checks.elements("sigma_err", err, err > 0, "> 0 (an error)")
         weights = 1.0 / err
     if xi0 is not None:
         xi0 = _checks.positive_float("xi0", xi0)
@@ -225,22 +224,22 @@ def fit_nonlocal(y, sigma, sigma_local, L, *, order=4, sigma_err=None, xi0=None,
                         xtol=1e-12, ftol=1e-12, gtol=1e-12)
     xi, zeta = _lengths(order, sol.x)
     prof, d_xi2, d_c = model.profile_and_sensitivities(xi, zeta)
-    J_lengths = _length_jacobian(order, xi, zeta, d_xi2, d_c)
-    J = weights[:, None] * J_lengths
-    chi2 = float(np.sum((weights * (prof - sigma)) ** 2))
-    dof = y.size - k
-    scale = chi2 / dof if (sigma_err is None and dof > 0) else 1.0
-    errs = _standard_errors(J, scale)
-    zeta4_err = None
+    J = _length_jacobian(order, xi, zeta, d_xi2, d_c)
     if order == 4:
-        # in (xi, zeta^4), where the model is nearly linear (and regular at zeta = 0)
-        errs[0], zeta4_err = _standard_errors(
-            weights[:, None] * np.column_stack([J_lengths[:, 0], -d_c]), scale)
+        # errors in (xi, zeta^4), where the model is nearly linear (and regular
+        # at zeta = 0); zeta's is their linearisation dzeta = dzeta^4 / (4 zeta^3)
+        J = np.column_stack([J[:, 0], -d_c])
+    chi2 = float(np.sum((weights * (prof - sigma)) ** 2))
+    errs = standard_errors(weights[:, None] * J, chi2, y.size - k, sigma_err is not None)
+    zeta4_err = zeta_err = None
+    if order == 4:
+        zeta4_err = errs[1]
+        zeta_err = zeta4_err / (4 * zeta ** 3) if zeta > 0 else float("inf")
     span = np.array(upper) - np.array(lower)
     at_bound = bool(np.any(np.abs(sol.x - lower) <= 1e-6 * span)
                     or np.any(np.abs(sol.x - upper) <= 1e-6 * span))
-    return _result(prof, weights, xi, zeta if order == 4 else None, errs[0],
-                   errs[1] if order == 4 else None, at_bound, zeta4_err=zeta4_err, **kw)
+    return _result(prof, weights, xi, zeta if order == 4 else None, errs[0], zeta_err, at_bound,
+                   zeta4_err=zeta4_err, **kw)
 
 
 def compare_models(y, sigma, sigma_local, L, *, orders=(0, 2, 4), sigma_err=None, n_elements=None):
@@ -320,14 +319,6 @@ def _grid_start(residual, order, xi_min, xi_max):
             if cost < best:
                 best, start = cost, p
     return start
-
-
-def _standard_errors(J, scale):
-    try:
-        cov = np.linalg.inv(J.T @ J) * scale
-    except np.linalg.LinAlgError:
-        return [float("inf")] * J.shape[1]
-    return [float(np.sqrt(v)) if v >= 0 else float("inf") for v in np.diag(cov)]
 
 
 def _result(prof, weights, xi, zeta, xi_err, zeta_err, at_bound, *, order, weighted, L,

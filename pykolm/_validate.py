@@ -63,6 +63,14 @@ def flag(name, value):
     return bool(value)
 
 
+def elements(name, a, ok, accepted):
+    """Raise ValueError naming the first element of array `a` where `ok` is
+    false, its value and what is `accepted` (e.g. "> 0")."""
+    if not np.all(ok):
+        i = int(np.argmin(ok))
+        raise ValueError(f"{name}[{i}]={float(a[i])!r} is not accepted: expected {accepted}")
+
+
 def skin(value):
     """A Verlet skin: "auto" (adapted by the run loop, csrc/neighbors.h) or a
     finite number > 0 in d0."""

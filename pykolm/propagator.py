@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _validate
+from ._stats import standard_errors
 from .profiles import fourier_coefficients
 
 
@@ -129,9 +130,7 @@ def fit_propagator(q, alpha, alpha_err=None, *, linear_term=True):
         w = np.ones_like(q)
     else:
         err = _validate.array("alpha_err", alpha_err, (len(q),))
-        if not np.all(err > 0):
-            i = int(np.argmin(err > 0))
-            raise ValueError(f"alpha_err[{i}]={float(err[i])!r} is not accepted: errors must be > 0")
+        _validate.elements("alpha_err", err, err > 0, "> 0 (an error)")
         w = 1.0 / err
     if len(np.unique(q)) < k:
         raise ValueError(f"q has {len(np.unique(q))} distinct |q|: the fit needs at least {k}")
@@ -139,15 +138,11 @@ def fit_propagator(q, alpha, alpha_err=None, *, linear_term=True):
     coef, *_ = np.linalg.lstsq(w[:, None] * X, w * alpha, rcond=None)
     chi2 = float(np.sum((w * (X @ coef - alpha)) ** 2))
     dof = len(q) - k
-    # without errors they come from the scatter, which an interpolation (dof
-    # = 0) does not have: NaN then
-    scale = (chi2 / dof if dof > 0 else float("nan")) if alpha_err is None else 1.0
-    cov = np.linalg.inv((w[:, None] * X).T @ (w[:, None] * X)) * scale
-    errs = np.sqrt(np.diag(cov))
-    xi2, xi2_err = float(coef[-1]), float(errs[-1])
+    errs = standard_errors(w[:, None] * X, chi2, dof, alpha_err is not None)
+    xi2, xi2_err = float(coef[-1]), errs[-1]
     xi = float(np.sqrt(xi2)) if xi2 >= 0 else float("nan")
-    return PropagatorFit(alpha0=float(coef[0]), alpha0_err=float(errs[0]),
+    return PropagatorFit(alpha0=float(coef[0]), alpha0_err=errs[0],
                          psi=float(coef[1]) if linear_term else 0.0,
-                         psi_err=float(errs[1]) if linear_term else None,
+                         psi_err=errs[1] if linear_term else None,
                          xi2=xi2, xi2_err=xi2_err, xi=xi,
                          xi_err=xi2_err / (2 * xi) if xi > 0 else float("nan"), chi2=chi2, dof=dof)

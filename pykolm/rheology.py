@@ -15,7 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _validate
+from ._stats import standard_errors
 from ._version import __version__, source_revision
+from .profiles import block_statistics
 from .flows import SimpleShear
 from .minimize import fire_minimize
 from .packing import random_packing
@@ -85,11 +87,9 @@ def run_shear(N, phi, rate, *, window=(1.0, 3.0), dt=0.1, seed=0, ratio=1.4, sam
         sxy[k], syy[k] = c.stress[0, 1], c.stress[1, 1]
         power[k] = np.sum(c.forces ** 2)
 
-    def mean_and_error(series):
-        blocks = series.reshape(n_blocks, -1).mean(axis=1)
-        return float(series.mean()), float(blocks.std(ddof=1) / np.sqrt(n_blocks))
-
-    (mxy, exy), (myy, eyy) = mean_and_error(sxy), mean_and_error(syy)
+    mean, err = block_statistics([dict(xy=x.mean(), yy=y.mean()) for x, y in
+                                  zip(sxy.reshape(n_blocks, -1), syy.reshape(n_blocks, -1))])
+    (mxy, exy), (myy, eyy) = ((float(mean[k]), float(err[k])) for k in ("xy", "yy"))
     work = mxy * rate * sim.L ** 2
     change = (c.energy - energy0) / ((end - start) * dt)
     return ShearPoint(phi=phi, rate=rate, sigma_xy=mxy, sigma_xy_err=exy, sigma_yy=myy,
@@ -133,41 +133,36 @@ def fit_local_law(phi, rate, sigma, sigma_err=None, *, phi_J=0.842):
     rate = _validate.array("rate", rate, (n,))
     sigma = _validate.array("sigma", sigma, (n,))
     phi_J = _validate.real("phi_J", phi_J, low=0.0, high=1.0, low_open=True, high_open=True)
-    for name, v, ok, accepted in (("phi", phi, phi < phi_J, f"below phi_J={phi_J}"),
-                                  ("rate", rate, rate > 0, "> 0"), ("sigma", sigma, sigma > 0, "> 0")):
-        if not np.all(ok):
-            i = int(np.argmin(ok))
-            raise ValueError(f"{name}[{i}]={float(v[i])!r} is not accepted: expected {accepted}")
+    _validate.elements("phi", phi, phi < phi_J, f"below phi_J={phi_J}")
+    _validate.elements("rate", rate, rate > 0, "> 0")
+    _validate.elements("sigma", sigma, sigma > 0, "> 0")
     if n <= 4:
         raise ValueError(f"phi has {n} points: the four parameters need more")
     for name, v, what in (("phi", phi, "b and c"), ("rate", rate, "a")):
         if len(np.unique(v)) < 2:
             raise ValueError(f"{name} has one value ({float(v[0])!r}): {what} cannot be determined; "
                              "expected at least two")
-    rel = np.ones(n) if sigma_err is None else _validate.array("sigma_err", sigma_err, (n,)) / sigma
-    if not np.all(rel > 0):
-        raise ValueError("sigma_err is not accepted: errors must be > 0")
-    dphi, log_sigma = phi_J - phi, np.log(sigma)
+    if sigma_err is None:
+        rel = np.ones(n)
+    else:
+        err = _validate.array("sigma_err", sigma_err, (n,))
+        _validate.elements("sigma_err", err, err > 0, "> 0 (an error)")
+        rel = err / sigma
+    log_sigma = np.log(sigma)
 
-    def model(p):  # p = log etabar, a, log c, b
-        return p[0] + np.log(rate) - np.log(rate ** p[1] + np.exp(p[2]) * dphi ** p[3])
+    def law(p):  # p = log etabar, a, log c, b: etabar and c positive
+        return LocalLaw(etabar=np.exp(p[0]), a=p[1], b=p[3], c=np.exp(p[2]), phi_J=phi_J)
 
     def residual(p):
-        return (model(p) - log_sigma) / rel
+        return (np.log(law(p).stress(phi, rate)) - log_sigma) / rel
 
     # start: a plateau viscosity ~ sigma / rate at the smallest rates
     p0 = [float(np.median(log_sigma - np.log(rate))), 0.5, 0.0, 2.0]
     sol = least_squares(residual, p0, bounds=([-np.inf, 0.0, -np.inf, 1e-9], np.inf),
                         xtol=1e-12, ftol=1e-12, gtol=1e-12)
     chi2, dof = float(np.sum(sol.fun ** 2)), n - 4
-    scale = chi2 / dof if sigma_err is None and dof > 0 else 1.0
-    try:
-        cov = np.linalg.inv(sol.jac.T @ sol.jac) * scale
-        err = np.sqrt(np.abs(np.diag(cov)))
-    except np.linalg.LinAlgError:
-        err = np.full(4, np.inf)
-    etabar, a, c, b = np.exp(sol.x[0]), sol.x[1], np.exp(sol.x[2]), sol.x[3]
-    return LocalLawFit(law=LocalLaw(etabar=float(etabar), a=float(a), b=float(b), c=float(c), phi_J=phi_J),
-                       etabar=float(etabar), etabar_err=float(etabar * err[0]), a=float(a),
-                       a_err=float(err[1]), b=float(b), b_err=float(err[3]), c=float(c),
-                       c_err=float(c * err[2]), phi_J=phi_J, chi2=chi2, dof=dof)
+    err = standard_errors(sol.jac, chi2, dof, sigma_err is not None)
+    fitted = law(sol.x)
+    return LocalLawFit(law=fitted, etabar=fitted.etabar, etabar_err=fitted.etabar * err[0],
+                       a=fitted.a, a_err=err[1], b=fitted.b, b_err=err[3], c=fitted.c,
+                       c_err=fitted.c * err[2], phi_J=phi_J, chi2=chi2, dof=dof)

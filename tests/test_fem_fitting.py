@@ -192,7 +192,6 @@ def test_zeta_range_is_the_profile_likelihood_interval(true_zeta, seed):
     assert fit.zeta_range[0] == pytest.approx(low, abs=0.04)
     assert fit.zeta_range[1] == pytest.approx(high, abs=0.04)
     assert fit.zeta_range[0] < fit.zeta < fit.zeta_range[1]
-    assert fit.zeta4_err == pytest.approx(4 * fit.zeta ** 3 * fit.zeta_err, rel=1e-6)
     if true_zeta == 0.0:
         assert fit.zeta - fit.zeta_err > low + 0.1
 
