@@ -50,7 +50,8 @@ def atomic_path(path):
     truncated `path`."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=_TEMPORARY.format(name=path.name, random=""),
+                               suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
         yield Path(tmp)
@@ -63,6 +64,18 @@ def atomic_path(path):
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+# atomic_path's temporary names, {random} made by mkstemp
+_TEMPORARY = ".{name}.{random}"
+
+
+def remove_leftovers(path):
+    """Remove the temporary files of atomic_path(path) that a killed writer
+    (SIGKILL, a power loss) left behind; nothing else may write `path`."""
+    path = Path(path)
+    for stale in path.parent.glob(_TEMPORARY.format(name=path.name, random="*") + ".tmp"):
+        stale.unlink(missing_ok=True)
 
 
 def _umask():

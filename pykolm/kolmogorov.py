@@ -16,8 +16,8 @@ from . import _core, profiles
 from ._version import __version__, source_revision
 from .config import ConfigError, KolmogorovConfig
 from .flows import KolmogorovFlow
-from .io import (KolmogorovResult, atomic_path, read_checkpoint, require_keys, write_checkpoint,
-                 write_result, write_snapshot)
+from .io import (KolmogorovResult, atomic_path, read_checkpoint, remove_leftovers, require_keys,
+                 write_checkpoint, write_result, write_snapshot)
 from .minimize import fire_minimize
 from .packing import random_packing
 from .simulate import CHECKPOINT_KEYS as SIM_CHECKPOINT_KEYS, Simulation
@@ -44,9 +44,10 @@ def _resumable_keys(d):
 
 
 def _resumable_checkpoint(ck, what):
-    """The config a run checkpoint was written for, once its parts are seen to
-    fit together and the run (N, L, dt, bins, window) it claims: a damaged or
-    edited file is refused by name instead of failing deep inside the run."""
+    """The config a run checkpoint was written for, as saved (a dict) and as
+    a KolmogorovConfig, once its parts are seen to fit together and the run
+    (N, L, dt, bins, window) it claims: a damaged or edited file is refused
+    by name instead of failing deep inside the run."""
     require_keys(ck, RUN_CHECKPOINT_KEYS + tuple("sim_" + k for k in SIM_CHECKPOINT_KEYS), what)
     try:
         saved, fire = json.loads(str(ck["config_json"])), json.loads(str(ck["fire_json"]))
@@ -81,7 +82,7 @@ def _resumable_checkpoint(ck, what):
     for key, ok, expected in checks:
         if not ok:
             raise ValueError(f"{what} is damaged or not its config's run: {key} does not hold {expected}")
-    return saved
+    return saved, own
 
 
 def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progress=True):
@@ -108,14 +109,14 @@ def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progr
         if not (out / CHECKPOINT).is_file():
             raise ValueError(f"cannot resume: no {CHECKPOINT} in {str(out)!r}")
         ck = read_checkpoint(out / CHECKPOINT)
-        saved = _resumable_checkpoint(ck, f"cannot resume {str(out)!r}: its {CHECKPOINT}")
+        saved, own = _resumable_checkpoint(ck, f"cannot resume {str(out)!r}: its {CHECKPOINT}")
         a, b = _resumable_keys(saved), _resumable_keys(cfg.to_dict())
         if a != b:
             diff = "; ".join(f"{k}: checkpoint {a.get(k)!r}, config {b.get(k)!r}"
                              for k in sorted(a.keys() | b.keys()) if a.get(k) != b.get(k))
             raise ValueError(f"cannot resume {str(out)!r}: the config differs from the checkpoint's ({diff})")
         # the resumed run goes on with the checkpoint's skin: record that one
-        cfg = dataclasses.replace(cfg, skin=KolmogorovConfig.from_dict(saved).skin)
+        cfg = dataclasses.replace(cfg, skin=own.skin)
     else:
         cfg.check_new_run()
         if out.exists() and any(out.iterdir()) and not force:
@@ -126,11 +127,8 @@ def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progr
         with atomic_path(out / CONFIG) as tmp:
             tmp.write_text(cfg.to_toml(), encoding="utf-8")  # as TOML is read, whatever the locale
         ck = None
-    # a process killed while writing (SIGKILL, a power loss) leaves its
-    # temporary file (io.atomic_path's name) behind: this run owns the names
     for name in (CHECKPOINT, RESULT, SNAPSHOT, CONFIG, *FIGURES):
-        for stale in out.glob(f".{name}.*.tmp"):
-            stale.unlink(missing_ok=True)
+        remove_leftovers(out / name)
     if cfg.threads is not None:
         _core.set_num_threads(cfg.threads)
     return _Run(cfg, out, ck).execute(progress)
