@@ -10,42 +10,51 @@ t0 = eta/k, stresses in the 2D unit k; the domain is the period y in [0, L).
 - :class:`LocalLaw` -- the local viscosity law, Eq. (1);
 - :func:`solve_local_balance` -- local model with particle migration, Eqs. (3)-(4);
 - :func:`fit_nonlocal`, :func:`compare_models` -- fits of xi, zeta to measured
-  profiles and the local / 2nd / 4th order comparison by AIC.
+  profiles and the local / 2nd / 4th order comparison by AIC;
+- :func:`number_density`, :func:`diameters` -- geometry of the 50:50 mixture;
+- :func:`profiles_mesh` -- profiles as a meshio line mesh (VTU for ParaView).
+
+The names are loaded on first use (PEP 562): ``import pykolm.fem`` and the
+light modules (``_checks``, ``_stats``, ``mixture``, ``local_law``) do not
+import scikit-fem or scipy, so pykolm's validation can build on them without
+slowing ``import pykolm``.
 """
+import importlib
 
-from .fitting import ModelComparison, NonlocalFit, compare_models, fit_nonlocal, model_profile
+# public name -> submodule that defines it
+_SOURCES = {
+    "LocalLaw": "local_law",
+    "LocalSolution": "local_balance",
+    "solve_local_balance": "local_balance",
+    "ModelComparison": "fitting",
+    "NonlocalFit": "fitting",
+    "compare_models": "fitting",
+    "fit_nonlocal": "fitting",
+    "model_profile": "fitting",
+    "NonlocalOperator": "nonlocal_stress",
+    "green_function": "nonlocal_stress",
+    "green_function_exact": "nonlocal_stress",
+    "nonlocal_operator": "nonlocal_stress",
+    "nonlocal_symbol": "nonlocal_stress",
+    "solve_nonlocal": "nonlocal_stress",
+    "PeriodicLine": "periodic",
+    "periodic_line": "periodic",
+    "periodic_map": "periodic",
+    "diameters": "mixture",
+    "number_density": "mixture",
+    "profiles_mesh": "vtu",
+}
 
-from .local_balance import LocalSolution, solve_local_balance
-from .local_law import LocalLaw
+__all__ = sorted(_SOURCES)
 
-from .nonlocal_stress import (
-    NonlocalOperator,
-    green_function,
-    green_function_exact,
-    nonlocal_operator,
-    nonlocal_symbol,
-    solve_nonlocal,
-)
-from .periodic import PeriodicLine, periodic_line, periodic_map
-from .vtu import write_profiles_vtu
 
-__all__ = [
-    "LocalLaw",
-    "LocalSolution",
-    "ModelComparison",
-    "NonlocalFit",
-    "NonlocalOperator",
-    "PeriodicLine",
-    "compare_models",
-    "fit_nonlocal",
-    "green_function",
-    "model_profile",
-    "green_function_exact",
-    "nonlocal_operator",
-    "nonlocal_symbol",
-    "periodic_line",
-    "periodic_map",
-    "solve_local_balance",
-    "solve_nonlocal",
-    "write_profiles_vtu",
-]
+def __getattr__(name):
+    if name not in _SOURCES:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{_SOURCES[name]}", __name__), name)
+    globals()[name] = value  # later look-ups skip __getattr__
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -1,15 +1,81 @@
-"""Input validation shared by the :mod:`pykolm.fem` modules.
+"""Input validation for the :mod:`pykolm.fem` modules, and the generic checks
+that :mod:`pykolm._validate` offers the rest of pykolm.
 
 Every check raises ``ValueError`` (``TypeError`` for a value of the wrong type)
 naming the parameter, the offending value and what is accepted, so that a
-caller sees at once which argument to fix. The scalar checks are pykolm's own
-(:mod:`pykolm._validate`); the array and grid checks here are specific to the
-profiles the models take.
+caller sees at once which argument to fix. The first group (integers, reals,
+arrays, flags, elements) is generic; the second holds the array and grid
+checks of the profiles the models take.
 """
+import numbers
 
 import numpy as np
 
-from .._validate import elements, positive_int, real  # noqa: F401  (re-exported)
+
+# integers are bounded by the signed 64-bit range that numpy arrays and
+# compiled callers hold them in
+INT64_MAX = 2 ** 63 - 1
+
+
+def positive_int(name, value, minimum=1, maximum=INT64_MAX):
+    """An integer (not a bool) in [minimum, maximum]."""
+    accepted = f"an integer in [{minimum}, {maximum}]" if maximum != INT64_MAX else f"an integer >= {minimum} (below 2^63)"
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name}={value!r} is invalid: expected {accepted}")
+    if not minimum <= value <= maximum:
+        raise ValueError(f"{name}={value!r} is invalid: expected {accepted}")
+    return int(value)
+
+
+def real(name, value, *, low=None, high=None, low_open=False, high_open=False):
+    """A finite real number in [low, high] (open ends where asked)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name}={value!r} is invalid: expected a real number")
+    v = float(value)
+    lo = "(" if low_open else "["
+    hi = ")" if high_open else "]"
+    # unbounded ends as "(-inf" and "inf)": a finite number never reaches them
+    lo, hi = ("(" if low is None else lo), (")" if high is None else hi)
+    accepted = f"a finite number in {lo}{'-inf' if low is None else low}, {'inf' if high is None else high}{hi}"
+    bad = not np.isfinite(v)
+    if low is not None and (v < low or (low_open and v == low)):
+        bad = True
+    if high is not None and (v > high or (high_open and v == high)):
+        bad = True
+    if bad:
+        raise ValueError(f"{name}={value!r} is invalid: expected {accepted}")
+    return v
+
+
+def array(name, value, shape):
+    """A finite float64 array; shape entries of None match any length."""
+    if np.iscomplexobj(value):  # float64() would drop the imaginary parts with only a warning
+        raise TypeError(f"{name} is invalid: expected a real numeric array of shape {shape}, not complex")
+    try:
+        a = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} is invalid: expected a numeric array of shape {shape}") from None
+    if a.ndim != len(shape) or any(s is not None and s != d for s, d in zip(shape, a.shape)):
+        want = "(" + ", ".join("N" if s is None else str(s) for s in shape) + ")"
+        raise ValueError(f"{name} has shape {a.shape}: expected {want}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} contains non-finite values: expected finite numbers")
+    return a
+
+
+def flag(name, value):
+    """A bool (an int or a string would be taken as true by bool())."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name}={value!r} is invalid: expected True or False")
+    return bool(value)
+
+
+def elements(name, a, ok, accepted):
+    """Raise ValueError naming the first element of array `a` where `ok` is
+    false, its value and what is `accepted` (e.g. "> 0")."""
+    if not np.all(ok):
+        i = int(np.argmin(ok))
+        raise ValueError(f"{name}[{i}]={float(a[i])!r} is not accepted: expected {accepted}")
 
 
 def positive_float(name, value):

@@ -26,7 +26,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
-from .._stats import standard_errors
+from ._stats import standard_errors
 from . import _checks
 from .nonlocal_stress import nonlocal_operator, periodic_spline
 

@@ -4,7 +4,7 @@ Unknowns on the periodic domain y in [0, L): the velocity v_x(y), the area
 fraction phi(y) and the uniform normal stress P = sigma_yy. Units d0 = 1,
 t0 = eta/k = 1, eta = k = 1 (stresses in k, velocities in d0/t0).
 
-    d sigma_xy / dy = (4 eta / (pi d0^2)) phi(y) (v_x - A sin q y)     (Eq. 3)
+    d sigma_xy / dy = eta n(phi(y)) (v_x - A sin q y)                  (Eq. 3)
     sigma_xy = eta_s(phi, |gdot|) gdot,   gdot = d v_x / dy
     sigma_yy = eta_c(phi, |gdot|) |gdot| = P, uniform                   (Eq. 4)
     (1/L) int phi dy = phi_mean
@@ -12,7 +12,9 @@ t0 = eta/k = 1, eta = k = 1 (stresses in k, velocities in d0/t0).
 so phi(y) follows locally from inverting eta_c(phi, |gdot|) |gdot| = P for
 phi at the local shear rate, and P is fixed by the mean of phi. Without
 migration phi = phi_mean everywhere and P is not an unknown (sigma_yy is then
-the non-uniform local normal stress profile).
+the non-uniform local normal stress profile). The number density n(phi) is
+that of the 50:50 mixture, :func:`~.mixture.number_density` (the paper writes
+Eq. (3) with 4 phi / (pi d0^2), the density of equal disks of diameter d0).
 
 Regularisation: every |gdot| entering the laws is replaced by
 G = sqrt(gdot^2 + eps^2), and sigma_xy = eta_s(phi, G) gdot. Where phi
@@ -41,9 +43,8 @@ import scipy.sparse.linalg as spla
 from skfem import BilinearForm, Functional, LinearForm, asm
 
 from . import _checks
+from .mixture import RATIO, number_density
 from .periodic import periodic_line
-
-FOUR_OVER_PI = 4.0 / np.pi
 
 
 @dataclass(frozen=True)
@@ -56,7 +57,8 @@ class LocalSolution:
     ``sigma_yy`` is uniform with migration). ``eps_path`` lists the
     regularisation levels used (1/t0), ``eps_change`` the relative max-norm
     change of sigma_xy between the last two levels (0.0 if only one level),
-    ``newton_iterations`` the total Newton steps.
+    ``newton_iterations`` the total Newton steps; ``ratio`` the diameter ratio
+    whose number density entered the drag.
     """
 
     y: np.ndarray
@@ -70,6 +72,7 @@ class LocalSolution:
     L: float
     phi_mean: float
     migration: bool
+    ratio: float
     eps: float
     n_elements: int
     eps_path: tuple
@@ -104,7 +107,7 @@ def _integral(w):
 
 def solve_local_balance(eta_s, eta_c, *, amplitude, mode, L, phi_mean, migration=True,
                         n_elements=None, eps=None, phi_bounds=(0.0, 1.0), tol=1e-10,
-                        max_newton=50):
+                        max_newton=50, ratio=RATIO):
     """Solve the local force balance of Kolmogorov flow, optionally with migration.
 
     Parameters
@@ -139,6 +142,9 @@ def solve_local_balance(eta_s, eta_c, *, amplitude, mode, L, phi_mean, migration
         1e-11 A, also counts as converged: the round-off floor).
     max_newton : int
         Newton steps allowed per regularisation level.
+    ratio : float
+        Diameter ratio dL / dS of the mixture, for its number density
+        n = :func:`~.mixture.number_density` (phi, ratio).
 
     Returns
     -------
@@ -174,8 +180,9 @@ def solve_local_balance(eta_s, eta_c, *, amplitude, mode, L, phi_mean, migration
     n_elements = _checks.positive_int("n_elements", n_elements, minimum=4)
     tol = _checks.positive_float("tol", tol)
     max_newton = _checks.positive_int("max_newton", max_newton)
+    n_per_phi = number_density(1.0, ratio)
 
-    prob = _Problem(eta_s, eta_c, A, q, L, phi_mean, bool(migration), n_elements, (lo, hi))
+    prob = _Problem(eta_s, eta_c, A, q, L, phi_mean, bool(migration), n_elements, (lo, hi), n_per_phi)
     eps_start = max(eps, A * q)
     z, P = prob.initial_guess(eps_start)
     path, iters, change = [], 0, 0.0
@@ -211,7 +218,8 @@ def solve_local_balance(eta_s, eta_c, *, amplitude, mode, L, phi_mean, migration
     return LocalSolution(
         y=prob.line.nodes.copy(), v_x=fields["v_x"], shear_rate=fields["shear_rate"],
         phi=fields["phi"], sigma_xy=fields["sigma_xy"], sigma_yy=fields["sigma_yy"],
-        amplitude=A, mode=mode, L=L, phi_mean=phi_mean, migration=bool(migration), eps=eps,
+        amplitude=A, mode=mode, L=L, phi_mean=phi_mean, migration=bool(migration),
+        ratio=float(ratio), eps=eps,
         n_elements=n_elements, eps_path=tuple(path), eps_change=change, newton_iterations=iters)
 
 
@@ -228,8 +236,9 @@ def _pinned_message(count, bounds, P, eps):
 class _Problem:
     """Discrete residual and Jacobian of the local model on one mesh."""
 
-    def __init__(self, eta_s, eta_c, A, q, L, phi_mean, migration, n_elements, bounds):
+    def __init__(self, eta_s, eta_c, A, q, L, phi_mean, migration, n_elements, bounds, n_per_phi):
         self.eta_s, self.eta_c = eta_s, eta_c
+        self.n_per_phi = n_per_phi  # n = n_per_phi * phi, the mixture's number density
         self.A, self.q, self.L, self.phi_mean = A, q, L, phi_mean
         self.migration, self.bounds = migration, bounds
         # exact shape functions: where sigma_xy saturates (flowing regions of a law
@@ -301,7 +310,7 @@ class _Problem:
             phi, clipped = np.full_like(G, self.phi_mean), np.zeros(G.shape, bool)
         es = self._eta(self.eta_s, phi, G)
         out = {"v": v, "g": g, "G": G, "phi": phi, "sig": es * g,
-               "fric": FOUR_OVER_PI * phi * (v - self.u), "n": FOUR_OVER_PI * phi}
+               "fric": self.n_per_phi * phi * (v - self.u), "n": self.n_per_phi * phi}
         hG, hp = 1e-6, 1e-7
         des_dG = (self._eta(self.eta_s, phi, G * (1 + hG)) - self._eta(self.eta_s, phi, G * (1 - hG))) / (2 * hG * G)
         des_dp = (self._eta(self.eta_s, phi + hp, G) - self._eta(self.eta_s, phi - hp, G)) / (2 * hp)
@@ -318,8 +327,8 @@ class _Problem:
         else:
             phi_P = phi_g = np.zeros_like(G)
         out.update(
-            k_gg=sig_g + sig_p * phi_g, k_gv=FOUR_OVER_PI * phi_g * (v - self.u),
-            s_p=sig_p * phi_P, f_p=FOUR_OVER_PI * phi_P * (v - self.u),
+            k_gg=sig_g + sig_p * phi_g, k_gv=self.n_per_phi * phi_g * (v - self.u),
+            s_p=sig_p * phi_P, f_p=self.n_per_phi * phi_P * (v - self.u),
             phi_g=phi_g / self.L, phi_P=phi_P / self.L)
         return out
 
@@ -347,7 +356,7 @@ class _Problem:
         x = z if not self.migration else np.append(z, P)
         n = self.line.n_dofs
         r_ref = np.linalg.norm(self.line.P.T @ asm(
-            _residual, self.basis, sig=0.0 * self.u, fric=FOUR_OVER_PI * self.phi_mean * self.u))
+            _residual, self.basis, sig=0.0 * self.u, fric=self.n_per_phi * self.phi_mean * self.u))
 
         def split(x):
             return (x[:n], x[n]) if self.migration else (x, P)
@@ -409,7 +418,7 @@ class _Problem:
         if not np.isfinite(eta0):
             raise ValueError(f"eta_s gives a non-finite viscosity {eta0!r} at phi = {self.phi_mean!r}, "
                              f"shear rate {g0!r}: expected a finite value")
-        n0 = FOUR_OVER_PI * self.phi_mean
+        n0 = self.n_per_phi * self.phi_mean
         B = n0 / (n0 + eta0 * self.q ** 2)
         z = self.line.from_nodes(self.A * B * np.sin(self.q * nodes),
                                  self.A * B * self.q * np.cos(self.q * nodes))

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _validate
-from ._stats import standard_errors
+from .fem._stats import standard_errors
 from .profiles import fourier_coefficients
 
 

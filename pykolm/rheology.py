@@ -15,7 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _validate
-from ._stats import standard_errors
+from .fem import LocalLaw
+from .fem._stats import standard_errors
 from ._version import __version__, source_revision
 from .profiles import block_statistics
 from .flows import SimpleShear
@@ -127,7 +128,6 @@ def fit_local_law(phi, rate, sigma, sigma_err=None, *, phi_J=0.842):
     (sigma_yy). Returns a :class:`LocalLawFit`."""
     from scipy.optimize import least_squares
 
-    from .fem import LocalLaw
     phi = _validate.array("phi", phi, (None,))
     n = len(phi)
     rate = _validate.array("rate", rate, (n,))

@@ -9,6 +9,9 @@ from pykolm.fem import LocalLaw, solve_local_balance
 PHI_J = 0.842
 SHEAR = dict(etabar=1.0, a=0.5, b=2.0, c=10.0)
 NORMAL = dict(etabar=0.5, a=0.5, b=2.0, c=10.0)
+# number density per unit area fraction of the 50:50 mixture at dL/dS = 1.4
+# (DESIGN.md section 1): n = 8 phi / (pi (dL^2 + dS^2)), dL = 2.8/2.4, dS = 2/2.4
+N_PER_PHI = 8 / (np.pi * ((2.8 / 2.4) ** 2 + (2 / 2.4) ** 2))
 
 
 def test_local_law_matches_eq1():
@@ -57,13 +60,16 @@ def test_local_law_refuses_a_negative_or_non_numeric_yield_stress():
         LocalLaw(**SHEAR, phi_J=PHI_J, yield_stress=lambda phi: "x").viscosity(np.array([0.9, 0.8]), 1e-4)
 
 
-@pytest.mark.parametrize("mode", [1, 3])
-def test_no_migration_constant_viscosity_is_exact(mode):
+@pytest.mark.parametrize("mode, ratio, n_per_phi", [
+    (1, 1.4, N_PER_PHI), (3, 1.4, N_PER_PHI), (1, 1.0, 4 / np.pi)])  # ratio 1: equal disks of d0
+def test_no_migration_constant_viscosity_is_exact(mode, ratio, n_per_phi):
     A, L, phi_mean, eta = 1e-3, 20.0, 0.8, 2.5
     sol = solve_local_balance(lambda p, g: np.full_like(g, eta), lambda p, g: 1.0 + 0 * g,
-                              amplitude=A, mode=mode, L=L, phi_mean=phi_mean, migration=False)
+                              amplitude=A, mode=mode, L=L, phi_mean=phi_mean, migration=False,
+                              ratio=ratio)
+    assert sol.ratio == ratio
     q = 2 * np.pi * mode / L
-    n = 4 * phi_mean / np.pi
+    n = n_per_phi * phi_mean
     B = n * 1.0 / (n * 1.0 + eta * q**2)
     np.testing.assert_allclose(sol.v_x, A * B * np.sin(q * sol.y), rtol=0, atol=1e-7 * A)
     np.testing.assert_allclose(sol.shear_rate, A * B * q * np.cos(q * sol.y), rtol=0, atol=1e-7 * A * q)
@@ -96,13 +102,13 @@ def test_migration_matches_solve_bvp():
         phi = PHI_J - delta(g, p[0])
         h = 1e-30  # complex-step derivative d sigma / d gdot at fixed sigma_yy
         sigma_g = sigma(g + 1j * h, p[0]).imag / h
-        return np.vstack([g, 4 * phi / np.pi * (v - A * np.sin(q * y)) / sigma_g, phi])
+        return np.vstack([g, N_PER_PHI * phi * (v - A * np.sin(q * y)) / sigma_g, phi])
 
     def bc(ya, yb, p):
         return np.array([ya[0] - yb[0], ya[1] - yb[1], ya[2], yb[2] - phi_mean * L])
 
     x = np.linspace(0, L, 201)
-    n0 = 4 * phi_mean / np.pi
+    n0 = N_PER_PHI * phi_mean
     eta0 = SHEAR["etabar"] / ((A * q) ** 0.5 + SHEAR["c"] * (PHI_J - phi_mean) ** 2)
     B = n0 / (n0 + eta0 * q * q)
     G0 = np.sqrt((A * B * q * np.cos(q * x)) ** 2 + eps**2)
@@ -145,7 +151,7 @@ def test_jammed_regions_and_regularisation_effect():
     # under-resolved plug edges (error O(h), 1.4e-3 at 200 elements, 4e-4 at 800)
     assert np.mean(fine.phi) == pytest.approx(phi_mean, abs=2e-3)
     # momentum balance integrates to zero over the period (sigma_xy periodic)
-    force = 4 / np.pi * fine.phi * (fine.v_x - A * np.sin(q * fine.y))
+    force = N_PER_PHI * fine.phi * (fine.v_x - A * np.sin(q * fine.y))
     assert abs(force.mean()) < 1e-3 * np.abs(force).max()
     # |sigma_xy| stays below the yield stress inside the plugs (|gdot| ~ eps there)
     plug = np.abs(fine.shear_rate) < 10 * fine.eps

@@ -1,5 +1,6 @@
 """Standard errors of least-squares fits, shared by every fit in pykolm
-(pykolm.fem's non-local fits, the local law, the propagator)."""
+(the non-local fits here, pykolm.rheology's local law, pykolm.propagator's
+Eq. (6))."""
 import numpy as np
 
 
