@@ -1,11 +1,13 @@
-"""Figures of a Kolmogorov-flow run (Saitoh & Tighe, PRL 122, 188001, Figs. 1a and 2).
+"""Figures of a Kolmogorov-flow run (Saitoh & Tighe, PRL 122, 188001, Figs. 1a, 2, 3).
 
 - :func:`plot_snapshot`: disks coloured by v_x / A (clipped to [-1, 1]) with the
   contact-force network, line width proportional to the force (Fig. 1a).
 - :func:`plot_profiles`: v_x/A, shear rate/A, sigma_xy/A and phi versus y/lambda_n
   with standard errors (Fig. 2a-d).
+- :func:`plot_fit`: a measured sigma_xy(y) with the local, second- and
+  fourth-order models fitted to it (Fig. 3a style; ``pykolm fit``).
 
-Both build a :class:`matplotlib.figure.Figure` on an Agg canvas (no pyplot, so no
+Each builds a :class:`matplotlib.figure.Figure` on an Agg canvas (no pyplot, so no
 global figure state), save it atomically (temporary file in the target directory,
 then ``os.replace``) in the format given by the file suffix (default PNG), and
 return the Figure for inspection. Units: lengths d0, velocities and stresses
@@ -242,5 +244,43 @@ def plot_profiles(result, path, *, dpi=150, size=(9.0, 7.0)):
     cfg = results[0].config
     fig.suptitle(rf"Kolmogorov flow: $N={cfg.N}$, $\phi={cfg.phi:g}$, $A={cfg.amplitude:g}$"
                  + ("" if many else rf", $n={cfg.mode}$"))
+    fig.tight_layout()
+    return _finish(fig, path, dpi)
+
+
+# line colour and style of each model in plot_fit
+_FIT_STYLES = {"local": ("k", ":"), "2nd": ("tab:blue", "--"), "4th": ("tab:red", "-")}
+
+
+def plot_fit(y, sigma_xy, comparison, L, path, *, sigma_xy_err=None, title=None, dpi=150,
+             size=(5.0, 3.6)):
+    """Fig. 3a style: the measured sigma_xy at the bins ``y`` (d0, error bars
+    ``sigma_xy_err`` where given) and, on a grid 8 times finer over the period
+    L, each model of ``comparison`` (a :class:`pykolm.fem.ModelComparison`):
+    the local stress and the fitted 2nd / 4th order non-local profiles, with
+    their xi and zeta in the legend. Returns the Figure."""
+    from .fem import model_profile  # scipy + scikit-fem: only when a fit is drawn
+
+    y = np.asarray(y, dtype=float)
+    fine = np.linspace(0.0, L, 8 * y.size, endpoint=False)
+    fig = _figure(size)
+    ax = fig.subplots()
+    ax.errorbar(y, sigma_xy, yerr=sigma_xy_err, fmt="o", mfc="none", ms=4, color="k", lw=0.8,
+                label="measured")
+    for name, fit in comparison.fits.items():
+        color, ls = _FIT_STYLES[name]
+        if name == "local":
+            label = r"local $\sigma^L$"
+        elif name == "2nd":
+            label = rf"2nd order, $\xi$={fit.xi:.3g} $d_0$"
+        else:
+            label = rf"4th order, $\xi$={fit.xi:.3g} $d_0$, $\zeta$={fit.zeta:.3g} $d_0$"
+        ax.plot(fine, model_profile(fit, fine), color=color, ls=ls, lw=1.4, label=label)
+    ax.set_xlabel(r"$y$ ($d_0$)")
+    ax.set_ylabel(r"$\sigma_{xy}$ ($k$)")
+    ax.set_xlim(0.0, L)
+    ax.legend(fontsize=7, frameon=False)
+    if title:
+        ax.set_title(title, fontsize=8)
     fig.tight_layout()
     return _finish(fig, path, dpi)

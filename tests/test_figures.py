@@ -145,3 +145,30 @@ def test_save_is_atomic_on_failure(tmp_path):
         figures.save_figure(Broken(), target)
     assert target.read_bytes() == b"old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.png"]
+
+
+def test_fit_figure_draws_each_model_over_the_period(tmp_path):
+    """plot_fit: the measured points and one curve per fitted model, each
+    curve the model's profile on the fine grid (a profile with both lengths
+    known: sigma_L = cos(q y) gives cos(q y) / (1 + xi^2 q^2 + (xi^4 - zeta^4) q^4))."""
+    from pykolm.fem import compare_models
+
+    L, xi, zeta = 20.0, 1.0, 0.8
+    y = (np.arange(40) + 0.5) * L / 40
+    q = 2 * np.pi / L
+    local = np.cos(q * y) + 0.5 * np.cos(3 * q * y)
+    sigma = (np.cos(q * y) / (1 + (xi * q) ** 2 + (xi**4 - zeta**4) * q**4)
+             + 0.5 * np.cos(3 * q * y) / (1 + (3 * xi * q) ** 2 + (xi**4 - zeta**4) * (3 * q) ** 4))
+    cmp = compare_models(y, sigma, local, L)
+    path = tmp_path / "fit.png"
+    fig = figures.plot_fit(y, sigma, cmp, L, path, sigma_xy_err=np.full(y.size, 1e-3), title="t")
+    assert _is_png(path)
+    ax = fig.axes[0]
+    curves = {ln.get_label(): ln for ln in ax.get_lines() if len(ln.get_xdata()) == 8 * y.size}
+    assert len(curves) == 3 and r"local $\sigma^L$" in curves
+    fourth = next(ln for label, ln in curves.items() if label.startswith("4th"))
+    fine = np.asarray(fourth.get_xdata())
+    exact = (np.cos(q * fine) / (1 + (xi * q) ** 2 + (xi**4 - zeta**4) * q**4)
+             + 0.5 * np.cos(3 * q * fine) / (1 + (3 * xi * q) ** 2 + (xi**4 - zeta**4) * (3 * q) ** 4))
+    np.testing.assert_allclose(fourth.get_ydata(), exact, atol=1e-4)
+    assert "$d_0$" in ax.get_xlabel() and "$k$" in ax.get_ylabel()

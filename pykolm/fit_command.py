@@ -1,5 +1,8 @@
 """``pykolm fit``: fit local / 2nd / 4th order non-local models to measured profiles.
 
+The command and its file handling; the models and fits are
+:func:`pykolm.fem.compare_models`, the figure :func:`pykolm.figures.plot_fit`.
+
 Input (one or more files):
   HDF5: datasets ``profiles/y`` (bin positions, d0), ``profiles/sigma_xy``,
         ``profiles/sigma_local`` and optionally ``profiles/sigma_xy_err``; the
@@ -31,17 +34,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .._version import __version__, source_revision
-from ..io import atomic_path
-from . import _checks
-from .fitting import compare_models, model_profile
-from .vtu import write_profiles_vtu
+from ._version import __version__, source_revision
+from .fem import _checks, compare_models, profiles_mesh
+from .figures import plot_fit
+from .io import atomic_path
 
 PROG = "pykolm fit"
 _ORDERS = {"2": (0, 2), "4": (0, 4), "both": (0, 2, 4)}
 
 
-class FitToolError(Exception):
+class FitCommandError(Exception):
     """A user-facing error: printed as one line, exit status 2."""
 
 
@@ -70,15 +72,15 @@ def run(args):
         orders = _ORDERS[_order(str(args.order))]
         out = Path(args.out)
         if out.exists() and not out.is_dir():
-            raise FitToolError(f"--out {str(out)!r} is a file: expected a directory for the fits")
+            raise FitCommandError(f"--out {str(out)!r} is a file: expected a directory for the fits")
         out.mkdir(parents=True, exist_ok=True)
         paths = [Path(p) for p in args.profiles]
         for path, stem in zip(paths, output_stems(paths)):
             try:
                 _fit_one(path, stem, orders, out, args.L, args.n_elements)
             except (TypeError, KeyError) as exc:  # an HDF5 file whose parts are not ours
-                raise FitToolError(f"cannot read {str(path)!r} as profiles: {_one_line(exc)}") from None
-    except (FitToolError, ValueError, OSError, argparse.ArgumentTypeError) as exc:
+                raise FitCommandError(f"cannot read {str(path)!r} as profiles: {_one_line(exc)}") from None
+    except (FitCommandError, ValueError, OSError, argparse.ArgumentTypeError) as exc:
         print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     return 0
@@ -106,7 +108,7 @@ def main(argv=None):
     add_arguments(parser)
     try:
         args = parser.parse_args(argv)
-    except FitToolError as exc:
+    except FitCommandError as exc:
         print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     return run(args)
@@ -114,7 +116,7 @@ def main(argv=None):
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
-        raise FitToolError(message)
+        raise FitCommandError(message)
 
 
 def _order(value):
@@ -135,25 +137,27 @@ def _fit_one(path, stem, orders, out, L_arg, n_elements):
           f"{'weighted by sigma_xy_err' if data['sigma_xy_err'] is not None else 'unweighted'}")
     print(cmp.table())
     _write_json(out / f"{stem}_fit.json", _report(path, data, cmp))
-    _write_figure(out / f"{stem}_fit.png", stem, data, cmp)
+    plot_fit(data["y"], data["sigma_xy"], cmp, data["L"], out / f"{stem}_fit.png",
+             sigma_xy_err=data["sigma_xy_err"], title=f"{stem}: best model {cmp.best} (AIC)")
     fields = {"sigma_measured": data["sigma_xy"], "sigma_local": data["sigma_local"]}
     for name in ("2nd", "4th"):
         if name in cmp.fits:
             fields[f"sigma_{name}"] = cmp.fits[name].sigma_fit
     if data["sigma_xy_err"] is not None:
         fields["sigma_measured_err"] = data["sigma_xy_err"]
-    write_profiles_vtu(out / f"{stem}_fit.vtu", data["y"], fields)
+    with atomic_path(out / f"{stem}_fit.vtu") as tmp:
+        profiles_mesh(data["y"], fields).write(tmp, file_format="vtu")
 
 
 def read_profiles(path, L=None):
     """Read y, sigma_xy, sigma_local, sigma_xy_err (or None) and L from an HDF5 or CSV file.
 
-    Returns a dict; raises :class:`FitToolError` for a missing file, dataset
+    Returns a dict; raises :class:`FitCommandError` for a missing file, dataset
     or column, or when L can be neither read nor inferred.
     """
     path = Path(path)
     if not path.is_file():
-        raise FitToolError(f"{path}: no such file")
+        raise FitCommandError(f"{path}: no such file")
     if path.suffix.lower() in (".h5", ".hdf5", ".hdf"):
         data, L_file = _read_hdf5(path)
     else:
@@ -163,9 +167,9 @@ def read_profiles(path, L=None):
             try:
                 _checks.finite_array(key, column)
             except ValueError as exc:  # names the column, the row and the value
-                raise FitToolError(f"{path}: {exc}") from None
+                raise FitCommandError(f"{path}: {exc}") from None
     if not np.all(np.diff(data["y"]) > 0):
-        raise FitToolError(f"{path}: y must increase from row to row (sorted bins)")
+        raise FitCommandError(f"{path}: y must increase from row to row (sorted bins)")
     L = L if L is not None else L_file
     data["L"] = float(L) if L is not None else infer_length(data["y"], path)
     return data
@@ -175,17 +179,17 @@ def infer_length(y, path="y"):
     """Box length from a uniform bin grid: centred bins L = y[-1] + y[0], bins from 0 L = y[-1] + dy."""
     y = np.asarray(y, dtype=float)
     if y.size < 2:
-        raise FitToolError(f"{path}: cannot infer L from {y.size} bin(s); give --L")
+        raise FitCommandError(f"{path}: cannot infer L from {y.size} bin(s); give --L")
     dy = np.diff(y)
     h = dy.mean()
     tol = _checks.grid_tolerance(y.size * h, h)
     if not _checks.is_uniform(dy, tol):
-        raise FitToolError(f"{path}: the bins are not uniform, cannot infer L; give --L")
+        raise FitCommandError(f"{path}: the bins are not uniform, cannot infer L; give --L")
     if abs(y[0] - h / 2) <= tol:
         return float(y[-1] + y[0])
     if abs(y[0]) <= tol:
         return float(y[-1] + h)
-    raise FitToolError(f"{path}: the first bin y[0]={float(y[0])!r} is neither centred (dy/2) nor at 0, "
+    raise FitCommandError(f"{path}: the first bin y[0]={float(y[0])!r} is neither centred (dy/2) nor at 0, "
                        "cannot infer L; give --L")
 
 
@@ -197,7 +201,7 @@ def _read_hdf5(path):
     try:
         f = h5py.File(path, "r")
     except OSError as exc:
-        raise FitToolError(f"{path}: not a readable HDF5 file ({exc})") from None
+        raise FitCommandError(f"{path}: not a readable HDF5 file ({exc})") from None
     with f:
         data = {}
         for key, name in names.items():
@@ -208,7 +212,7 @@ def _read_hdf5(path):
                 hint = ("; a pykolm run's result.h5 holds the measured profiles only: add the "
                         "local law's prediction from a simple-shear calibration as "
                         "profiles/sigma_local" if key == "sigma_local" else "")
-                raise FitToolError(f"{path}: missing dataset {name}{hint}")
+                raise FitCommandError(f"{path}: missing dataset {name}{hint}")
             data[key] = np.asarray(f[name][()], dtype=float).ravel()
         L = f.attrs.get("L", f["profiles"].attrs.get("L"))
     return data, (None if L is None else float(np.asarray(L)))
@@ -224,10 +228,10 @@ def _read_csv(path):
         detail = " ".join(str(exc).split())  # numpy lists every bad line: keep the first
         if len(detail) > 160:
             detail = detail[:160].rsplit(" ", 1)[0] + " ..."
-        raise FitToolError(f"{path}: not a readable CSV file: expected comma-separated numbers "
+        raise FitCommandError(f"{path}: not a readable CSV file: expected comma-separated numbers "
                            f"under a header line of column names ({detail})") from None
     if table.dtype.names is None:
-        raise FitToolError(f"{path}: no header line with column names")
+        raise FitCommandError(f"{path}: no header line with column names")
     cols = [c.strip() for c in table.dtype.names]
     data = {}
     for key in ("y", "sigma_xy", "sigma_local", "sigma_xy_err"):
@@ -235,7 +239,7 @@ def _read_csv(path):
             if key == "sigma_xy_err":
                 data[key] = None
                 continue
-            raise FitToolError(f"{path}: missing column {key} (columns: {', '.join(cols)})")
+            raise FitCommandError(f"{path}: missing column {key} (columns: {', '.join(cols)})")
         data[key] = np.atleast_1d(table[table.dtype.names[cols.index(key)]]).astype(float)
     return data
 
@@ -270,30 +274,3 @@ def _write_json(path, report):
     with atomic_path(path) as tmp:
         tmp.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
 
-
-def _write_figure(path, stem, data, cmp):
-    from ..figures import _figure, save_figure  # Agg canvas, no pyplot state
-
-    y, L = data["y"], data["L"]
-    fine = np.linspace(0.0, L, 8 * y.size, endpoint=False)
-    fig = _figure((5.0, 3.6))
-    ax = fig.subplots()
-    ax.errorbar(y, data["sigma_xy"], yerr=data["sigma_xy_err"], fmt="o", mfc="none", ms=4,
-                color="k", lw=0.8, label="measured")
-    styles = {"local": ("k", ":"), "2nd": ("tab:blue", "--"), "4th": ("tab:red", "-")}
-    for name, fit in cmp.fits.items():
-        color, ls = styles[name]
-        if name == "local":
-            label = r"local $\sigma^L$"
-        elif name == "2nd":
-            label = rf"2nd order, $\xi$={fit.xi:.3g}"
-        else:
-            label = rf"4th order, $\xi$={fit.xi:.3g}, $\zeta$={fit.zeta:.3g}"
-        ax.plot(fine, model_profile(fit, fine), color=color, ls=ls, lw=1.4, label=label)
-    ax.set_xlabel(r"$y / d_0$")
-    ax.set_ylabel(r"$\sigma_{xy}$")
-    ax.set_xlim(0.0, L)
-    ax.legend(fontsize=7, frameon=False)
-    ax.set_title(f"{stem}: best model {cmp.best} (AIC)", fontsize=8)
-    fig.tight_layout()
-    save_figure(fig, path)

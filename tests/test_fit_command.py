@@ -1,4 +1,4 @@
-"""End-to-end tests of the `pykolm fit` tool body (pykolm.fem.fit_tool)."""
+"""End-to-end tests of the `pykolm fit` command (pykolm.fit_command): inputs, outputs, errors."""
 
 import argparse
 import json
@@ -8,7 +8,7 @@ import meshio
 import numpy as np
 import pytest
 
-from pykolm.fem import fit_tool
+from pykolm import fit_command
 
 L = 20.0
 Y = (np.arange(80) + 0.5) * L / 80
@@ -70,7 +70,7 @@ def check_outputs(out, stem, orders=("2nd", "4th")):
 
 def test_csv_end_to_end(tmp_path, capsys):
     src = write_csv(tmp_path / "run.csv")
-    assert fit_tool.main([str(src), "--out", str(tmp_path / "out")]) == 0
+    assert fit_command.main([str(src), "--out", str(tmp_path / "out")]) == 0
     out = capsys.readouterr().out
     assert "4th" in out and "<- best" in out
     report = check_outputs(tmp_path / "out", "run")
@@ -83,24 +83,24 @@ def test_csv_with_a_byte_order_mark(tmp_path):
     column's name, and 'y' was then missing."""
     src = write_csv(tmp_path / "bom.csv")
     src.write_bytes(b"\xef\xbb\xbf" + src.read_bytes())
-    data = fit_tool.read_profiles(src)
+    data = fit_command.read_profiles(src)
     assert np.array_equal(data["y"], Y) and data["L"] == pytest.approx(L)
 
 
 def test_csv_without_errors_infers_L_and_order_2(tmp_path):
     src = write_csv(tmp_path / "noerr.csv", with_err=False)
-    assert fit_tool.main([str(src), "--order", "2", "--out", str(tmp_path)]) == 0
+    assert fit_command.main([str(src), "--order", "2", "--out", str(tmp_path)]) == 0
     report = check_outputs(tmp_path, "noerr", orders=("2nd",))
     assert report["weighted"] is False
 
 
 def test_hdf5_end_to_end(tmp_path):
     src = write_h5(tmp_path / "run.h5")
-    assert fit_tool.main([str(src), "--order", "both", "--out", str(tmp_path / "o")]) == 0
+    assert fit_command.main([str(src), "--order", "both", "--out", str(tmp_path / "o")]) == 0
     check_outputs(tmp_path / "o", "run")
     # without the attribute L is inferred from the centred bins; --L overrides
     src2 = write_h5(tmp_path / "noattr.h5", attr_L=False)
-    assert fit_tool.main([str(src2), "--out", str(tmp_path / "o")]) == 0
+    assert fit_command.main([str(src2), "--out", str(tmp_path / "o")]) == 0
     assert json.loads((tmp_path / "o" / "noattr_fit.json").read_text())["L"] == pytest.approx(L)
 
 
@@ -110,23 +110,23 @@ def test_inputs_with_the_same_name_get_their_own_outputs(tmp_path):
     for name in ("n1", "n2"):
         (tmp_path / name).mkdir()
     srcs = [write_h5(tmp_path / name / "result.h5") for name in ("n1", "n2")]
-    assert fit_tool.main([*map(str, srcs), "--order", "4", "--out", str(tmp_path / "fits")]) == 0
+    assert fit_command.main([*map(str, srcs), "--order", "4", "--out", str(tmp_path / "fits")]) == 0
     for name, src in zip(("n1", "n2"), srcs):
         report = check_outputs(tmp_path / "fits", f"{name}_result", orders=("4th",))
         assert report["input"] == str(src)
-    assert fit_tool.output_stems([tmp_path / "run.csv", tmp_path / "run.h5"]) == ["run_csv", "run_h5"]
-    assert fit_tool.output_stems([tmp_path / "r.h5"] * 2) == ["r_1", "r_2"]
+    assert fit_command.output_stems([tmp_path / "run.csv", tmp_path / "run.h5"]) == ["run_csv", "run_h5"]
+    assert fit_command.output_stems([tmp_path / "r.h5"] * 2) == ["r_1", "r_2"]
 
 
 def test_infer_length():
-    assert fit_tool.infer_length(Y) == pytest.approx(L)
-    assert fit_tool.infer_length(np.arange(10) * 0.5) == pytest.approx(5.0)
-    with pytest.raises(fit_tool.FitToolError, match="not uniform"):
-        fit_tool.infer_length(np.array([0.5, 1.0, 2.0]))
+    assert fit_command.infer_length(Y) == pytest.approx(L)
+    assert fit_command.infer_length(np.arange(10) * 0.5) == pytest.approx(5.0)
+    with pytest.raises(fit_command.FitCommandError, match="not uniform"):
+        fit_command.infer_length(np.array([0.5, 1.0, 2.0]))
     # bins stored as float32 (1e-7 relative) are uniform too, and give L to their rounding
     L_box = 56.3
     centres = ((np.arange(300) + 0.5) * L_box / 300).astype(np.float32)
-    assert fit_tool.infer_length(centres) == pytest.approx(L_box, rel=1e-6)
+    assert fit_command.infer_length(centres) == pytest.approx(L_box, rel=1e-6)
 
 
 @pytest.mark.parametrize("case, message", [
@@ -178,7 +178,7 @@ def test_bad_input_exit_status_2(tmp_path, capsys, case, message):
         argv = [str(path)]
     else:
         argv = []
-    assert fit_tool.main(argv + ["--out", str(tmp_path)]) == 2
+    assert fit_command.main(argv + ["--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("pykolm fit: error: ") and len(lines[0]) < 400
@@ -188,7 +188,7 @@ def test_bad_input_exit_status_2(tmp_path, capsys, case, message):
 def test_hooks_work_in_a_subparser(tmp_path):
     parser = argparse.ArgumentParser(prog="pykolm")
     sub = parser.add_subparsers(dest="command")
-    fit_tool.add_arguments(sub.add_parser("fit"))
+    fit_command.add_arguments(sub.add_parser("fit"))
     args = parser.parse_args(["fit", str(write_csv(tmp_path / "s.csv")), "--out", str(tmp_path)])
-    assert fit_tool.run(args) == 0
+    assert fit_command.run(args) == 0
     assert (tmp_path / "s_fit.json").is_file()
