@@ -1,7 +1,7 @@
 """Neighbour-list rebuilds and throughput of pykolm under Kolmogorov flow and simple shear.
 
 The list is rebuilt when a pair could have closed the skin, with each disk's displacement
-taken less what the flow accounts for (csrc/neighbors.h): this script measures how often
+taken less what the flow accounts for (docs/engine.md): this script measures how often
 that happens for several amplitudes and shear rates, and what it costs. From the relaxed,
 warmed throughput configuration (bench_throughput.py's, phi = 0.82, cached), for each flow:
 --pre untimed steps, then --repeats timings of sim.run(--steps) in this process on

@@ -1,8 +1,8 @@
-"""Throughput of pykolm vs LAMMPS on the issue-5 workload (particle-steps per second).
+"""Throughput of pykolm against LAMMPS on the same computation (particle-steps per second).
 
 Workload: 50:50 bidisperse harmonic disks, phi = 0.82, relaxed by pykolm.fire_minimize
 (from pykolm.random_packing), then warmed up under Kolmogorov flow A = 1e-3, n = 2,
-dt = 0.1 for --warm steps in pykolm (toward steady state). THAT configuration is written
+dt = 0.1 for --warm steps in pykolm (toward steady state). That configuration is written
 as a LAMMPS data file, and both codes are timed from it, in alternating repeats:
 
 * pykolm: sim.run(--steps) timed with perf_counter, in a fresh interpreter per
@@ -10,13 +10,17 @@ as a LAMMPS data file, and both codes are timed from it, in alternating repeats:
   with its default adaptive skin ("pykolm") and with LAMMPS's skin ("pykolm-skin": the
   same list, so the like-for-like ratio; results are the same bits either way);
 * LAMMPS (PyPI wheel, benchmarks/setup_lammps.sh): its own "Loop time" (setup excluded);
-  T threads = T MPI ranks (the issue's anchors), or with --lammps-omp also the OPENMP
-  package with T threads.
+  T threads = T MPI ranks, or with --lammps-omp also the OPENMP package with T threads;
+  with --no-flow also LAMMPS without the forcing.
 
 Before timing, the positions after 100 steps are compared (minimum image) between pykolm
 and LAMMPS (1 thread/1 rank and T threads/T ranks); the run fails if they differ > 1e-10.
+Prints a table per N and writes JSON and Markdown to benchmarks/_work/results/
+(summarize.py re-tabulates the JSON). Needs the LAMMPS venv (benchmarks/setup_lammps.sh).
+The full table takes about 30 min on 2 cores.
 
-    python benchmarks/bench_throughput.py                        # the full issue-5 table
+    python benchmarks/bench_throughput.py                        # N = 16384, 131072; 1 and 2 threads
+    python benchmarks/bench_throughput.py --steps 2000 --sample-every 10   # as in RESULTS.md
     python benchmarks/bench_throughput.py --n 4096 --steps 500 --warm 200 --repeats 1  # quick
 """
 from __future__ import annotations
@@ -32,7 +36,7 @@ import benchutil as bu
 import lammps_driver as ld
 from numpy_reference import max_min_image_diff
 
-ISSUE_ANCHORS = {  # particle-steps/s, issue 5 (LAMMPS 22 Jul 2025, "this kind of machine")
+ISSUE_ANCHORS = {  # LAMMPS particle-steps/s that issue 5 quotes for "this kind of machine" (22 Jul 2025)
     ("kolmogorov", 1): 1.15e7, ("kolmogorov", 2): 2.0e7,
     ("no flow", 1): 3.7e7, ("no flow", 2): 5.9e7,
 }
@@ -80,7 +84,7 @@ def main(argv=None) -> int:
     ap.add_argument("--lammps-omp", action="store_true",
                     help="also time LAMMPS with the OPENMP package (1 rank, T threads)")
     ap.add_argument("--no-flow", action="store_true",
-                    help="also time LAMMPS without the forcing (the issue's 3.7e7/5.9e7 anchors)")
+                    help="also time LAMMPS without the forcing (issue 5 quotes 3.7e7/5.9e7)")
     ap.add_argument("--sample-every", type=int, default=0,
                     help="also time pykolm with its bin sampler (bins of width 1) every this "
                          "many steps; the sampler's cost is the ratio pykolm / pykolm-sampled - 1")
@@ -194,7 +198,7 @@ def main(argv=None) -> int:
         results["cases"].append(case)
 
     log("\nspread: (min-median)/median and (max-median)/median over repeats; M = 1e6 particle-steps/s")
-    log("issue-5 anchors (LAMMPS, M particle-steps/s): " +
+    log("LAMMPS speeds quoted in issue 5 (M particle-steps/s): " +
         ", ".join(f"{k[0]} T={k[1]}: {v / 1e6:.1f}" for k, v in ISSUE_ANCHORS.items()))
     bu.write_report("throughput", results, lines)
     return 0

@@ -1,6 +1,7 @@
 """Shared helpers of the pykolm benchmarks: machine info, statistics, the pykolm child
 process (one fresh interpreter per measurement, OMP_NUM_THREADS set before import), and
-the cache of relaxed / warmed-up configurations under benchmarks/_work/."""
+the cache of relaxed / warmed-up configurations under benchmarks/_work/. Imported by the
+benchmark scripts; not run by itself."""
 from __future__ import annotations
 
 import datetime as _dt
@@ -213,7 +214,8 @@ def write_report(name: str, obj, lines) -> Path:
 
 
 def add_workload_arguments(ap) -> None:
-    """The issue-5 workload options shared by the benchmark scripts."""
+    """The workload options shared by the benchmark scripts: warm-up steps, packing
+    fraction, Kolmogorov amplitude and mode, time step, packing seed."""
     ap.add_argument("--warm", type=int, default=3000, help="warm-up steps under the flow")
     ap.add_argument("--phi", type=float, default=0.82)
     ap.add_argument("--amplitude", type=float, default=1e-3)

@@ -1,4 +1,6 @@
 """Drive the PyPI LAMMPS wheel on a pykolm configuration (benchmark and cross-check).
+Imported by bench_throughput.py, check_lammps_model.py and profile_hotloop.py; the wheel is
+installed by benchmarks/setup_lammps.sh.
 
 The model (DESIGN.md section 1) in LAMMPS terms, units lj, dimension 2:
 
@@ -106,7 +108,8 @@ def write_data(path: str | Path, positions: np.ndarray, radii: np.ndarray, L: fl
 def input_script(data: str, rt: np.ndarray, L: float, *, amplitude: float, mode: int,
                  dt: float, steps: int, eta: float = 1.0, dump: str | None = None,
                  skin: float = 0.3, seed: int = 12345) -> str:
-    """The LAMMPS input for ``steps`` Euler steps under Kolmogorov flow (issue 5 settings)."""
+    """The LAMMPS input for ``steps`` Euler steps under Kolmogorov flow (amplitude, mode;
+    eta the drag coefficient), with a neighbour skin of ``skin``."""
     q = 2.0 * np.pi * mode / L
     s = [
         "units lj", "dimension 2", "boundary p p p", "atom_style atomic",

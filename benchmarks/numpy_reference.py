@@ -1,8 +1,8 @@
 """A small numpy/scipy reference of the pykolm model (DESIGN.md section 1).
 
-Used to prove that the LAMMPS input of lammps_driver.py computes the same equations
-(forcing sign, sin argument, the k = 0.5 harmonic/cut convention), independently of
-pykolm, and as a fallback configuration source while pykolm is not importable.
+Used by check_lammps_model.py to show, independently of pykolm, that the LAMMPS input of
+lammps_driver.py computes the same equations (forcing sign, sin argument, the k = 0.5
+harmonic/cut convention), and by bench_throughput.py for the minimum-image comparison.
 Not fast: pairs from scipy's periodic cKDTree each step.
 """
 from __future__ import annotations

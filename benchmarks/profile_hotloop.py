@@ -1,4 +1,4 @@
-"""Profile pykolm's hot loop (sim.run) on the issue-5 workload; LAMMPS's own breakdown too.
+"""Profile pykolm's hot loop (sim.run) on the throughput workload; LAMMPS's own breakdown too.
 
 pykolm: `perf record` (software cpu-clock event: hardware counters are often not
 exposed in VMs; check `perf stat -e instructions true`) of one fresh-interpreter
@@ -6,6 +6,9 @@ measurement, N = --n, --steps timed steps, 1 thread; `perf report` top symbols.
 Falls back to `valgrind --tool=callgrind` on a small run (--callgrind-n/--callgrind-steps)
 when perf is missing or --callgrind is given. LAMMPS: its "MPI task timing breakdown"
 (Pair / Neigh / Comm / Output / Modify / Other) for the same configuration and steps.
+The workload is bench_throughput.py's (phi = 0.82, Kolmogorov A = 1e-3, n = 2, dt = 0.1,
+warmed-up configuration cached under benchmarks/_work/); the report goes to
+benchmarks/_work/profile/.
 
     apt-get install linux-perf valgrind      # Debian; `perf` must run as root or with
                                              # kernel.perf_event_paranoid <= 1

@@ -8,6 +8,7 @@ argv[1] is a JSON task:
 or {"kind": "fire", "n", "phi", "seed", "ftol", "max_steps"}: time random_packing and
 fire_minimize of a fresh packing.
 Prints one line 'RESULT {json}'. OMP_NUM_THREADS is set by the parent before start.
+Not run by hand: benchutil.run_child starts it.
 """
 from __future__ import annotations
 

@@ -5,6 +5,8 @@ N = 16384 disks at phi = 0.82 (seed 1), relaxed by FIRE to 1e-12, then 2500
 steps of dt = 0.1 under Kolmogorov flow (A = 1e-3, n = 2) on one and two
 threads, and under simple shear (gdot = 1e-3) on one thread. Prints the first
 12 hex digits of the SHA-256 of the final positions and velocities of each.
+The two Kolmogorov lines must agree: a run is bit-identical for any thread
+count. Compare the three values before and after a change.
 
     python benchmarks/trajectory_hash.py
 """
