@@ -90,8 +90,8 @@ def measure_propagator(result, law):
     """:class:`PropagatorPoint` of a Kolmogorov run (a KolmogorovResult, e.g.
     from pykolm.load_result) with the local law `law`."""
     if getattr(result, "blocks", None) is None:
-        raise ValueError("the result holds no per-block profiles (written before pykolm "
-                         "recorded them): rerun or resume it to measure the propagator")
+        raise ValueError("the result holds no per-block profiles (its writer did not record "
+                         "them): rerun or resume it to measure the propagator")
     return propagator_from_blocks(result.blocks, result.metadata["L"], result.config.mode, law)
 
 

@@ -201,7 +201,7 @@ def test_non_finite_normal_stress_at_a_phi_bound_is_refused(bound, bad):
 
 
 def test_a_nan_shear_viscosity_is_named_as_such():
-    """A NaN from eta_s used to surface as eta_c's non-finite normal stress."""
+    """A NaN from eta_s is reported as eta_s's, not as a non-finite normal stress of eta_c."""
     law = LocalLaw(phi_J=PHI_J, **NORMAL)
     with pytest.raises(ValueError, match="eta_s gives a non-finite viscosity"):
         solve_local_balance(lambda phi, G: np.full_like(phi, np.nan), law, amplitude=1e-3,

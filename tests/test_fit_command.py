@@ -79,8 +79,8 @@ def test_csv_end_to_end(tmp_path, capsys):
 
 
 def test_csv_with_a_byte_order_mark(tmp_path):
-    """Spreadsheets and pandas' utf-8-sig write a BOM; it stuck to the first
-    column's name, and 'y' was then missing."""
+    """Spreadsheets and pandas' utf-8-sig write a byte-order mark; it is not
+    part of the first column's name (else 'y' would be missing)."""
     src = write_csv(tmp_path / "bom.csv")
     src.write_bytes(b"\xef\xbb\xbf" + src.read_bytes())
     data = fit_command.read_profiles(src)

@@ -39,8 +39,8 @@ def test_fit_local_law_against_scipy_curve_fit_and_the_truth():
 def test_run_shear_is_a_steady_positive_stress_that_balances_the_dissipation():
     """Cauchy sign (sigma_xy > 0 under positive shear), pressure-like sigma_yy >
     0, the power balance sigma_xy gdot L^2 = <sum F^2> + dU/dt (residual
-    3e-5..3e-4 measured for three seeds; without dU/dt it was the energy
-    drift, up to 4%), stresses growing with the rate, the window as run
+    3e-5..3e-4 measured for three seeds; without the dU/dt term the residual
+    is the energy drift, up to 4%), stresses growing with the rate, the window as run
     (samples up to its end), and the same numbers for the same seed."""
     slow = run_shear(1024, 0.8, 2e-3, window=(0.3, 2.3))
     fast = run_shear(1024, 0.8, 3e-2, window=(0.5, 2.0))
