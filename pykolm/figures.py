@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .atomic import atomic_path
+
 #: Jamming area fraction drawn in the phi panel (Fig. 2d, red line).
 PHI_J = 0.842
 #: Diverging colour map for v_x / A.
@@ -34,7 +36,6 @@ def _figure(figsize):
 
 def save_figure(fig, path, *, dpi=150):
     """Save `fig` to `path` atomically; the format comes from the suffix (default png)."""
-    from .io import atomic_path
     path = Path(path)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format=path.suffix[1:].lower() or "png", dpi=dpi)

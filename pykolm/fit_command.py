@@ -37,7 +37,7 @@ import numpy as np
 from ._version import __version__, source_revision
 from .fem import _checks, compare_models, profiles_mesh
 from .figures import plot_fit
-from .io import atomic_path
+from .atomic import atomic_path
 
 PROG = "pykolm fit"
 _ORDERS = {"2": (0, 2), "4": (0, 4), "both": (0, 2, 4)}
