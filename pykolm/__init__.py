@@ -12,7 +12,7 @@ from .minimize import FireResult, fire_minimize
 from .packing import box_length, diameters, random_packing
 from .simulate import Simulation
 from .state import State
-from .io import KolmogorovResult, load_result
+from .results import KolmogorovResult, load_result
 from .kolmogorov import OutputExistsError, run_kolmogorov
 from .propagator import fit_propagator, local_stress, measure_propagator
 from .rheology import fit_local_law, run_shear

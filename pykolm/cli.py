@@ -18,7 +18,6 @@ directory, missing or unreadable file, invalid argument: one line
 --resume`` continues from the last checkpoint).
 """
 import argparse
-import dataclasses
 import os
 import signal
 import sys
@@ -27,28 +26,6 @@ import textwrap
 from pathlib import Path
 
 PROG = "pykolm"
-
-#: What each KolmogorovConfig key means (``run --help``); keys missing here
-#: are still listed, with their default.
-KEY_HELP = {
-    "N": "number of disks (50:50 mixture)",
-    "phi": "area fraction, 0 < phi < 1",
-    "ratio": "diameter ratio dL/dS >= 1",
-    "amplitude": "forcing amplitude A of u = A sin(q_n y), d0/t0",
-    "mode": "wave number index n >= 1, q_n = 2 pi n / L",
-    "dt": "Euler time step, t0",
-    "seed": "RNG seed of the random packing",
-    "window": "averaging window [start, end] in A t / d0 (the transient before start is discarded)",
-    "bin_width": "profile bin width in d0 (default: min(1, wavelength/16))",
-    "output": "output directory (overridden by --output)",
-    "sample_every": "steps between samples",
-    "checkpoint_every": "steps between checkpoints (default: about 1% of the run)",
-    "n_blocks": "blocks of the window for standard errors and the steady-state check (>= 4)",
-    "fire_ftol": "FIRE tolerance on the largest per-disk force",
-    "threads": "OpenMP threads (default: OMP_NUM_THREADS or all cores; overridden by --threads)",
-    "skin": 'Verlet-list skin, d0, or "auto" (adapted to the flow; the trajectory does not depend on it)',
-}
-
 
 class CLIError(Exception):
     """A user-facing error of the command line itself (exit status 2)."""
@@ -59,24 +36,17 @@ def _version():
     return __version__
 
 
-def _toml_value(v):
-    from .config import toml_value
-    return "unset" if v is None else toml_value(v)
-
-
 def config_keys_help():
-    """The ``run --help`` epilog: every KolmogorovConfig key with default and meaning."""
-    from .config import KolmogorovConfig
-    fields = dataclasses.fields(KolmogorovConfig)
-    default = KolmogorovConfig()
-    width = max(len(f.name) for f in fields)
-    lines = ["configuration keys (TOML, all optional; the defaults are the embedded config):"]
-    for f in fields:
-        value = _toml_value(getattr(default, f.name))
-        head = f"  {f.name:<{width}} = {value:<16} "
-        text = KEY_HELP.get(f.name, "")
-        wrapped = textwrap.wrap(text, width=max(30, 96 - len(head))) or [""]
-        lines.append((head + wrapped[0]).rstrip())
+    """The ``run --help`` epilog: every KolmogorovConfig key with its default,
+    unit and meaning (pykolm.config.config_keys, the table of docs/config.md)."""
+    from .config import config_keys
+    keys = config_keys()
+    width = max(len(k) for k, *_ in keys)
+    lines = ["configuration keys (TOML, all optional; docs/config.md has the same table):"]
+    for key, default, unit, meaning in keys:
+        head = f"  {key:<{width}} = {default:<16} "
+        wrapped = textwrap.wrap(f"[{unit}] {meaning}", width=max(30, 96 - len(head)))
+        lines.append(head + wrapped[0])
         lines += [" " * len(head) + w for w in wrapped[1:]]
     lines += ["", "example CONFIG.toml:", '  N = 2048', '  phi = 0.82', '  amplitude = 1e-3',
               '  mode = 2', '  window = [20.0, 50.0]', '  output = "kolmogorov-n2"', "",
@@ -111,7 +81,7 @@ def build_parser(with_fit=True):
     g = p.add_mutually_exclusive_group()
     g.add_argument("--force", action="store_true", help="overwrite an existing output directory")
     g.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
-    p.add_argument("--threads", type=_positive_int, metavar="N", help="OpenMP threads (overrides the config)")
+    p.add_argument("--threads", type=_integer, metavar="N", help="OpenMP threads (overrides the config)")
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     p.set_defaults(handler=_cmd_run)
 
@@ -141,14 +111,12 @@ def _command(argv):
     return None
 
 
-def _positive_int(text):
+def _integer(text):
+    """An integer option; its range is the config key's, checked there."""
     try:
-        value = int(text)
+        return int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} is invalid: expected an integer >= 1")
-    return value
 
 
 # --------------------------------------------------------------------------- summary
@@ -222,36 +190,54 @@ def format_summary(result, source=None):
 # --------------------------------------------------------------------------- commands
 
 def _cmd_run(args):
-    from .config import KolmogorovConfig
-    from .kolmogorov import CONFIG, FIGURES, run_kolmogorov
+    import shlex
 
+    from .config import ConfigError, KolmogorovConfig, read_toml
+    from .kolmogorov import CHECKPOINT, CONFIG, FIGURES, run_kolmogorov
+
+    out = None if args.output is None else Path(args.output)
     if args.config is not None:
         path = Path(args.config)
         if path.exists() and not path.is_file():
             raise CLIError(f"config file {str(path)!r} is not a file")
-        cfg = KolmogorovConfig.from_toml(path)
-    elif args.resume and args.output is not None and (Path(args.output) / CONFIG).is_file():
+        table = read_toml(path)
+        cfg = KolmogorovConfig.from_dict(table)
+        if out is None and _is_run_config(path, table):
+            out = path.parent   # a run folder's own config.toml: that run, wherever it is now
+    elif args.resume and out is not None and (out / CONFIG).is_file():
         # `run --resume -o DIR`: the run's own config, not the embedded defaults
-        cfg = KolmogorovConfig.from_toml(Path(args.output) / CONFIG)
+        cfg = KolmogorovConfig.from_toml(out / CONFIG)
     else:
         cfg = KolmogorovConfig()
     if args.threads is not None:
-        cfg = dataclasses.replace(cfg, threads=args.threads)
-    out = Path(args.output if args.output is not None else cfg.output)
+        try:
+            cfg = cfg.replace(threads=args.threads)
+        except ConfigError as exc:
+            raise CLIError(f"--threads {args.threads}: {exc}") from None
+    out = Path(cfg.output) if out is None else out
     try:
         result = run_kolmogorov(cfg, output=out, resume=args.resume, force=args.force,
                                 progress=args.progress)
     except KeyboardInterrupt:
-        from .kolmogorov import CHECKPOINT
         if (out / CHECKPOINT).is_file():
-            raise  # main's message: resume from it
-        _error("interrupted before the first checkpoint (during the packing's FIRE "
-               "relaxation): nothing to resume; start again with --force")
+            _error(f"interrupted: continue from the last checkpoint with "
+                   f"`pykolm run --resume -o {shlex.quote(str(out))}`")
+        else:
+            _error("interrupted before the first checkpoint (during the packing's FIRE "
+                   "relaxation): nothing to resume; start again with --force")
         return 130
     write_figures(result, out)
     print(format_summary(result, str(out / "result.h5")))
     print(f"  figures      {', '.join(str(out / name) for name in FIGURES)}")
     return 0
+
+
+def _is_run_config(path, table):
+    """Whether `path` is the config.toml a run wrote into its folder: named
+    so, without an output key (the folder is the output), next to the run's
+    checkpoint."""
+    from .kolmogorov import CHECKPOINT, CONFIG
+    return path.name == CONFIG and "output" not in table and (path.parent / CHECKPOINT).is_file()
 
 
 def write_figures(result, out):
@@ -270,9 +256,8 @@ def write_figures(result, out):
 
 
 def _cmd_show(args):
-    from .io import load_result
-
     from .kolmogorov import RESULT
+    from .results import load_result
 
     path = Path(args.result)
     if path.is_dir():  # a run's output directory
@@ -280,8 +265,8 @@ def _cmd_show(args):
     if not path.exists():
         raise FileNotFoundError(f"result file {str(path)!r} does not exist")
     try:
-        result = load_result(path)
-    except (OSError, KeyError, TypeError, ValueError) as exc:  # missing, foreign or damaged parts
+        result = load_result(path)   # a ValueError names the file and the damage
+    except (OSError, KeyError, TypeError) as exc:  # what its checks do not foresee
         raise CLIError(f"cannot read {str(path)!r} as a pykolm result: {_one_line(exc)}") from None
     print(format_summary(result, str(path)))
     return 0
@@ -331,8 +316,8 @@ def _main(argv):
     except SystemExit as exc:  # argparse: --help, --version, usage errors
         code = exc.code
         return code if isinstance(code, int) else (0 if code is None else 2)
-    except KeyboardInterrupt:
-        _error("interrupted (run `pykolm run --resume` to continue from the last checkpoint)")
+    except KeyboardInterrupt:   # `run` says how to resume (_cmd_run)
+        _error("interrupted")
         return 130
     except (CLIError, ValueError, OSError) as exc:
         # ConfigError and ValueError from the API, OutputExistsError (a FileExistsError),

@@ -3,13 +3,14 @@
 Every error is a ConfigError whose message is one line naming the key and
 what is accepted (the CLI prints it and exits with status 2).
 """
+import copy
 import dataclasses
 import json
 import math
 import numbers
 import os
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from . import _validate
 
@@ -31,46 +32,69 @@ def _physical_memory():
         return None
 
 
+def _key(default, unit, meaning):
+    """A config key: its default, unit and meaning (the table of
+    config_table, `pykolm run --help` and docs/config.md)."""
+    return field(default=default, metadata=dict(unit=unit, meaning=meaning))
+
+
 @dataclass(frozen=True)
 class KolmogorovConfig:
-    """A Kolmogorov-flow run (units d0, t0 = eta/k).
+    """A Kolmogorov-flow run (units d0, t0 = eta/k). Each key's meaning,
+    unit and default: config_table() (docs/config.md). Keys left at None
+    take the default the table describes."""
 
-    N: number of disks; phi: area fraction in (0, 1); ratio: dL/dS >= 1;
-    amplitude: A > 0 of u = A sin(q_n y); mode: n >= 1 (q_n = 2 pi n / L);
-    dt: Euler step; seed: RNG seed of the packing; window: (start, end) of the
-    averaging window in units of A t / d0 (the transient before it is
-    discarded); bin_width: profile bin width in d0 (None: at most 1 and at
-    least 16 bins per wavelength; at most wavelength / 4); output: result directory; sample_every:
-    steps between samples; checkpoint_every: steps between checkpoints (None:
-    about 1% of the run); n_blocks: blocks of the window for standard errors
-    and the steady-state check's trend (>= 4 for a new run); fire_ftol: FIRE max-force
-    tolerance; threads: OpenMP threads (None: OMP_NUM_THREADS or all cores);
-    skin: Verlet skin in d0, or "auto" (adapted to the flow; never changes
-    the trajectory); derivative: how shear_rate = dv_x/dy is taken,
-    'spectral' (FFT, the profile is periodic) or 'central' (finite differences).
-    """
-
-    N: int = 4096
-    phi: float = 0.82
-    ratio: float = 1.4
-    amplitude: float = 1e-3
-    mode: int = 2
-    dt: float = 0.1
-    seed: int = 0
-    window: tuple = (20.0, 50.0)
-    bin_width: float | None = None
-    output: str = "kolmogorov-run"
-    sample_every: int = 10
-    checkpoint_every: int | None = None
-    n_blocks: int = 10
-    fire_ftol: float = 1e-12
-    threads: int | None = None
-    skin: float | str = "auto"
-    derivative: str = "spectral"
+    N: int = _key(4096, "1", "number of disks, a 50:50 mixture of large and small")
+    phi: float = _key(0.82, "1", "area fraction pi (dL^2 + dS^2) N / (8 L^2), 0 < phi < 1")
+    ratio: float = _key(1.4, "1", "diameter ratio dL/dS >= 1")
+    amplitude: float = _key(1e-3, "d0/t0", "forcing amplitude A > 0 of u = A sin(q_n y)")
+    mode: int = _key(2, "1", "wave number index n >= 1 of q_n = 2 pi n / L (the wavelength L/n "
+                             "must be at least two disk diameters)")
+    dt: float = _key(0.1, "t0", "Euler time step")
+    seed: int = _key(0, "1", "seed of the random packing (>= 0)")
+    window: tuple = _key((20.0, 50.0), "A t / d0",
+                         "averaging window [start, end]: the transient before start is discarded; "
+                         "its edges round to whole blocks of n_blocks * sample_every steps (by at "
+                         "most 5% of the window)")
+    bin_width: float | None = _key(None, "d0", "profile bin width (unset: min(1, wavelength/16)); "
+                                               "at most wavelength/4")
+    output: str = _key("kolmogorov-run", "path", "output directory (~ expanded; --output overrides it)")
+    sample_every: int = _key(10, "steps", "steps between samples of the profiles and time series")
+    checkpoint_every: int | None = _key(None, "steps", "steps between checkpoints (unset: about 1% "
+                                                       "of the run)")
+    n_blocks: int = _key(10, "1", "blocks of the window, for standard errors and the steady-state "
+                                  "check's trend (>= 4 for a new run; each should outlast the "
+                                  "correlation time)")
+    fire_ftol: float = _key(1e-12, "k d0", "FIRE tolerance on the largest force on a disk")
+    threads: int | None = _key(None, "1", "OpenMP threads (unset: OMP_NUM_THREADS or all cores; "
+                                          "--threads overrides it)")
+    skin: float | str = _key("auto", "d0", 'Verlet-list skin, or "auto" (adapted to the flow); '
+                                           "the trajectory does not depend on it")
+    derivative: str = _key("spectral", "-", 'how shear_rate = dv_x/dy is taken: "spectral" (FFT '
+                                            'of the periodic profile) or "central" (second-order '
+                                            "finite differences)")
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
             object.__setattr__(self, f.name, _check(f.name, getattr(self, f.name)))
+        self._check_together()
+
+    def replace(self, **changes):
+        """A copy with `changes`, of which only these values (and the rules
+        between keys) are checked: the others were checked when this config
+        was made."""
+        names = {f.name for f in dataclasses.fields(self)}
+        unknown = sorted(set(changes) - names)
+        if unknown:
+            raise ConfigError(f"unknown config key {unknown[0]!r}: accepted keys are {', '.join(sorted(names))}")
+        new = copy.copy(self)
+        for k, v in changes.items():
+            object.__setattr__(new, k, _check(k, v))
+        new._check_together()
+        return new
+
+    def _check_together(self):
+        """The rules between keys."""
         if self.window[1] <= self.window[0]:
             raise ConfigError(f"window={list(self.window)}: expected [start, end] with end > start >= 0")
         L = self.box_length
@@ -103,16 +127,13 @@ class KolmogorovConfig:
         if memory and RUN_BYTES_PER_DISK * self.N > memory:
             raise ConfigError(f"N={self.N}: a run needs about {RUN_BYTES_PER_DISK * self.N / 2**30:.3g} "
                               f"GiB, more than this machine's {memory / 2**30:.3g} GiB")
+        self._check_series(memory)
         # the profiles' Fourier amplitudes at q_n and the shear rate need at
         # least 4 bins per wavelength (2 give c_n = 0 and a residual of 1)
         widest = L / self.mode / 4
         if self.bin_width is not None and self.bin_width > widest:
             raise ConfigError(f"bin_width={self.bin_width}: expected a number in (0, L/(4 mode) = "
                               f"{widest:.4g}]: at least 4 bins per wavelength")
-        end = self.window[1] / self.amplitude / self.dt
-        if not end < 2 ** 62:
-            raise ConfigError(f"window={list(self.window)}, amplitude={self.amplitude}, dt={self.dt}: "
-                              f"the run would take {end:.3g} steps, more than 2^62")
         # the blocks tile the window in whole units of n_blocks * sample_every
         # steps, so its edges round to those; by more than 5% of the window the
         # profiles would average over other times than asked (a start rounded
@@ -126,6 +147,24 @@ class KolmogorovConfig:
                 f"of n_blocks * sample_every = {unit} steps cover only as {start} .. {end}: "
                 "expected a window of many such units, its edges within 5% (a longer window, "
                 "or a smaller sample_every or n_blocks)")
+
+    def _check_series(self, memory):
+        """The time series of the whole run is kept in memory (and written to
+        result.h5): one row of SERIES_COLUMNS every sample_every steps."""
+        from ._core import SERIES_COLUMNS
+        end = self.window[1] * self.steps_per_strain
+        rows = end / self.sample_every + 2
+        need = 8.0 * len(SERIES_COLUMNS) * rows + RUN_BYTES_PER_DISK * self.N
+        if not end < 2 ** 62:
+            raise ConfigError(f"window={list(self.window)}, amplitude={self.amplitude}, dt={self.dt}: "
+                              f"the run would take {end:.3g} steps, more than 2^62")
+        if memory and need > memory:
+            raise ConfigError(
+                f"window={list(self.window)}: the run's time-series buffer ({rows:.3g} samples of "
+                f"{len(SERIES_COLUMNS)} numbers, one every sample_every={self.sample_every} steps "
+                f"over {end:.3g} steps) needs {need / 2**30:.3g} GiB with the disks, more than this "
+                f"machine's {memory / 2**30:.3g} GiB: expected a shorter window or a larger "
+                "sample_every, amplitude or dt")
 
     @property
     def box_length(self):
@@ -176,10 +215,11 @@ class KolmogorovConfig:
         total = self.window_steps[1]
         return max(self.sample_every, int(math.ceil(total / 100 / self.sample_every)) * self.sample_every)
 
-    def to_dict(self):
+    def to_dict(self, without=()):
+        """The keys whose value is set (not None), but those in `without`."""
         d = dataclasses.asdict(self)
         d["window"] = list(self.window)
-        return {k: v for k, v in d.items() if v is not None}
+        return {k: v for k, v in d.items() if v is not None and k not in without}
 
     @classmethod
     def from_dict(cls, data):
@@ -193,17 +233,25 @@ class KolmogorovConfig:
 
     @classmethod
     def from_toml(cls, path):
-        try:
-            with open(path, "rb") as fh:
-                data = tomllib.load(fh)
-        except FileNotFoundError:
-            raise ConfigError(f"config file {str(path)!r} does not exist") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
-        return cls.from_dict(data)
+        return cls.from_dict(read_toml(path))
 
-    def to_toml(self):
-        return "".join(f"{k} = {toml_value(v)}\n" for k, v in self.to_dict().items())
+    def to_toml(self, without=()):
+        return "".join(f"{k} = {toml_value(v)}\n" for k, v in self.to_dict(without).items())
+
+
+def read_toml(path):
+    """The table of a TOML config file; a missing, undecodable or invalid
+    file is a ConfigError naming it."""
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f"config file {str(path)!r} does not exist") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"config file {str(path)!r} is not UTF-8 text ({exc.reason} at byte "
+                          f"{exc.start}): TOML files are UTF-8") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
 
 
 def toml_value(v):
@@ -267,3 +315,37 @@ def _check(key, value):
         return _validate.real(key, value, low=low, high=high, low_open=low_open, high_open=True)
     except (TypeError, ValueError) as exc:
         raise ConfigError(str(exc)) from None
+
+
+def config_keys():
+    """(key, default as TOML or "unset", unit, meaning) of every config key,
+    from the KolmogorovConfig class."""
+    return [(f.name, "unset" if f.default is None else toml_value(f.default), f.metadata["unit"],
+             f.metadata["meaning"]) for f in dataclasses.fields(KolmogorovConfig)]
+
+
+def config_reference():
+    """docs/config.md: the table of every config key, made from the
+    KolmogorovConfig class (tests/test_cli.py checks that the page equals it)."""
+    rows = [f"| `{k}` | `{d}` | {u} | {m} |" for k, d, u, m in config_keys()]
+    return "\n".join([
+        "# Configuration keys",
+        "",
+        "A Kolmogorov run (`pykolm run CONFIG.toml`, `pykolm.run_kolmogorov(config)`) takes these",
+        "keys, all optional, from a TOML file or a dict; a key left out takes its default (`unset`:",
+        "the rule the meaning gives). Units: d0 = (dL + dS)/2, t0 = eta/k, k = eta = 1",
+        "(see [running.md](running.md)). Bad keys and values are refused by name before",
+        "anything is written.",
+        "",
+        "| key | default | unit | meaning |",
+        "|---|---|---|---|",
+        *rows,
+        "",
+        "This page is generated from the `KolmogorovConfig` class (its fields' metadata), as is",
+        "the key list of `pykolm run --help`; after changing a key, regenerate it with",
+        "",
+        "```text",
+        "python -c \"import pykolm.config as c; print(c.config_reference(), end='')\" > docs/config.md",
+        "```",
+        "",
+    ])

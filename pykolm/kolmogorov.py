@@ -5,7 +5,6 @@ The run advances in chunks that end on block edges and checkpoint steps; a
 checkpoint holds the full engine state and every accumulated sum, so a
 resumed run is bit-identical to an uninterrupted one.
 """
-import dataclasses
 import json
 import time
 from pathlib import Path
@@ -14,23 +13,24 @@ import numpy as np
 
 from . import _core, profiles
 from ._version import __version__, source_revision
-from .config import ConfigError, KolmogorovConfig
+from .config import KolmogorovConfig
 from .flows import KolmogorovFlow
-from .io import (KolmogorovResult, atomic_path, read_checkpoint, remove_leftovers, require_keys,
-                 write_checkpoint, write_result, write_snapshot)
+from .atomic import atomic_path, remove_leftovers
+from .checkpoint import NAME as CHECKPOINT, read_checkpoint, run_config, simulation_part, write_checkpoint
 from .minimize import fire_minimize
 from .packing import random_packing
-from .simulate import CHECKPOINT_KEYS as SIM_CHECKPOINT_KEYS, Simulation
+from .results import KolmogorovResult, write_result
+from .simulate import Simulation
+from .snapshots import write_snapshot
 
-CHECKPOINT = "checkpoint.npz"
 RESULT = "result.h5"
 SNAPSHOT = "snapshot.gsd"
 CONFIG = "config.toml"
-# what a run's checkpoint holds besides the Simulation's ("sim_" keys)
-RUN_CHECKPOINT_KEYS = ("config_json", "fire_json", "block_bins", "block_samples", "current",
-                       "current_samples", "series", "wall", "resumed")
 # written next to the results by the CLI (pykolm.cli.write_figures)
 FIGURES = ("snapshot.png", "profiles.png")
+# what a run's config.toml says first: the folder it is in is the run's output
+CONFIG_HEADER = ("# the config of the run in this folder (its output: this folder);\n"
+                 "# continue it with `pykolm run --resume -o FOLDER`\n")
 
 
 class OutputExistsError(FileExistsError):
@@ -43,80 +43,41 @@ def _resumable_keys(d):
     return {k: v for k, v in d.items() if k not in ("output", "threads", "skin")}
 
 
-def _resumable_checkpoint(ck, what):
-    """The config a run checkpoint was written for, as saved (a dict) and as
-    a KolmogorovConfig, once its parts are seen to fit together and the run
-    (N, L, dt, bins, window) it claims: a damaged or edited file is refused
-    by name instead of failing deep inside the run."""
-    require_keys(ck, RUN_CHECKPOINT_KEYS + tuple("sim_" + k for k in SIM_CHECKPOINT_KEYS), what)
-    try:
-        saved, fire = json.loads(str(ck["config_json"])), json.loads(str(ck["fire_json"]))
-    except ValueError as exc:
-        raise ValueError(f"{what} is damaged: its config or FIRE record is not JSON ({exc})") from None
-    if not isinstance(saved, dict) or not isinstance(fire, dict):
-        raise ValueError(f"{what} is damaged: its config or FIRE record is not a table")
-    if "sources_json" in ck:
-        try:
-            sources = json.loads(str(ck["sources_json"]))
-        except ValueError:
-            sources = None
-        if not (isinstance(sources, list) and all(isinstance(x, str) for x in sources)):
-            raise ValueError(f"{what} is damaged: sources_json is not a JSON list of strings")
-    try:
-        own = KolmogorovConfig.from_dict(saved)
-    except ConfigError as exc:
-        raise ValueError(f"{what} holds a config that is not valid: {exc}") from None
-    n_q, n_s = len(_core.BIN_COLUMNS), len(_core.SERIES_COLUMNS)
-    checks = [
-        ("sim_x", np.shape(ck["sim_x"]) == (own.N,), f"{own.N} positions"),
-        ("sim_L", np.shape(ck["sim_L"]) == () and abs(float(ck["sim_L"]) - own.box_length)
-         <= 1e-12 * own.box_length, f"L = {own.box_length!r}"),
-        ("sim_dt", np.shape(ck["sim_dt"]) == () and float(ck["sim_dt"]) == own.dt, f"dt = {own.dt!r}"),
-        ("sim_step", np.shape(ck["sim_step"]) == () and 0 <= int(ck["sim_step"]) <= own.window_steps[1],
-         f"a step in 0 .. {own.window_steps[1]}"),
-        ("block_bins", np.ndim(ck["block_bins"]) == 3 and np.shape(ck["block_bins"])[1:] == (own.n_bins, n_q)
-         and len(ck["block_samples"]) == len(ck["block_bins"]), f"blocks of {own.n_bins} bins"),
-        ("current", np.shape(ck["current"]) == (own.n_bins, n_q), f"{own.n_bins} bins"),
-        ("series", np.ndim(ck["series"]) == 2 and np.shape(ck["series"])[1] == n_s, f"{n_s} columns"),
-    ]
-    for key, ok, expected in checks:
-        if not ok:
-            raise ValueError(f"{what} is damaged or not its config's run: {key} does not hold {expected}")
-    return saved, own
-
-
 def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progress=True):
     """Run the Kolmogorov-flow protocol of `config` (a KolmogorovConfig or a
-    dict; default KolmogorovConfig()) and write into the output directory:
-    config.toml, checkpoint.npz (the relaxed packing, then every
-    config.checkpoint_interval steps),
-    result.h5 and snapshot.gsd. Returns the KolmogorovResult.
+    dict; default KolmogorovConfig()) and write into the output directory
+    (`output`, default config.output): config.toml (the config, without an
+    output: the folder is the run's), checkpoint.npz (the relaxed packing,
+    then every config.checkpoint_interval steps), result.h5 and
+    snapshot.gsd. Returns the KolmogorovResult.
 
-    resume: continue from output/checkpoint.npz (the config must match).
+    resume: continue from output/checkpoint.npz (the config must match; the
+    folder may have moved since it was written).
     force: overwrite an existing output directory.
+    A new run's config is checked (KolmogorovConfig.check_new_run) before
+    anything is written.
     """
     cfg = config if isinstance(config, KolmogorovConfig) else KolmogorovConfig.from_dict(config or {})
-    out = Path(output if output is not None else cfg.output)
-    # the saved config.toml and result.h5 say where the run is, as an absolute
-    # path (resuming from that config.toml, from anywhere, then finds it;
-    # --force with it overwrites this run only)
-    cfg = dataclasses.replace(cfg, output=str(out.resolve()))
     if resume and force:
         raise ValueError("resume and force exclude each other: choose one")
+    out = Path(output if output is not None else cfg.output)
     if out.exists() and not out.is_dir():
         raise ValueError(f"output={str(out)!r} is not accepted: it is a file; the output is a directory")
+    # the result records where it was written
+    cfg = cfg.replace(output=str(out.resolve()))
     if resume:
         if not (out / CHECKPOINT).is_file():
             raise ValueError(f"cannot resume: no {CHECKPOINT} in {str(out)!r}")
-        ck = read_checkpoint(out / CHECKPOINT)
-        saved, own = _resumable_checkpoint(ck, f"cannot resume {str(out)!r}: its {CHECKPOINT}")
+        what = f"cannot resume {str(out)!r}: its {CHECKPOINT}"
+        ck = read_checkpoint(out / CHECKPOINT, what)
+        saved, own = run_config(ck, what)
         a, b = _resumable_keys(saved), _resumable_keys(cfg.to_dict())
         if a != b:
             diff = "; ".join(f"{k}: checkpoint {a.get(k)!r}, config {b.get(k)!r}"
                              for k in sorted(a.keys() | b.keys()) if a.get(k) != b.get(k))
             raise ValueError(f"cannot resume {str(out)!r}: the config differs from the checkpoint's ({diff})")
         # the resumed run goes on with the checkpoint's skin: record that one
-        cfg = dataclasses.replace(cfg, skin=own.skin)
+        cfg = cfg.replace(skin=own.skin)
     else:
         cfg.check_new_run()
         if out.exists() and any(out.iterdir()) and not force:
@@ -125,7 +86,8 @@ def run_kolmogorov(config=None, *, output=None, resume=False, force=False, progr
         for name in (CHECKPOINT, RESULT, SNAPSHOT, *FIGURES):
             (out / name).unlink(missing_ok=True)
         with atomic_path(out / CONFIG) as tmp:
-            tmp.write_text(cfg.to_toml(), encoding="utf-8")  # as TOML is read, whatever the locale
+            # UTF-8 as TOML is read, whatever the locale
+            tmp.write_text(CONFIG_HEADER + cfg.to_toml(without=("output",)), encoding="utf-8")
         ck = None
     for name in (CHECKPOINT, RESULT, SNAPSHOT, CONFIG, *FIGURES):
         remove_leftovers(out / name)
@@ -158,8 +120,7 @@ class _Run:
             self.sources = []
         else:
             self.fire_info = json.loads(str(ck["fire_json"]))
-            sim_keys = [k[4:] for k in ck if k.startswith("sim_")]
-            self.sim = Simulation.from_checkpoint({k: ck["sim_" + k] for k in sim_keys}, self.flow)
+            self.sim = Simulation.from_checkpoint(simulation_part(ck), self.flow)
             self.block_bins = ck["block_bins"]
             self.block_samples = ck["block_samples"]
             self.current = ck["current"]
@@ -167,8 +128,7 @@ class _Run:
             self.series = ck["series"]
             self.wall = float(ck["wall"])
             self.resumed = int(ck["resumed"]) + 1
-            # checkpoints from before the sources were kept: what ran is unknown
-            self.sources = json.loads(str(ck["sources_json"])) if "sources_json" in ck else ["unknown"]
+            self.sources = json.loads(str(ck["sources_json"]))
         # the source as the run starts (a tree edited or checked out during a
         # long run must not be recorded), once per part that differs
         source = source_revision()
@@ -187,9 +147,9 @@ class _Run:
         data.update(block_bins=self.block_bins, block_samples=self.block_samples,
                     current=self.current, current_samples=self.current_samples,
                     series=self.series, wall=self.wall, resumed=self.resumed,
-                    config_json=json.dumps(self.cfg.to_dict()), fire_json=json.dumps(self.fire_info),
-                    sources_json=json.dumps(self.sources),
-                    version=__version__)
+                    config_json=json.dumps(self.cfg.to_dict(without=("output",))),
+                    fire_json=json.dumps(self.fire_info), sources_json=json.dumps(self.sources),
+                    pykolm_version=__version__)
         write_checkpoint(self.out / CHECKPOINT, data)
 
     def execute(self, progress):
@@ -247,6 +207,7 @@ class _Run:
         res_ik, res_mop = profiles.momentum_residual(mean, L, cfg.mode)
         s = self.series
         series = {name: s[:, k] for k, name in enumerate(_core.SERIES_COLUMNS)}
+        series["step"] = series["step"].astype(np.int64)   # the sampler stores floats, exact to 2^53
         series["time"] = series["step"] * cfg.dt
         series["strain"] = series["time"] * self.flow.strain_rate
         # what the run measured or chose; the parameters are in cfg

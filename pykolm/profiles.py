@@ -156,4 +156,7 @@ def steady_state_check(blocks, L, mode, n_sigma=3.0, tolerance=0.02):
         verdicts.append(ok)
         details.append(f"{label}: {mean:.4g}, change over the window {change:+.2g} +- {change_err:.2g}"
                        f" -> {'consistent' if ok else 'DRIFTING'}")
-    return dict(steady=all(verdicts), details="; ".join(details))
+    tested = (f"Each amplitude is tested for a drift by a straight line through its {n} block values; "
+              f"steady means that no change over the window exceeds both {n_sigma:g} sigma "
+              f"(Student's t) and {tolerance:.0%} of the amplitude. ")
+    return dict(steady=all(verdicts), details=tested + "; ".join(details))

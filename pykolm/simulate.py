@@ -9,12 +9,21 @@ from . import _core, _validate
 from .contacts import contacts_from_engine
 from .engine import DEFAULT_SKIN, engine_state, make_engine, to_user_order
 from .flows import KolmogorovFlow, NoFlow, SimpleShear
-from .io import require_keys
 
 FLOWS = (NoFlow, KolmogorovFlow, SimpleShear)
-# what from_checkpoint needs (older checkpoints lack list_time and list_skin)
-CHECKPOINT_KEYS = ("x", "y", "radius", "tag", "vx", "vy", "xref", "yref", "offset_ref", "L",
-                   "offset", "step", "n_rebuilds", "dt", "skin", "max_step")
+# what checkpoint() writes and from_checkpoint needs (pykolm.checkpoint
+# upgrades the files of older formats, which lack some of them)
+CHECKPOINT_KEYS = ("x", "y", "radius", "tag", "vx", "vy", "xref", "yref", "offset_ref", "list_time",
+                   "L", "offset", "step", "n_rebuilds", "dt", "skin", "list_skin", "max_step",
+                   "time0", "step0")
+
+
+def require_keys(data, keys, what):
+    """ValueError naming the keys of `keys` that the checkpoint dict lacks."""
+    missing = [k for k in keys if k not in data]
+    if missing:
+        raise ValueError(f"{what} lacks {', '.join(missing)} (not a pykolm checkpoint, or a "
+                         "damaged one)")
 
 
 class Simulation:
@@ -150,7 +159,9 @@ class Simulation:
 
     @classmethod
     def from_checkpoint(cls, data, flow):
-        """A Simulation continuing exactly from `checkpoint()` output."""
+        """A Simulation continuing exactly from `checkpoint()` output (for the
+        files of older formats: pykolm.checkpoint.read_checkpoint, then
+        pykolm.checkpoint.simulation_part)."""
         from .state import State
         require_keys(data, CHECKPOINT_KEYS, "the Simulation checkpoint")
         n = len(data["x"])
@@ -160,16 +171,12 @@ class Simulation:
                   max_step=float(data["max_step"]))
         e = sim._engine
         e.offset = float(data["offset"])
-        # checkpoints written before list_time existed: the list then ages from
-        # the restart, which changes when it is rebuilt, never the results
         e.restore(data["x"], data["y"], data["radius"], data["tag"], data["xref"],
-                  data["yref"], float(data["offset_ref"]),
-                  float(data["list_time"]) if "list_time" in data else 0.0,
-                  float(data["list_skin"]) if "list_skin" in data else e.list_skin)
+                  data["yref"], float(data["offset_ref"]), float(data["list_time"]),
+                  float(data["list_skin"]))
         e.vx = np.array(data["vx"], dtype=float).reshape(n)
         e.vy = np.array(data["vy"], dtype=float).reshape(n)
         sim.step = int(data["step"])
-        if "time0" in data:  # older checkpoints: dt never changed
-            sim._time0, sim._step0 = float(data["time0"]), int(data["step0"])
+        sim._time0, sim._step0 = float(data["time0"]), int(data["step0"])
         sim.n_rebuilds = int(data["n_rebuilds"])
         return sim

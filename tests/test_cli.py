@@ -14,6 +14,7 @@ import pytest
 
 import pykolm
 from pykolm import cli
+from pykolm.checkpoint import write_checkpoint
 from pykolm.config import KolmogorovConfig
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -71,10 +72,25 @@ def test_run_help_lists_every_config_key(capsys):
     text = capsys.readouterr().out
     for f in dataclasses.fields(KolmogorovConfig):
         assert f"  {f.name} " in text, f.name
+        assert f"[{f.metadata['unit']}] " + f.metadata["meaning"].split()[0] in text, f.name
+    assert "[d0/t0] forcing amplitude A > 0" in text and "[t0] Euler time step" in text
     # defaults shown
     assert "4096" in text and "[20.0, 50.0]" in text and '"kolmogorov-run"' in text
     for option in ("--output", "--force", "--resume", "--threads", "--no-progress"):
         assert option in text
+
+
+def test_docs_config_md_is_the_table_of_the_config_class():
+    """docs/config.md is generated (pykolm.config.config_reference): every key
+    with its default, unit and meaning, so the page cannot drift."""
+    from pathlib import Path
+    from pykolm.config import config_reference
+    page = Path(__file__).resolve().parent.parent / "docs" / "config.md"
+    assert page.read_text(encoding="utf-8") == config_reference()
+    for f in dataclasses.fields(KolmogorovConfig):
+        assert f"| `{f.name}` |" in page.read_text(encoding="utf-8")
+        assert f.metadata["unit"] and f.metadata["meaning"], f.name
+    assert "| `derivative` | `\"spectral\"` | - | how shear_rate = dv_x/dy is taken" in config_reference()
 
 
 def test_no_command_and_unknown_command():
@@ -106,19 +122,23 @@ def test_run_writes_result_h5(tiny_run):
         assert np.mean(g["phi"][()]) == pytest.approx(0.5, rel=1e-6)
 
 
-def test_the_saved_config_names_the_output_it_was_run_into(tiny_run):
-    """With --output, config.toml and result.h5 record that directory, not the
-    config's own `output` (which pointed --resume and --force elsewhere)."""
+def test_the_saved_config_records_no_output_and_resumes_its_folder(tiny_run, tmp_path):
+    """config.toml holds no output (the folder it is in is the run's), so
+    `run DIR/config.toml --resume` continues DIR from anywhere; result.h5
+    records where it was written."""
     import h5py
     import tomllib
 
-    _, out = tiny_run
-    saved = tomllib.loads((out / "config.toml").read_text())
-    assert saved["output"] == str(out)
+    config, out = tiny_run
+    text = (out / "config.toml").read_text()
+    saved = tomllib.loads(text)
+    assert "output" not in saved and text.startswith("# the config of the run in this folder")
+    assert KolmogorovConfig.from_dict(saved) == KolmogorovConfig.from_toml(config)
     with h5py.File(out / "result.h5", "r") as f:
         assert f.attrs["output"] == str(out)
-    r = pykolm_cmd("run", out / "config.toml", "--resume", "--no-progress")
+    r = pykolm_cmd("run", out / "config.toml", "--resume", "--no-progress", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
+    assert not (tmp_path / "kolmogorov-run").exists()
 
 
 def test_run_writes_snapshot_gsd(tiny_run):
@@ -225,8 +245,8 @@ def test_out_of_range(tmp_path):
     ("amplitude = 1e-30", ("the run would take", "2^62")),
     ("dt = 1e-200", ("the run would take", "2^62"))])
 def test_values_the_run_cannot_take_are_one_line(tmp_path, capsys, line, needles):
-    """Each was a traceback (an overflowing C integer) or, for coarse bins, a
-    finished run with meaningless profiles."""
+    """Values that would overflow the core's integers, or bins too coarse for
+    the profiles' Fourier amplitudes, are one line before anything is written."""
     key = line.split()[0]
     text = "\n".join(l for l in TINY.splitlines() if not l.startswith(key + " ")) + "\n" + line + "\n"
     cfg = write_config(tmp_path / "c.toml", text)
@@ -240,11 +260,28 @@ def test_values_the_run_cannot_take_are_one_line(tmp_path, capsys, line, needles
 
 def test_older_configs_beyond_the_new_limits_still_load():
     """The bins-per-wavelength and step limits apply to new runs: results and
-    checkpoints written before them (coarse bins) still load and resume."""
+    checkpoints of runs with coarser bins still load and resume."""
     cfg = KolmogorovConfig(N=64, phi=0.5, mode=1, bin_width=3.3)
     assert KolmogorovConfig.from_dict(cfg.to_dict()) == cfg
     with pytest.raises(pykolm.config.ConfigError, match="4 bins per wavelength"):
         cfg.check_new_run()
+
+
+def test_a_non_utf8_config_names_its_file(tmp_path):
+    cfg = tmp_path / "latin1.toml"
+    cfg.write_bytes(TINY.encode() + b'output = "caf\xe9"\n')
+    _one_error_line(pykolm_cmd("run", cfg, "--output", tmp_path / "o"), "latin1.toml", "not UTF-8")
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_window_the_series_buffer_cannot_hold_is_refused_before_anything_is_written(tmp_path):
+    """window = [0, 1e12] would need a time series of 1e15 samples: refused
+    naming that buffer, with no output directory (no config.toml) made."""
+    text = TINY.replace("window = [0.5, 1.0]", "window = [0, 1e12]")
+    cfg = write_config(tmp_path / "c.toml", text)
+    _one_error_line(pykolm_cmd("run", cfg, "--output", tmp_path / "o"),
+                    "window=[0.0, 1000000000000.0]: the run's time-series buffer", "GiB")
+    assert not (tmp_path / "o").exists()
 
 
 def test_resume_from_a_foreign_checkpoint_is_one_line(copied_run):
@@ -254,16 +291,25 @@ def test_resume_from_a_foreign_checkpoint_is_one_line(copied_run):
                     "lacks config_json")
 
 
-def test_a_relative_output_is_recorded_absolute(tmp_path):
-    """Resuming from the saved config.toml works from any directory."""
-    cfg = write_config(tmp_path / "c.toml", TINY)
+def test_a_moved_run_folder_resumes_in_place(tiny_run, tmp_path):
+    """A run interrupted in one folder, moved, resumes where it now is, with
+    `run --resume -o MOVED` or `run MOVED/config.toml --resume`, and gives
+    the uninterrupted run's result."""
+    import h5py
+    import shutil
+    config, whole = tiny_run
     (tmp_path / "here").mkdir()
-    r = pykolm_cmd("run", cfg, "--output", "rel", "--no-progress", cwd=tmp_path / "here")
+    r = pykolm_cmd("run", config, "--output", "rel", "--no-progress", cwd=tmp_path / "here")
     assert r.returncode == 0, r.stderr
-    saved = tmp_path / "here" / "rel" / "config.toml"
-    assert f'output = "{tmp_path / "here" / "rel"}"' in saved.read_text()
-    r = pykolm_cmd("run", saved, "--resume", "--no-progress", cwd=tmp_path)
-    assert r.returncode == 0, r.stderr
+    (tmp_path / "here" / "rel" / "result.h5").unlink()
+    shutil.move(tmp_path / "here" / "rel", tmp_path / "moved")
+    shutil.rmtree(tmp_path / "here")
+    for args in (["--resume", "-o", "moved"], ["moved/config.toml", "--resume"]):
+        r = pykolm_cmd("run", *args, "--no-progress", cwd=tmp_path)
+        assert r.returncode == 0, (args, r.stderr)
+        with h5py.File(whole / "result.h5") as a, h5py.File(tmp_path / "moved" / "result.h5") as b:
+            assert np.array_equal(a["profiles/sigma_xy"][()], b["profiles/sigma_xy"][()])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["moved"]
 
 
 def test_threads_option_out_of_range_is_one_line():
@@ -316,10 +362,9 @@ EDITS = {  # a checkpoint entry changed, and what the refusal must say
 
 @pytest.mark.parametrize("damage", ["truncated", "a key missing", "tags repeated", *EDITS])
 def test_resume_from_a_damaged_checkpoint_is_one_line(copied_run, damage):
-    """A truncated or tampered checkpoint is refused with one line naming the
-    problem (a truncated one was a BadZipFile traceback, a repeated tag a crash
-    of the core; an edited dt, L or step resumed and wrote a result that
-    claimed the config's; a FIRE record that was a list was a traceback)."""
+    """A truncated checkpoint, or one whose entries do not fit together or
+    its config (here sealed with fresh checksums), is refused with one line
+    naming the problem, before anything of the run is computed."""
     config, copy = copied_run
     ck = copy / "checkpoint.npz"
     if damage == "truncated":
@@ -337,7 +382,11 @@ def test_resume_from_a_damaged_checkpoint_is_one_line(copied_run, damage):
         else:
             data["sim_tag"][5] = data["sim_tag"][6]
             needle = "tag is not a permutation"
-        np.savez(ck, **data)
+        if damage == "a key missing":
+            np.savez(ck, **data)     # its checksum table still lists it
+        else:
+            # sealed again, so that the checks behind the checksums are reached
+            write_checkpoint(ck, data)
     _one_error_line(pykolm_cmd("run", config, "--output", copy, "--resume", "--no-progress"),
                     needle)
 
@@ -370,7 +419,7 @@ def test_keyboard_interrupt_and_failed_run(tmp_path, capsys, monkeypatch):
     (tmp_path / "o" / "checkpoint.npz").write_bytes(b"")
     assert cli.main(["run", str(cfg), "--output", str(tmp_path / "o")]) == 130
     err = capsys.readouterr().err
-    assert len(err.splitlines()) == 1 and "--resume" in err
+    assert len(err.splitlines()) == 1 and f"--resume -o {tmp_path / 'o'}`" in err
 
     def unstable(*args, **kwargs):
         raise pykolm.StepTooLargeError("unstable integration at step 7: reduce dt")
@@ -382,8 +431,8 @@ def test_keyboard_interrupt_and_failed_run(tmp_path, capsys, monkeypatch):
 
 
 def test_a_forced_run_that_fails_leaves_no_old_figures(copied_run, tmp_path):
-    """--force clears the previous run's files, its figures included (they
-    were left next to the new config.toml, looking like its results)."""
+    """--force clears the previous run's files, its figures included, so that
+    none is left next to the new config.toml looking like its results."""
     _, copy = copied_run
     cfg = write_config(tmp_path / "c.toml", TINY.replace("dt = 0.1", "dt = 5.0")  # unstable
                        .replace("window = [0.5, 1.0]", "window = [25.0, 50.0]"))  # same steps
@@ -458,10 +507,11 @@ def test_sigterm_while_writing_a_checkpoint_resumes_bit_identically(tiny_run, tm
                           text=True, timeout=300, env=dict(os.environ, OMP_NUM_THREADS="1"))
     assert proc.returncode == 130, proc.stderr
     assert proc.stderr.strip().splitlines() == [
-        "pykolm: error: interrupted (run `pykolm run --resume` to continue from the last checkpoint)"]
+        f"pykolm: error: interrupted: continue from the last checkpoint with "
+        f"`pykolm run --resume -o {out}`"]
     assert not list(out.glob(".*.tmp")) and (out / "checkpoint.npz").is_file()
     (out / ".checkpoint.npz.stale.tmp").write_bytes(b"left by a killed writer")
-    r = pykolm_cmd("run", config, "--output", out, "--resume", "--no-progress")
+    r = pykolm_cmd("run", "--resume", "-o", out, "--no-progress")   # the hint's command
     assert r.returncode == 0, r.stderr
     assert not list(out.glob(".*.tmp"))
     with h5py.File(whole / "result.h5") as a, h5py.File(out / "result.h5") as b:
@@ -497,11 +547,13 @@ def test_a_resumed_run_records_the_source_of_each_part(copied_run):
         data = {k: z[k] for k in z.files}
     assert str(data["sources_json"]) == f'["{source_revision()}"]'
     for sources, recorded in (('["an-earlier-commit"]', "an-earlier-commit"), (None, "unknown")):
-        if sources is None:   # a checkpoint from before the sources were kept
-            del data["sources_json"]
+        if sources is None:   # format 1, which may not record the sources
+            for k in ("sources_json", "format_version", "checksums"):
+                del data[k]
+            np.savez(ck, **data)
         else:
             data["sources_json"] = np.array(sources)
-        np.savez(ck, **data)
+            write_checkpoint(ck, data)
         r = pykolm_cmd("run", config, "--output", out, "--resume", "--no-progress")
         assert r.returncode == 0, r.stderr
         with h5py.File(out / "result.h5") as f:
@@ -509,8 +561,8 @@ def test_a_resumed_run_records_the_source_of_each_part(copied_run):
 
 
 def test_resume_without_a_config_takes_the_runs_own(copied_run, tmp_path):
-    """`run --resume -o DIR` reads DIR/config.toml (it compared the checkpoint
-    with the embedded defaults and refused); `fit --out FILE` names --out."""
+    """`run --resume -o DIR` reads DIR/config.toml, not the embedded
+    defaults; `fit --out FILE` names --out."""
     _, out = copied_run
     r = pykolm_cmd("run", "--output", out, "--resume", "--no-progress")
     assert r.returncode == 0, r.stderr

@@ -1,4 +1,6 @@
 """The Kolmogorov-flow protocol end to end: identities, files, resume."""
+import json
+import re
 import signal
 import subprocess
 import sys
@@ -77,9 +79,18 @@ def test_result_file_contents(tiny_result):
         assert f.attrs["seed"] == 0 and f.attrs["pykolm_version"] == pykolm.__version__
         assert f.attrs["pykolm_source"] == pykolm._version.source_revision()
         assert "d0" in f.attrs["units"]
-        # every parameter, those left at their default None too (they were dropped)
+        # every parameter that is set; one left at its default None has no attribute
         for name in pykolm.KolmogorovConfig.__dataclass_fields__:
-            assert name in f.attrs, name
+            assert (name in f.attrs) == (getattr(result.config, name) is not None), name
+        assert "bin_width" not in f.attrs and "checkpoint_every" not in f.attrs
+        assert f["series/step"].dtype.kind == "i"
+        assert np.array_equal(f["series/step"][()] * result.config.dt, f["series/time"][()])
+        for group, name, units in (("fourier", "sigma_xy", "k"), ("fourier", "v_x_err", "d0/t0"),
+                                   ("snapshot", "positions", "d0"), ("snapshot", "velocities", "d0/t0"),
+                                   ("snapshot", "contact_overlap", "d0")):
+            assert f[group][name].attrs["units"] == units, name
+        for group in ("profiles", "fourier", "series", "snapshot", "blocks"):
+            assert all("units" in d.attrs for d in f[group].values()), group
         assert f.attrs["checkpoint_interval"] == result.config.checkpoint_interval
     loaded = pykolm.load_result(out / "result.h5")
     assert np.array_equal(loaded.profiles["sigma_xy"], result.profiles["sigma_xy"])
@@ -104,12 +115,12 @@ def test_gsd_snapshot_reads_back(tiny_result):
 
 def test_gsd_snapshot_of_a_sheared_state_lies_in_its_tilted_box(tmp_path):
     """With a Lees-Edwards offset the GSD box is tilted (xy = offset / L) and
-    every disk must lie inside it, as HOOMD, OVITO and freud require (positions
-    were only centred, 27 of 512 outside); a disk whose float32 y rounds onto
-    the top edge takes the image step with its x shift (it was moved by the
-    offset). The contacts by brute force over the file's box equal pykolm's."""
+    every disk lies inside it, as HOOMD, OVITO and freud require (centring
+    alone leaves some outside); a disk whose float32 y rounds onto the top
+    edge takes the image step together with its x shift by the offset. The
+    contacts by brute force over the file's box equal pykolm's."""
     import gsd.hoomd
-    from pykolm.io import write_snapshot
+    from pykolm.snapshots import write_snapshot
     from reference import all_pairs
     sim = pykolm.Simulation(pykolm.random_packing(512, 0.84, seed=3), pykolm.SimpleShear(0.01))
     sim.run(1234)
@@ -154,6 +165,8 @@ def test_dilute_profile_equals_the_imposed_flow(tmp_path):
     v = result.profiles["v_x"]
     assert np.allclose(v[ok], expected[ok] / count[ok], rtol=0, atol=1e-15)
     assert np.all(np.isnan(v[~ok]))
+    # a bin without disks has no mean velocity: NaN, which the result file accepts
+    assert np.array_equal(pykolm.load_result(tmp_path / "result.h5").profiles["v_x"], v, equal_nan=True)
 
 
 def test_existing_output_is_refused(tiny_result):
@@ -164,12 +177,10 @@ def test_existing_output_is_refused(tiny_result):
         pykolm.run_kolmogorov(dict(TINY, seed=3), output=out, resume=True, progress=False)
 
 
-def test_sigkill_then_resume_is_bit_identical(tmp_path):
+def test_sigkill_then_resume_is_bit_identical(mid_copy):
     """A run SIGKILLed after a checkpoint at M steps, resumed to 2M, equals the
     uninterrupted 2M-step run bit for bit (positions, profiles, series)."""
-    cfg = dict(TINY, checkpoint_every=200)
-    whole = pykolm.run_kolmogorov(cfg, output=tmp_path / "a", progress=False)
-    mid = _run_until_checkpoint(cfg, tmp_path / "c", step=int(whole.metadata["steps"]) // 2)
+    cfg, whole, mid = mid_copy
     assert int(np.load(mid / CHECKPOINT)["sim_step"]) < whole.metadata["steps"]
     assert not (mid / "result.h5").exists()  # killed before the end: no partial result
     resumed = pykolm.run_kolmogorov(cfg, output=mid, resume=True, progress=False)
@@ -243,16 +254,19 @@ def test_config_refuses_too_few_disks_by_N(phi, ratio):
 
 
 def test_new_runs_that_cannot_be_profiles_or_do_not_fit_are_refused_before_anything_is_written(tmp_path):
-    """A wavelength below two disk diameters, more bins than disks, or more
-    memory than the machine has: refused by name before the output directory
-    exists (they failed as out-of-memory runs that left a config.toml behind)."""
+    """A wavelength below two disk diameters, more bins than disks, more disks
+    or a longer time series than the machine's memory holds: refused by name
+    before the output directory (and its config.toml) exists."""
     import os
     out = tmp_path / "run"
     L256 = pykolm.KolmogorovConfig(N=256).box_length
     cases = [(dict(N=256, n_blocks=2), r"n_blocks=2: expected at least 4 \(the steady-state check fits a trend"),
              (dict(N=256, mode=1000), rf"mode=1000: the wavelength L/mode = .* expected mode <= {int(L256 // 2)}"),
              (dict(N=4096, bin_width=1e-9), r"bin_width=1e-09: \d+ bins for 4096 disks: expected at most one"),
-             (dict(N=10 ** 14), r"N=100000000000000: a run needs about .* GiB, more than this machine's")]
+             (dict(N=10 ** 14), r"N=100000000000000: a run needs about .* GiB, more than this machine's"),
+             (dict(N=256, window=[0, 1e12]), r"window=\[0.0, 1000000000000.0\]: the run's time-series "
+              r"buffer \(1e\+15 samples of 6 numbers, one every sample_every=10 steps over 1e\+16 "
+              r"steps\) needs .* GiB with the disks, more than this machine's")]
     for cfg, match in cases:
         with pytest.raises(pykolm.ConfigError, match=match):
             pykolm.run_kolmogorov(cfg, output=out, progress=False)
@@ -280,24 +294,119 @@ def test_config_skin_is_auto_or_a_number(tmp_path):
         pykolm.KolmogorovConfig(skin=0)
 
 
-def test_a_checkpoint_write_that_fails_keeps_the_previous_one(tmp_path, monkeypatch):
+def test_a_checkpoint_write_that_fails_keeps_the_previous_one(tiny_result, tmp_path, monkeypatch):
     """A write that dies half-way (here: np.savez raising after part of the
     file) leaves the last complete checkpoint in place and no temporary file."""
-    from pykolm import io as pio
+    from pykolm import checkpoint
+    _, out = tiny_result
     path = tmp_path / CHECKPOINT
-    pio.write_checkpoint(path, {"sim_step": np.int64(100), "x": np.arange(5.0)})
+    data = checkpoint.read_checkpoint(out / CHECKPOINT)
+    checkpoint.write_checkpoint(path, data)
 
     def savez_then_die(fh, **arrays):
         fh.write(b"PK\x03\x04 half a zip")
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(pio.np, "savez", savez_then_die)
+    monkeypatch.setattr(checkpoint.np, "savez", savez_then_die)
     with pytest.raises(KeyboardInterrupt):
-        pio.write_checkpoint(path, {"sim_step": np.int64(200), "x": np.arange(7.0)})
+        checkpoint.write_checkpoint(path, dict(data, sim_step=np.int64(7)))
     monkeypatch.undo()
-    kept = pio.read_checkpoint(path)
-    assert int(kept["sim_step"]) == 100 and np.array_equal(kept["x"], np.arange(5.0))
+    kept = checkpoint.read_checkpoint(path)
+    assert kept.keys() == data.keys() and all(np.array_equal(kept[k], data[k]) for k in data)
     assert [f.name for f in tmp_path.iterdir()] == [CHECKPOINT]
+
+
+@pytest.fixture(scope="module")
+def mid_run(tmp_path_factory):
+    """(config, the whole run's result, a folder killed half-way with its checkpoint)."""
+    root = tmp_path_factory.mktemp("mid")
+    cfg = dict(TINY, checkpoint_every=200)
+    whole = pykolm.run_kolmogorov(cfg, output=root / "whole", progress=False)
+    mid = _run_until_checkpoint(cfg, root / "mid", step=int(whole.metadata["steps"]) // 2)
+    return cfg, whole, mid
+
+
+@pytest.fixture
+def mid_copy(mid_run, tmp_path):
+    import shutil
+    cfg, whole, mid = mid_run
+    shutil.copytree(mid, tmp_path / "run")
+    return cfg, whole, tmp_path / "run"
+
+
+def _entries(path):
+    with np.load(path) as z:
+        return {k: z[k] for k in z.files}
+
+
+def test_a_checkpoint_carries_its_format_version_and_checksums(mid_run):
+    from pykolm import checkpoint
+    _, _, mid = mid_run
+    raw = _entries(mid / CHECKPOINT)
+    assert int(raw["format_version"]) == checkpoint.FORMAT_VERSION == 2
+    assert str(raw["pykolm_version"]) == pykolm.__version__
+    sums = json.loads(str(raw["checksums"]))
+    assert sums.keys() == raw.keys() - {"checksums"}
+    import hashlib
+    b = np.ascontiguousarray(raw["block_bins"])
+    expected = hashlib.sha256(f"{b.dtype.str}{b.shape}".encode() + b.tobytes()).hexdigest()
+    assert sums["block_bins"] == expected
+
+
+@pytest.mark.parametrize("damage", ["a sum changed", "a NaN sum, resealed", "an infinite velocity, resealed",
+                                    "an unknown format", "an entry added"])
+def test_a_damaged_checkpoint_is_refused_by_name(mid_copy, damage):
+    """Changed values fail their checksum; a non-finite sum (even under a
+    matching checksum) is refused; so is a format this pykolm does not read.
+    Each resumed with a NaN surfacing as 'a bin held no disk', or a changed
+    profile, without them."""
+    from pykolm import checkpoint
+    cfg, _, out = mid_copy
+    path = out / CHECKPOINT
+    data = _entries(path)
+    assert len(data["block_bins"]) >= 1
+    if damage == "a sum changed":
+        data["block_bins"][0, 3, 1] *= 1.0000001
+        np.savez(path, **data)
+        message = f"its {CHECKPOINT}: array 'block_bins' fails its checksum"
+    elif damage == "a NaN sum, resealed":
+        data["current"][2, 5] = np.nan
+        checkpoint.write_checkpoint(path, data)
+        message = "array 'current' holds nan at (2, 5): expected finite numbers"
+    elif damage == "an infinite velocity, resealed":
+        data["sim_vx"][4] = np.inf
+        checkpoint.write_checkpoint(path, data)
+        message = "array 'sim_vx' holds inf at (4,)"
+    elif damage == "an unknown format":
+        data["format_version"] = np.int64(99)
+        np.savez(path, **data)
+        message = "has format_version 99, which this pykolm does not read (it reads 1, 2)"
+    else:
+        data["extra"] = np.zeros(3)
+        np.savez(path, **data)
+        message = "array 'extra' has no checksum"
+    with pytest.raises(ValueError, match=re.escape(message)):
+        pykolm.run_kolmogorov(cfg, output=out, resume=True, progress=False)
+    assert not (out / "result.h5").exists()
+
+
+def test_a_checkpoint_of_format_1_resumes_bit_identically(mid_copy):
+    """Format 1 (no format_version, no checksums, its version as 'version',
+    without sources_json nor the list's age, skin and the time origin) is
+    upgraded on reading: the run resumes, the parts before record 'unknown'
+    as their source, and the trajectory is the uninterrupted run's."""
+    cfg, whole, out = mid_copy
+    path = out / CHECKPOINT
+    data = _entries(path)
+    for k in ("format_version", "checksums", "sources_json", "sim_list_time", "sim_list_skin",
+              "sim_time0", "sim_step0"):
+        del data[k]
+    data["version"] = data.pop("pykolm_version")
+    np.savez(path, **data)
+    resumed = pykolm.run_kolmogorov(cfg, output=out, resume=True, progress=False)
+    assert np.array_equal(resumed.final_state.positions, whole.final_state.positions)
+    assert np.array_equal(resumed.profiles["sigma_xy"], whole.profiles["sigma_xy"])
+    assert resumed.metadata["pykolm_source"].startswith("unknown then ")
 
 
 def test_a_window_the_blocks_cannot_tile_is_refused():
@@ -351,3 +460,60 @@ def test_the_summary_prints_the_window_as_run(tiny_result):
     result, _ = tiny_result
     assert list(result.metadata["window_steps"]) == [480, 1520]
     assert "window       0.96 <= A t/d0 <= 3.04 in 4 blocks" in format_summary(result)
+
+
+@pytest.mark.parametrize("damage", ["profile deleted", "NaN in a profile", "NaN in a velocity",
+                                    "series shortened", "foreign HDF5", "not HDF5"])
+def test_a_damaged_or_foreign_result_is_one_line_naming_it(tiny_result, tmp_path, damage):
+    """Each loaded with a full summary (a missing profile as a KeyError deep
+    in the analysis, a NaN as a number) without the checks on load."""
+    import shutil
+    _, out = tiny_result
+    path = tmp_path / "result.h5"
+    shutil.copy(out / "result.h5", path)
+    with h5py.File(path, "a") as f:
+        if damage == "profile deleted":
+            del f["profiles/sigma_yy"]
+            message = "dataset 'profiles/sigma_yy' is missing"
+        elif damage == "NaN in a profile":
+            f["profiles/phi"][3] = np.nan
+            message = "dataset 'profiles/phi' holds nan at 3"
+        elif damage == "NaN in a velocity":   # every bin of the dense run held disks
+            f["profiles/v_x"][0] = np.nan
+            message = "dataset 'profiles/v_x' holds nan at 0"
+        elif damage == "series shortened":
+            data = f["series/energy"][:-1]
+            del f["series/energy"]
+            f["series/energy"] = data
+            message = "dataset 'series/energy' has shape"
+    if damage == "foreign HDF5":
+        with h5py.File(path, "w") as f:
+            f["data"] = np.arange(3)
+        message = "it has no 'profiles' group"
+    elif damage == "not HDF5":
+        path.write_bytes(b"not hdf5 at all")
+        message = "it is not an HDF5 file"
+    with pytest.raises(ValueError) as info:
+        pykolm.load_result(path)
+    text = str(info.value)
+    assert text.startswith(f"cannot read {str(path)!r} as a pykolm result: ") and message in text, text
+    assert "\n" not in text
+
+
+def test_results_with_none_attributes_and_float_steps_load(tiny_result, tmp_path):
+    """Files whose unset parameters are the string "none" and whose series/step
+    is float load as ever, the steps as integers."""
+    import shutil
+    result, out = tiny_result
+    path = tmp_path / "result.h5"
+    shutil.copy(out / "result.h5", path)
+    with h5py.File(path, "a") as f:
+        f.attrs["bin_width"] = "none"
+        f.attrs["checkpoint_every"] = "none"
+        steps = f["series/step"][()].astype(float)
+        del f["series/step"]
+        f["series/step"] = steps
+    loaded = pykolm.load_result(path)
+    assert loaded.config == result.config and loaded.config.bin_width is None
+    assert loaded.series["step"].dtype == np.int64
+    assert np.array_equal(loaded.series["step"], result.series["step"])

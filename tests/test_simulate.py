@@ -436,18 +436,26 @@ def test_checkpoint_restart_bit_identical(flow, through_file, skin):
     assert resumed._engine.list_skin == full._engine.list_skin
 
 
-def test_older_checkpoints_without_the_lists_age_and_skin_resume():
-    """Checkpoints written before list_time and list_skin existed (their skin a
-    number): the list is rebuilt with that skin and ages from the restart,
-    which moves the rebuilds but never the trajectory."""
+@pytest.mark.parametrize("skin", [0.3, "auto"])
+def test_checkpoints_of_format_1_without_the_lists_age_and_skin_resume(skin):
+    """Format 1 checkpoints may lack list_time, list_skin, time0 and step0:
+    pykolm.checkpoint.upgrade gives the list the skin a new list gets and its
+    age from the restart, which moves the rebuilds but never the trajectory;
+    Simulation.from_checkpoint itself takes complete checkpoints only."""
+    from pykolm import checkpoint
     st = pykolm.random_packing(400, 0.84, seed=8)
     flow = pykolm.KolmogorovFlow(0.05, 1)
-    full = pykolm.Simulation(st, flow, dt=0.1, skin=0.3).run(600)
-    data = pykolm.Simulation(st, flow, dt=0.1, skin=0.3).run(300).checkpoint()
+    full = pykolm.Simulation(st, flow, dt=0.1, skin=skin).run(600)
+    data = pykolm.Simulation(st, flow, dt=0.1, skin=skin).run(300).checkpoint()
     assert data["list_time"] > 0
-    old = {k: v for k, v in data.items() if k not in ("list_time", "list_skin")}
-    resumed = pykolm.Simulation.from_checkpoint(roundtrip_npz(old), flow)
-    assert resumed._engine.list_skin == 0.3 and resumed._engine.reference()[3] == 0.0
+    old = {"sim_" + k: v for k, v in data.items() if k not in ("list_time", "list_skin", "time0", "step0")}
+    with pytest.raises(ValueError, match="the Simulation checkpoint lacks list_time, list_skin, time0, step0"):
+        pykolm.Simulation.from_checkpoint(checkpoint.simulation_part(old), flow)
+    upgraded = checkpoint.simulation_part(checkpoint.upgrade(roundtrip_npz(old)))
+    resumed = pykolm.Simulation.from_checkpoint(upgraded, flow)
+    assert resumed.time == pytest.approx(300 * 0.1, rel=1e-15)
+    new_list_skin = 0.3 if skin == 0.3 else pykolm.engine.AUTO_SKIN_START
+    assert resumed._engine.list_skin == new_list_skin and resumed._engine.reference()[3] == 0.0
     resumed.run(300)
     assert np.array_equal(resumed.state.positions, full.state.positions)
     assert np.array_equal(resumed.velocities, full.velocities)
@@ -459,8 +467,8 @@ def test_older_checkpoints_without_the_lists_age_and_skin_resume():
     (lambda d: d["tag"].__setitem__(5, d["tag"][6]), "tag is not a permutation"),
     (lambda d: d.pop("yref"), "lacks yref")])
 def test_inconsistent_checkpoints_are_refused(damage, message):
-    """Checked before the core reads them (an out-of-range tag crashed it, a
-    short xref was read past its end)."""
+    """Checked before the core reads them (an out-of-range tag or a short xref
+    would make it read outside its arrays)."""
     sim = pykolm.Simulation(pykolm.random_packing(3000, 0.8, seed=2), pykolm.KolmogorovFlow(0.01, 1))
     sim.run(5)
     data = sim.checkpoint()
