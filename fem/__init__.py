@@ -11,7 +11,8 @@ t0 = eta/k, stresses in the 2D unit k; the domain is the period y in [0, L).
 - :func:`solve_local_balance` -- local model with particle migration, Eqs. (3)-(4);
 - :func:`fit_nonlocal`, :func:`compare_models` -- fits of xi, zeta to measured
   profiles and the local / 2nd / 4th order comparison by AIC;
-- :func:`number_density`, :func:`diameters` -- geometry of the 50:50 mixture;
+- :func:`number_density`, :func:`mean_disk_area`, :func:`diameters` -- geometry
+  of the 50:50 mixture;
 - :func:`profiles_mesh` -- profiles as a meshio line mesh (VTU for ParaView).
 
 The names are loaded on first use (PEP 562): ``import pykolm.fem`` and the
@@ -41,6 +42,7 @@ _SOURCES = {
     "periodic_line": "periodic",
     "periodic_map": "periodic",
     "diameters": "mixture",
+    "mean_disk_area": "mixture",
     "number_density": "mixture",
     "profiles_mesh": "vtu",
 }

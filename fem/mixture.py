@@ -7,7 +7,8 @@ mean disk area pi (dL^2 + dS^2) / 8, so an area fraction phi holds
 
 disk centres per unit area (3.892 phi / (pi d0^2) at dL/dS = 1.4, not the
 4 phi / (pi d0^2) of equal disks of diameter d0). Every conversion between
-phi and n in pykolm goes through :func:`number_density`.
+phi and n (or the box of N disks, L^2 = N mean_disk_area / phi) goes through
+:func:`mean_disk_area`.
 """
 import numpy as np
 
@@ -24,9 +25,15 @@ def diameters(ratio=RATIO):
     return ratio * small, small
 
 
+def mean_disk_area(ratio=RATIO):
+    """Mean disk area (d0^2) of the 50:50 mixture: pi (dL^2 + dS^2) / 8."""
+    large, small = diameters(ratio)
+    return np.pi * (large ** 2 + small ** 2) / 8.0
+
+
 def number_density(phi, ratio=RATIO):
     """Disk centres per area (1/d0^2) of a 50:50 mixture at area fraction
-    ``phi`` (a number or an array): 8 phi / (pi (dL^2 + dS^2))."""
-    large, small = diameters(ratio)
-    per_phi = 8.0 / (np.pi * (large ** 2 + small ** 2))
-    return per_phi * np.asarray(phi, dtype=float) if np.ndim(phi) else per_phi * float(phi)
+    ``phi`` (a number or an array): phi / :func:`mean_disk_area`, that is
+    8 phi / (pi (dL^2 + dS^2))."""
+    area = mean_disk_area(ratio)
+    return np.asarray(phi, dtype=float) / area if np.ndim(phi) else float(phi) / area

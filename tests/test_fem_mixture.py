@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import pykolm
-from pykolm.fem import diameters, number_density
+from pykolm.fem import diameters, mean_disk_area, number_density
 
 
 @pytest.mark.parametrize("N, phi, ratio", [(400, 0.8, 1.4), (1000, 0.5, 1.4), (64, 0.84, 2.0), (50, 0.3, 1.0)])
@@ -14,6 +14,15 @@ def test_number_density_is_a_packings_count_per_area(N, phi, ratio):
     assert number_density(phi, ratio) == pytest.approx(count, rel=1e-12)
     covered = np.pi * np.sum(state.radii ** 2) / state.L ** 2  # the disks' own area fraction
     assert number_density(covered, ratio) == pytest.approx(count, rel=1e-12)
+
+
+def test_box_of_n_disks_from_the_mean_disk_area_is_bit_identical():
+    """L = sqrt(N mean_disk_area / phi) is pykolm.box_length to the last bit (the
+    trajectory fingerprint depends on L's bits)."""
+    rng = np.random.default_rng(0)
+    for N, phi, ratio in zip(rng.integers(2, 10 ** 6, 500), rng.uniform(0.05, 0.95, 500),
+                             rng.uniform(1.0, 3.0, 500)):
+        assert pykolm.box_length(int(N), phi, ratio) == np.sqrt(mean_disk_area(ratio) * int(N) / phi)
 
 
 def test_paper_mixture_values():
