@@ -181,7 +181,7 @@ def format_summary(result, source=None):
         run.append(f"{meta['steps']} steps")
     if run:
         lines.append("  run          " + ", ".join(run))
-    source = meta.get("pykolm_source")  # results before it was recorded have none
+    source = meta.get("pykolm_source")  # absent from results of pykolm 0.1.0 without it
     lines.append(f"  version      pykolm {meta.get('pykolm_version', '?')}"
                  + (f" (source {source})" if source else ""))
     return "\n".join(lines)

@@ -108,9 +108,9 @@ class KolmogorovConfig:
             raise ConfigError(f"bin_width={self.bin_width}: expected a number in (0, L/2 = {L / 2:.4g}]")
 
     def check_new_run(self):
-        """What a new run needs beyond a readable config (older results and
-        checkpoints written before these limits still load and resume)."""
-        if self.n_blocks < 4:  # older runs had 2 (their halves were compared): they resume
+        """What a new run needs beyond a readable config (results and
+        checkpoints of runs outside these limits still load and resume)."""
+        if self.n_blocks < 4:  # readable configs may hold 2 (runs that still resume)
             raise ConfigError(f"n_blocks={self.n_blocks}: expected at least 4 (the steady-state "
                               "check fits a trend over the blocks and needs its error)")
         L = self.box_length

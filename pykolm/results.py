@@ -258,7 +258,7 @@ def _read(f, check):
         fourier_err[k] = check.dataset(f, f"fourier/{k}_err", (len(c),), nan_ok=True)
     n_samples = len(check.dataset(f, "series/step", (None,)))
     series = {k: check.dataset(f, f"series/{k}", (n_samples,)) for k in SERIES}
-    # older results stored the steps as floats
+    # files of pykolm 0.1.0 may store the steps as floats
     series["step"] = series["step"].astype(np.int64)
     for k in ATTRIBUTES:
         check.attribute(f, k)

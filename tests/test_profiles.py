@@ -77,12 +77,12 @@ def test_steady_state_check_flags_a_drift():
 
 def test_steady_state_check_flags_significant_drifts_of_stress_and_migration():
     """A 20% rise of sigma_xy's amplitude over the window at 1e-4 noise is a
-    drift (a 10% relative tolerance on the halves used to accept it); so is
-    phi's 2 q_n amplitude still growing (migration) while the flow is
-    steady; a drift below 2% of the amplitude passes however small the
-    errors; phi's 2 q_n is left out where 4 bins per wavelength cannot
-    resolve it; a linear ramp is a drift however large it is (halves
-    compared by their spread had called a 250% ramp consistent)."""
+    drift (a 10% tolerance would accept it); so is phi's 2 q_n amplitude
+    still growing (migration) while the flow is steady; a drift below 2% of
+    the amplitude passes however small the errors; phi's 2 q_n is left out
+    where 4 bins per wavelength cannot resolve it; a linear ramp is a drift
+    however large it is (halves compared by their spread would call a 250%
+    ramp consistent). The verdict says what was tested and what steady means."""
     L, n = 40.0, 40
     q = 2 * np.pi / L
     rng = np.random.default_rng(0)
@@ -103,6 +103,10 @@ def test_steady_state_check_flags_significant_drifts_of_stress_and_migration():
     assert profiles.steady_state_check(blocks(stress_rise=0.001, noise=1e-9), L, 1)["steady"]
     coarse = profiles.steady_state_check(blocks(phi_rise=0.03, bins=4), L, 1)
     assert coarse["steady"] and coarse["details"].endswith("|phi(2 q_n)|: not resolved by the bins")
+    assert coarse["details"].startswith(
+        "Each amplitude is tested for a drift by a straight line through its 10 block values; "
+        "steady means that no change over the window exceeds both 3 sigma (Student's t) and 2% "
+        "of the amplitude. |sigma_xy(q_n)|: ")
     assert not profiles.steady_state_check(blocks(stress_rise=0.25, noise=0.0), L, 1)["steady"]
 
 
@@ -136,10 +140,10 @@ def test_shear_rate_of_a_simple_shear_profile():
 def test_steady_state_check_rarely_calls_a_steady_run_drifting(n_blocks):
     """Stationary blocks (6.7% amplitude noise per block): each of the three
     trend tests is a t test at the 3-sigma level (0.27%), so a false
-    'drifting' comes in 1 - (1 - 0.0027)^3 = 0.8% of runs (a review measured
-    0.77% of 10000 at 4 and 10 blocks); halves
-    compared with a normal threshold on their few-block errors gave 26% (4
-    blocks) and 4.8% (10). Two blocks give no trend error: undetermined."""
+    'drifting' comes in 1 - (1 - 0.0027)^3 = 0.8% of runs (0.77% of 10000 at
+    4 and 10 blocks); comparing halves with a normal threshold on their
+    few-block errors calls 26% (4 blocks) and 4.8% (10) drifting. Two blocks
+    give no trend error: undetermined."""
     L, n = 40.0, 40
     y = profiles.bin_centres(L, n)
     q = 2 * np.pi / L

@@ -118,7 +118,7 @@ def test_strain_and_time():
 def test_time_goes_on_across_a_change_of_dt():
     """Following the StepTooLargeError advice on the same object: time (and the
     strain) count each step with the dt it was taken with, also through a
-    checkpoint (time was step * dt, so a smaller dt rewound it)."""
+    checkpoint (time = step * dt would rewind it at a smaller dt)."""
     flow = pykolm.SimpleShear(0.01)
     sim = pykolm.Simulation(pykolm.random_packing(100, 0.5, seed=1), flow, dt=0.1).run(5)
     sim.dt = 0.025

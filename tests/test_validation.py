@@ -153,7 +153,7 @@ def test_shear_dt_at_a_quarter_strain_is_refused_where_the_core_refuses_it():
 @pytest.mark.parametrize("status", range(-7, 0))
 def test_only_step_statuses_advise_a_smaller_dt(status):
     """Simulation.run's advice (reduce dt) follows a step too large or a blow-up
-    only; a sampler's refused argument was reported with it too."""
+    only, not a sampler's refused argument."""
     with pytest.raises(Exception) as info:
         _core.raise_on_status(status, "a run", step_detail="reduce dt")
     message = str(info.value)
