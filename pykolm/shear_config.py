@@ -11,7 +11,7 @@ import numbers
 from dataclasses import dataclass
 
 from . import _validate
-from .config import ConfigError, KolmogorovConfig, _check, _key, read_toml, toml_value
+from .config import ConfigError, KolmogorovConfig, _check, _key, toml_value
 
 
 @dataclass(frozen=True)
@@ -82,28 +82,12 @@ class ShearConfig:
             return self.checkpoint_every
         return max(1, math.ceil(self.window_steps[1] / 100))
 
-    def to_dict(self, without=()):
-        """The keys whose value is set (not None), but those in `without`."""
-        d = dataclasses.asdict(self)
-        d["window"] = list(self.window)
-        return {k: v for k, v in d.items() if v is not None and k not in without}
-
-    @classmethod
-    def from_dict(cls, data):
-        if not isinstance(data, dict):
-            raise ConfigError(f"config must be a table of keys, got {type(data).__name__}")
-        names = {f.name for f in dataclasses.fields(cls)}
-        for key in data:
-            if key not in names:
-                raise ConfigError(f"unknown config key {key!r}: accepted keys are {', '.join(sorted(names))}")
-        return cls(**data)
-
-    @classmethod
-    def from_toml(cls, path):
-        return cls.from_dict(read_toml(path))
-
-    def to_toml(self, without=()):
-        return "".join(f"{k} = {toml_value(v)}\n" for k, v in self.to_dict(without).items())
+    # a run config's generic parts, KolmogorovConfig's: they read only the
+    # dataclass fields (and the window, a tuple in both)
+    to_dict = KolmogorovConfig.to_dict
+    from_dict = classmethod(KolmogorovConfig.from_dict.__func__)
+    from_toml = classmethod(KolmogorovConfig.from_toml.__func__)
+    to_toml = KolmogorovConfig.to_toml
 
 
 def _check_key(key, value):
