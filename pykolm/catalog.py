@@ -309,6 +309,8 @@ def time_left(frame, directory):
 def format_seconds(seconds):
     if not math.isfinite(seconds):
         return "unknown"
+    if seconds < 10:
+        return f"{seconds:.2g} s"
     if seconds < 120:
         return f"{seconds:.0f} s"
     if seconds < 7200:
