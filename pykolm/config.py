@@ -5,6 +5,7 @@ what is accepted (the CLI prints it and exits with status 2).
 """
 import copy
 import dataclasses
+import functools
 import json
 import math
 import numbers
@@ -88,6 +89,9 @@ class KolmogorovConfig:
         if unknown:
             raise ConfigError(f"unknown config key {unknown[0]!r}: accepted keys are {', '.join(sorted(names))}")
         new = copy.copy(self)
+        if changes.keys() & {"N", "phi", "ratio"}:   # the cached lengths are of other values
+            for cached in ("box_length", "largest_diameter"):
+                new.__dict__.pop(cached, None)
         for k, v in changes.items():
             object.__setattr__(new, k, _check(k, v))
         new._check_together()
@@ -166,12 +170,13 @@ class KolmogorovConfig:
                 f"machine's {memory / 2**30:.3g} GiB: expected a shorter window or a larger "
                 "sample_every, amplitude or dt")
 
-    @property
+    @functools.cached_property
     def box_length(self):
+        """L of the packing (pykolm.packing.box_length), computed once per config."""
         from .packing import box_length
         return box_length(self.N, self.phi, self.ratio)
 
-    @property
+    @functools.cached_property
     def largest_diameter(self):
         """dL, or dS for a single disk (the first N // 2 disks are large)."""
         from .packing import diameters

@@ -170,7 +170,7 @@ class _Run:
                 t0 = time.perf_counter()
                 steps = target - self.sim.step
                 sampler.reset()
-                self.sim.run(steps, sampler=sampler, every=every)
+                self.sim._advance(steps, sampler, every)   # values checked by the config
                 bins, n_samples, rows, _ = sampler.read()
                 self.series = np.concatenate([self.series, rows])
                 if self.sim.step > self.start:

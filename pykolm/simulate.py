@@ -51,8 +51,8 @@ class Simulation:
         if not isinstance(flow, FLOWS):
             raise TypeError(f"flow={flow!r} is invalid: expected NoFlow, KolmogorovFlow or SimpleShear")
         self.flow = flow
-        self.skin = _validate.skin(skin)
-        self._engine = make_engine(state, self.skin)
+        self._engine = make_engine(state, skin)   # which checks the skin
+        self.skin = skin if isinstance(skin, str) else float(skin)
         self.step = 0
         # time = time0 + (step - step0) dt: exact products while dt stays the same
         self._time0, self._step0 = 0.0, 0
@@ -133,6 +133,11 @@ class Simulation:
         every = _validate.positive_int("every", every)
         if sampler is not None and not isinstance(sampler, _core.BinSampler):
             raise TypeError(f"sampler={sampler!r} is not accepted: a pykolm BinSampler or None")
+        return self._advance(steps, sampler, every)
+
+    def _advance(self, steps, sampler, every):
+        """run() with arguments already checked (the run loops of pykolm call
+        it chunk after chunk)."""
         kind, amplitude, q, rate = self.flow.core_args(self._engine.L)
         done, status, worst = self._engine.run(
             kind, amplitude, q, rate, self.dt, steps, self.max_step, self.step,

@@ -571,3 +571,24 @@ def test_resume_without_a_config_takes_the_runs_own(copied_run, tmp_path):
     r = pykolm_cmd("fit", out / "result.h5", "--out", tmp_path / "file")
     assert r.returncode == 2 and r.stderr.strip().splitlines() == [
         f"pykolm fit: error: --out {str(tmp_path / 'file')!r} is a file: expected a directory for the fits"]
+
+
+def test_each_config_value_is_checked_once_from_the_command_line_to_the_run(tmp_path, monkeypatch):
+    """The CLI's config is checked when it is read; --threads and the output
+    the run records are new values, checked once each; the run reuses the
+    checked config (KolmogorovConfig.replace checks only what it changes)."""
+    import collections
+    from pykolm import config as config_module
+    counts = collections.Counter()
+    check = config_module._check
+
+    def counted(key, value):
+        counts[key] += 1
+        return check(key, value)
+
+    monkeypatch.setattr(config_module, "_check", counted)
+    cfg = write_config(tmp_path / "c.toml", TINY)
+    assert cli.main(["run", str(cfg), "-o", str(tmp_path / "o"), "--threads", "1", "--no-progress"]) == 0
+    expected = {f.name: 1 for f in dataclasses.fields(KolmogorovConfig)}
+    expected.update(output=2, threads=2)
+    assert counts == expected

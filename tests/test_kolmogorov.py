@@ -437,13 +437,13 @@ def test_an_interrupt_in_the_first_chunk_resumes_from_the_relaxed_packing(tmp_pa
     interval's checkpoint (FIRE can outlast it) resumes, and equals the whole run."""
     from pykolm.simulate import Simulation
     whole = pykolm.run_kolmogorov(TINY, output=tmp_path / "a", progress=False)
-    real_run = Simulation.run
+    real_advance = Simulation._advance
 
-    def interrupted(self, steps, **kwargs):
-        real_run(self, steps // 2, **kwargs)
+    def interrupted(self, steps, *args):
+        real_advance(self, steps // 2, *args)
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(Simulation, "run", interrupted)
+    monkeypatch.setattr(Simulation, "_advance", interrupted)
     with pytest.raises(KeyboardInterrupt):
         pykolm.run_kolmogorov(TINY, output=tmp_path / "b", progress=False)
     monkeypatch.undo()
