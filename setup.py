@@ -36,7 +36,7 @@ def compiler_accepts(compiler, flags):
 class BuildExt(build_ext):
     def build_extensions(self):
         cc = list(self.compiler.compiler_so[:1]) if hasattr(self.compiler, "compiler_so") else ["cc"]
-        # -ffp-contract=off: the AVX2 clones of the hot loops (csrc/pair.h,
+        # -ffp-contract=off: the AVX2 clones of the hot loops (csrc/simd_internal.h,
         # PK_SIMD_CLONES) must give the same bits as the baseline code
         compile_args = ["-std=c99", "-O3", "-fno-math-errno", "-fno-trapping-math",
                         "-ffp-contract=off"]

@@ -1,97 +1,22 @@
-/* box.h - periodic square box with Lees-Edwards images.
+/* box.h - periodic square box with Lees-Edwards images (public).
+ *
+ * Headers: the public ones (status.h, box.h, particles.h, parallel.h,
+ * neighbors.h, contacts.h, dynamics.h, fire.h, sampling.h) are what
+ * pykolm/_ccore.pxd declares; a header named *_internal.h is for the core's
+ * own files only, and a function whose name ends in '_' is core-internal.
  *
  * The box is [0, L) x [0, L). The image of a point (x, y) one box up is
  * (x + offset, y + L): under simple shear at rate gdot the offset advances by
  * gdot * L * dt per step and is kept wrapped in [-L/2, L/2). With offset = 0
- * this is an ordinary periodic box.
- *
- * pk_min_image turns r_i - r_j into the separation to the nearest image of j.
- * It is a pure function of the wrapped coordinates, so a pair's separation does
- * not depend on when or how the neighbour list was built: this is what makes
- * runs bit-reproducible across thread counts, rebuild times and restarts.
+ * this is an ordinary periodic box. The minimum image and the wraps are in
+ * box_internal.h.
  */
 #ifndef PK_BOX_H
 #define PK_BOX_H
-
-#include <math.h>
 
 typedef struct pk_box {
     double L;       /* box length, > 0 */
     double offset;  /* Lees-Edwards offset of the image above, in [-L/2, L/2) */
 } pk_box;
-
-/* Round to the nearest integer (ties to even) for |v| < 2^51 without libm:
- * SSE2 has no rounding instruction and this form vectorises. Relies on the
- * compiler not reassociating floating point (no -ffast-math). */
-static inline double pk_nearest(double v)
-{
-    const double magic = 6755399441055744.0; /* 1.5 * 2^52 */
-    return (v + magic) - magic;
-}
-
-/* In: raw separation (dx, dy) = r_i - r_j of wrapped positions.
- * Out: separation to the nearest Lees-Edwards image. */
-static inline void pk_min_image(double *dx, double *dy, double L, double inv_L,
-                                double offset)
-{
-    double iy = pk_nearest(*dy * inv_L);
-    *dy -= iy * L;
-    double sx = *dx - iy * offset;
-    *dx = sx - L * pk_nearest(sx * inv_L);
-}
-
-/* Wrap a position back into the box after a displacement of less than L.
- * Crossing the top or bottom edge shifts x by the Lees-Edwards offset; x may
- * then be up to 1.5 L out. Selects, not branches, so update loops vectorise;
- * the order matters for -tiny + L == L, which the second x test maps to 0. */
-static inline void pk_wrap(double *x, double *y, double L, double offset)
-{
-    double xo = *x, yo = *y;
-    const int below = yo < 0.0;
-    yo = below ? yo + L : yo;
-    xo = below ? xo + offset : xo;
-    const int above = yo >= L;
-    yo = above ? yo - L : yo;
-    xo = above ? xo - offset : xo;
-    xo = xo < 0.0 ? xo + L : xo;
-    xo = xo < 0.0 ? xo + L : xo;
-    xo = xo >= L ? xo - L : xo;
-    xo = xo >= L ? xo - L : xo;
-    *x = xo;
-    *y = yo;
-}
-
-/* Move a disk from (x, y) by (dx, dy) into the box: (*xo, *yo). */
-static inline void pk_move(double x, double y, double dx, double dy, double L,
-                           double offset, double *xo, double *yo)
-{
-    double xn = x + dx, yn = y + dy;
-    pk_wrap(&xn, &yn, L, offset);
-    *xo = xn;
-    *yo = yn;
-}
-
-/* The displacement along x that the neighbour list attributes to the flow
- * (neighbors.h): a_i = g y_i + T u_i, with u_i = u(y_i) under Kolmogorov
- * flow as the step computes it, 0 under any other. The run loop, FIRE and
- * pk_nlist_update all take it from here, so they judge a list in the same
- * bits. */
-static inline double pk_list_affine_x(double strain, double y, double time, double u)
-{
-    return strain * y + time * u;
-}
-
-/* How far a disk at (x, y) is from (xr, yr), its position at the last list
- * build (Lees-Edwards offset offset_ref then), once the displacement ax
- * along x that the list attributes to the flow is taken off: the squared
- * minimum image of (x - xr - ax, y - yr) (neighbors.h says which ax). */
-static inline double pk_list_displacement2(double x, double y, double xr, double yr,
-                                           double ax, double L, double inv_L,
-                                           double offset_ref)
-{
-    double ddx = (x - xr) - ax, ddy = y - yr;
-    pk_min_image(&ddx, &ddy, L, inv_L, offset_ref);
-    return ddx * ddx + ddy * ddy;
-}
 
 #endif

@@ -61,11 +61,4 @@ typedef struct pk_run_io {
 int pk_overdamped_run(pk_particles *p, pk_box *box, pk_nlist *nl,
                       const pk_flow *flow, pk_run_io *io);
 
-/* Core-internal: the net contact force on every disk (fx, fy: length p->n),
- * bit for bit that of pk_contact_forces, from the half list of a list valid
- * for the current positions; the pair forces (pk_half fxy) are left as a run
- * step leaves them for its sampler. */
-int pk_half_forces_(const pk_particles *p, const pk_box *box, const pk_nlist *nl,
-                    double *fx, double *fy);
-
 #endif

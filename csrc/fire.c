@@ -4,12 +4,12 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "contacts.h"
-#include "dynamics.h"
-#include "fastmath.h"
+#include "contacts_internal.h"
+#include "fastmath_internal.h"
 #include "fire.h"
-#include "pair.h"
-#include "parallel.h"
+#include "forces_internal.h"
+#include "parallel_internal.h"
+#include "simd_internal.h"
 #include "status.h"
 
 /* dt_max = 0.5 rather than 1.0: for these harmonic disks (k = m = 1) steps
@@ -40,7 +40,7 @@ static void powers(size_t n, const double *vx, const double *vy, const double *f
                    const double *fy, double out[4], double *partial)
 {
     size_t nchunk = pk_n_chunks(n);
-    /* order bits (fastmath.h): a NaN force stays the maximum */
+    /* order bits (fastmath_internal.h): a NaN force stays the maximum */
     int64_t fmax_bits = 0;
     #pragma omp parallel for schedule(static) reduction(max:fmax_bits) if(n >= PK_PARALLEL_MIN)
     for (size_t c = 0; c < nchunk; c++) {
@@ -86,7 +86,7 @@ static double kick(size_t n, double dt, double *restrict vx, double *restrict vy
 }
 
 /* FIRE mixing and the position update, wrapped; returns the order bits
- * (fastmath.h) of the largest squared displacement since the list build, as
+ * (fastmath_internal.h) of the largest squared displacement since the list build, as
  * pk_nlist_update would find it with no flow (a_i = g y_i). */
 static PK_SIMD_CLONES __attribute__((noinline)) int64_t
 mix_move_range(size_t i0, size_t i1, double alpha, double mix, double dt, double L,
@@ -152,7 +152,7 @@ int pk_fire_minimize(pk_particles *p, const pk_box *box, pk_nlist *nl,
     pk_observables obs;
     if ((st = pk_nlist_update(nl, p, box, 0.0, 0.0, 0.0, extra, 4, &rebuilt))) goto done;
     rep->rebuilds += rebuilt;
-    if ((st = pk_contact_forces(p, box, nl, fx, fy, &obs))) goto done;
+    if ((st = pk_forces_(p, box, nl, fx, fy))) goto done;
 
     for (long step = 0;; step++) {
         double pw[4];
@@ -193,11 +193,11 @@ int pk_fire_minimize(pk_particles *p, const pk_box *box, pk_nlist *nl,
             if ((st = pk_nlist_build(nl, p, box, extra, 4))) goto done;
             rep->rebuilds++;
         }
-        if ((st = pk_half_forces_(p, box, nl, fx, fy))) goto done;
+        if ((st = pk_forces_(p, box, nl, fx, fy))) goto done;
         rep->steps = step + 1;
     }
-    /* the energy (and the same forces again) at the returned state */
-    if ((st = pk_contact_forces(p, box, nl, fx, fy, &obs))) goto done;
+    /* the energy at the returned state, whose pair forces the list holds */
+    if ((st = pk_contact_observables_(p, box, nl, &obs))) goto done;
     rep->energy = obs.energy;
 done:
     free(partial);

@@ -1,4 +1,4 @@
-/* neighbors.h - cell list + Verlet list with a skin.
+/* neighbors.h - cell list + Verlet list with a skin (public part).
  *
  * A full list (every pair stored for both disks) in CSR form: the neighbours
  * of disk i are nbr[start[i] .. start[i+1]). Each disk's neighbours are
@@ -33,19 +33,28 @@
  * given, in the same bits: a list the next run would keep is kept.
  * Boxes with fewer than 3 x 3 cells use an all-pairs build (exact; O(n^2)),
  * which lists a pair when any Lees-Edwards row image is within reach.
+ *
+ * The code: neighbors.c (create, build, accessors), cells.c (the cell grid
+ * and the cell-order storage), full_list.c (the Verlet rows), half_list.c
+ * (the half list the force kernel reads), skin.c (staleness, the adaptive
+ * skin, pk_nlist_update), nlist_restore.c (checkpoints); the declarations
+ * they share are in neighbors_internal.h.
  */
 #ifndef PK_NEIGHBORS_H
 #define PK_NEIGHBORS_H
+
+#include <stddef.h>
 
 #include "box.h"
 #include "particles.h"
 
 typedef struct pk_nlist pk_nlist;
 
-/* Create an empty list with skin > 0, adapted by the run loop when
- * adaptive != 0 (below). Returns NULL on allocation failure or bad skin.
- * Destroy with pk_nlist_destroy (NULL is allowed). */
-pk_nlist *pk_nlist_create(double skin, int adaptive);
+/* Create an empty list with skin > 0 (finite), adapted by the run loop when
+ * adaptive != 0 (below), into *out. Returns PK_ERR_ARG for a bad skin or a
+ * NULL out, PK_ERR_ALLOC when the struct cannot be allocated (*out is then
+ * NULL). Destroy with pk_nlist_destroy (NULL is allowed). */
+int pk_nlist_create(double skin, int adaptive, pk_nlist **out);
 void pk_nlist_destroy(pk_nlist *nl);
 
 /* The adaptive skin: before rebuilding a stale list the run loop sets
@@ -59,119 +68,43 @@ void pk_nlist_destroy(pk_nlist *nl);
  * steps, and each d0 of skin ~0.6 of a step). The trajectory never depends
  * on the skin (the forces are the list's only use); the skins taken depend on
  * the trajectory alone, so runs, and resumed runs, rebuild at the same steps.
- * 'stale' is pk_nlist_stale's verdict: a list ended by the strain bound
+ * A stale list's verdict (skin.c): a list ended by the strain bound
  * |g| = 1/4 (or a NaN) says nothing about the skin, which is then kept.
  * The run loop adapts, and pk_nlist_update as it would when told the run's
  * time step; pk_nlist_ensure builds with the skin as it is. */
 #define PK_SKIN_COST_RATIO 22.0
 #define PK_SKIN_MIN 0.03
 #define PK_SKIN_MAX 1.0
-void pk_nlist_adapt_skin_(pk_nlist *nl, double dt, int stale);
 
-/* Build from scratch: reorders p (and the n_extra arrays in extra, each of
- * length p->n) along the cell order, then builds the list.
- * Errors: PK_ERR_BOX_TOO_SMALL when L <= 2 * (2 * max radius),
- * PK_ERR_NONFINITE for a non-finite position, PK_ERR_ALLOC. */
-int pk_nlist_build(pk_nlist *nl, pk_particles *p, const pk_box *box,
-                   double **extra, int n_extra);
-
-/* Rebuild (as pk_nlist_build) if the skin criterion is violated, or if the
- * list was never built or was built for another n or L; pk_nlist_ensure only
- * does the latter. *rebuilt is set to 1 when a rebuild happened (it may be
- * NULL). The criterion is the run loop's for the runs the list serves: a_i =
- * g y_i + T A sin(q y_i), with A and q those of their Kolmogorov flow (0 and
- * 0 for any other flow), and with their time step dt > 0 an adaptive skin is
+/* Rebuild if the skin criterion is violated, or if the list was never built
+ * or was built for another n or L. A build reorders p (and the n_extra <= 8
+ * arrays in extra, each of length p->n) along the cell order.
+ * *rebuilt is set to 1 when a rebuild happened (it may be NULL). The
+ * criterion is the run loop's for the runs the list serves: a_i = g y_i +
+ * T A sin(q y_i), with A and q those of their Kolmogorov flow (0 and 0 for
+ * any other flow), and with their time step dt > 0 an adaptive skin is
  * adapted before the rebuild as the run loop would; so looking at a run's
- * contacts between two of its parts changes no rebuild. dt = 0: no runs (the
- * skin as it is). */
+ * contacts between two of its parts changes no rebuild. dt = 0: no runs
+ * (the skin as it is).
+ * Errors: PK_ERR_ARG (non-finite A or q, dt < 0), PK_ERR_BOX_TOO_SMALL when
+ * L <= 2 * (2 * max radius), PK_ERR_NONFINITE for a non-finite position,
+ * PK_ERR_ALLOC (pk_nlist_failed_bytes says how much), PK_ERR_TOO_MANY_PAIRS. */
 int pk_nlist_update(pk_nlist *nl, pk_particles *p, const pk_box *box, double amplitude,
                     double q, double dt, double **extra, int n_extra, int *rebuilt);
-int pk_nlist_ensure(pk_nlist *nl, pk_particles *p, const pk_box *box,
-                    double **extra, int n_extra, int *rebuilt);
 
-/* The strain g since the last build at the box offset 'offset'; whether the
- * list is stale with largest squared displacement disp2 (less a_i), strain
- * g and advection bound T G (0 unless a_i includes T u(y_i)): the criteria
- * above, 0 when fresh, PK_STALE_SKIN when a pair could have closed the
- * skin, PK_STALE_BOUND at |g| >= 1/4 or a NaN disp2. The time since the
- * build, T, is advanced by the run loop and kept across runs and
- * checkpoints. */
-enum { PK_STALE_SKIN = 1, PK_STALE_BOUND = 2 };
-double pk_nlist_strain(const pk_nlist *nl, double offset);
-int pk_nlist_stale(const pk_nlist *nl, double disp2, double strain, double advection);
-double pk_nlist_time(const pk_nlist *nl);
-void pk_nlist_advance_(pk_nlist *nl, double dt);
-
-/* Read access for the force kernels: the row of disk i is
- * start[i] .. start[i+1] (see pk_half for what each entry holds). */
-const int32_t *pk_nlist_start(const pk_nlist *nl);
 /* The skin the list was built with (its staleness is judged by that one). */
 double pk_nlist_built_skin(const pk_nlist *nl);
-/* The largest Ri + Rj at the last build. */
-double pk_nlist_sigma_max(const pk_nlist *nl);
 long pk_nlist_builds(const pk_nlist *nl);
 /* Total stored (directed) pairs. */
 size_t pk_nlist_size(const pk_nlist *nl);
+/* The size in bytes of the last allocation that failed (0 if none did). */
+size_t pk_nlist_failed_bytes(const pk_nlist *nl);
 
-/* For the core's fused kernels: the reference positions and offset of the
- * last build (length n), read-only in spirit. */
-double *pk_nlist_xref_(pk_nlist *nl);
-double *pk_nlist_yref_(pk_nlist *nl);
-double pk_nlist_offset_ref_(const pk_nlist *nl);
-
-/* Core-internal: the half list derived from the full list at every build.
- * Pair e is owned by the disk with the smaller storage index i < uj[e]; the
- * pairs owned by disk i are ustart[i] .. ustart[i+1], in row order, and
- * ui[e] = i % PK_HALF_BLOCK is the owner's place in its block of disks (one
- * byte: kernels walk the pairs block by block).
- * Kernels write the owner's force of pair e to fxy[2e], fxy[2e+1]. The full
- * list is stored as slots: entry k of row i is the byte offset 16 e of its
- * pair's force in fxy, plus 8 when the partner owns the pair and row i must
- * take the force negated (the minimum image is exactly antisymmetric). So
- * summing the slot forces along row i reproduces the full-list sum bit for
- * bit; a row's partners are pk_half_partner. pmax[b]: the largest index
- * among the disks of block b (i / PK_HALF_BLOCK) and their partners; rperm:
- * below. */
-#define PK_HALF_BLOCK 256
-typedef struct pk_half {
-    size_t nh;
-    size_t n;
-    const int32_t *ustart, *uj, *pmax;
-    const uint8_t *ui;
-    const uint32_t *slot;
-    /* the disks of each block of PK_HALF_BLOCK (i / PK_HALF_BLOCK) sorted by
-     * row length: summing rows in this order keeps loop exits predictable */
-    const int32_t *rperm;
-    const double *usig;
-    double *fxy; /* 2 nh: kernel scratch */
-} pk_half;
-
-#define PK_SLOT_NEGATED 8u
-
-/* The owner of pair e (a binary search over the blocks: not for hot loops). */
-static inline int32_t pk_half_owner(const pk_half *h, size_t e)
-{
-    size_t lo = 0, hi = (h->n + PK_HALF_BLOCK - 1) / PK_HALF_BLOCK; /* blocks */
-    while (hi - lo > 1) {
-        const size_t mid = (lo + hi) / 2;
-        if ((size_t)h->ustart[mid * PK_HALF_BLOCK] <= e) lo = mid; else hi = mid;
-    }
-    return (int32_t)(lo * PK_HALF_BLOCK + h->ui[e]);
-}
-
-/* The partner of the disk whose row holds slot sl. */
-static inline int32_t pk_half_partner(const pk_half *h, uint32_t sl)
-{
-    return sl & PK_SLOT_NEGATED ? pk_half_owner(h, sl >> 4) : h->uj[sl >> 4];
-}
-
-const pk_half *pk_nlist_half_(const pk_nlist *nl);
-
-/* Checkpoint support: the reference positions and offset of the last build
- * and the time since (and pk_nlist_built_skin). pk_nlist_restore rebuilds
- * the list from saved reference positions with the saved skin, without
- * reordering, so a restarted run rebuilds at the same steps as the
- * original. xref, yref have length p->n. */
+/* Checkpoint support (nlist_restore.c): the reference positions and offset
+ * of the last build and the time since (and pk_nlist_built_skin).
+ * pk_nlist_restore rebuilds the list from saved reference positions with the
+ * saved skin, without reordering, so a restarted run rebuilds at the same
+ * steps as the original. xref, yref have length p->n. */
 int pk_nlist_reference(const pk_nlist *nl, double *xref, double *yref,
                        double *offset_ref, double *time);
 int pk_nlist_restore(pk_nlist *nl, const pk_particles *p, const pk_box *box,

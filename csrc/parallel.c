@@ -1,5 +1,5 @@
 /* parallel.c - see parallel.h. */
-#include "parallel.h"
+#include "parallel_internal.h"
 
 void pk_set_num_threads(int n)
 {

@@ -1,11 +1,14 @@
 /* sampling.c - see sampling.h. */
 #include <stddef.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "fastmath.h"
-#include "pair.h"
+#include "fastmath_internal.h"
+#include "forces_internal.h"
+#include "neighbors_internal.h"
 #include "sampling.h"
+#include "simd_internal.h"
 #include "status.h"
 
 #define SAMPLE_CHUNK 4096
@@ -31,19 +34,25 @@ struct pk_sampler {
     size_t chunk_slots;
 };
 
-pk_sampler *pk_sampler_create(size_t n_bins, double L, size_t series_cap)
+int pk_sampler_create(size_t n_bins, double L, size_t series_cap, pk_sampler **out)
 {
-    if (n_bins < 1 || n_bins > (1u << 29) || !(L > 0.0) || !isfinite(L)) return NULL;
+    if (!out) return PK_ERR_ARG;
+    *out = NULL;
+    if (n_bins < 1 || n_bins > PK_SAMPLER_MAX_BINS || !(L > 0.0) || !isfinite(L))
+        return PK_ERR_ARG;
+    /* rows that cannot be counted in bytes cannot be allocated either */
+    if (series_cap > SIZE_MAX / (PK_SERIES_NQ * sizeof(double))) return PK_ERR_ALLOC;
     pk_sampler *s = calloc(1, sizeof *s);
-    if (!s) return NULL;
+    if (!s) return PK_ERR_ALLOC;
     s->n_bins = n_bins;
     s->L = L;
     s->h = L / (double)n_bins;
     s->series_cap = series_cap;
     s->bins = calloc(n_bins * PK_BIN_NQ, sizeof *s->bins);
     s->series = calloc(series_cap > 0 ? series_cap * PK_SERIES_NQ : 1, sizeof *s->series);
-    if (!s->bins || !s->series) { pk_sampler_destroy(s); return NULL; }
-    return s;
+    if (!s->bins || !s->series) { pk_sampler_destroy(s); return PK_ERR_ALLOC; }
+    *out = s;
+    return PK_OK;
 }
 
 void pk_sampler_destroy(pk_sampler *s)
@@ -477,4 +486,13 @@ int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_
         s->overflow++;
     }
     return PK_OK;
+}
+
+int pk_sampler_sample(pk_sampler *s, long step, const pk_particles *p, const pk_box *box,
+                      const pk_nlist *nl, const double *vx, double *force_x, double *force_y)
+{
+    if (!s || !p || !box || !nl || (p->n && (!vx || !force_x || !force_y))) return PK_ERR_ARG;
+    if (p->n == 0) return PK_OK;
+    int st = pk_forces_(p, box, nl, force_x, force_y);
+    return st ? st : pk_sampler_accumulate(s, step, p, box, nl, vx, force_x);
 }

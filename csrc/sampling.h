@@ -24,6 +24,8 @@
 #ifndef PK_SAMPLING_H
 #define PK_SAMPLING_H
 
+#include <stddef.h>
+
 #include "box.h"
 #include "neighbors.h"
 #include "particles.h"
@@ -41,9 +43,14 @@ enum pk_series_quantity {
 
 typedef struct pk_sampler pk_sampler;
 
-/* 1 <= n_bins <= 2^29; L > 0; series_cap >= 0 rows of PK_SERIES_NQ values. NULL
- * on bad input or allocation failure. */
-pk_sampler *pk_sampler_create(size_t n_bins, double L, size_t series_cap);
+/* A sampler with 1 <= n_bins <= PK_SAMPLER_MAX_BINS bins for a box of
+ * length L > 0 (finite) and room for series_cap >= 0 rows of PK_SERIES_NQ
+ * values, into *out. Returns PK_ERR_ARG for bins or L out of range (or a
+ * NULL out), PK_ERR_ALLOC when the bins and rows, (n_bins PK_BIN_NQ +
+ * series_cap PK_SERIES_NQ) doubles, cannot be allocated; *out is then NULL.
+ * Destroy with pk_sampler_destroy (NULL is allowed). */
+#define PK_SAMPLER_MAX_BINS (1u << 29)
+int pk_sampler_create(size_t n_bins, double L, size_t series_cap, pk_sampler **out);
 void pk_sampler_destroy(pk_sampler *s);
 
 /* A pk_sample_fn (ctx is the pk_sampler): one sample of p's positions, the
@@ -51,6 +58,13 @@ void pk_sampler_destroy(pk_sampler *s);
  * contact forces F_x of the same step; 'step' labels its series row. */
 int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_box *box,
                           const pk_nlist *nl, const double *vx, const double *force_x);
+
+/* One sample of a configuration outside a run, with the velocities v_x
+ * given for it: its contact forces are computed into force_x, force_y
+ * (scratch, length p->n) from the list (valid for p's positions), then
+ * accumulated as pk_sampler_accumulate. n = 0 adds no sample. */
+int pk_sampler_sample(pk_sampler *s, long step, const pk_particles *p, const pk_box *box,
+                      const pk_nlist *nl, const double *vx, double *force_x, double *force_y);
 
 /* Copy out the accumulated bins (n_bins * PK_BIN_NQ, bin-major), the number
  * of samples, and the series rows (*rows <= series_cap; *overflow counts rows

@@ -1,4 +1,5 @@
-# Declarations of the C core's headers (csrc/*.h). Contract: see each header.
+# Declarations of the C core's public headers (csrc/*.h that are not
+# *_internal.h). Contract: see each header.
 from libc.stdint cimport int32_t
 
 cdef extern from "status.h" nogil:
@@ -32,7 +33,7 @@ cdef extern from "particles.h" nogil:
 cdef extern from "neighbors.h" nogil:
     ctypedef struct pk_nlist:
         pass
-    pk_nlist *pk_nlist_create(double skin, int adaptive)
+    int pk_nlist_create(double skin, int adaptive, pk_nlist **out)
     void pk_nlist_destroy(pk_nlist *nl)
     double pk_nlist_built_skin(const pk_nlist *nl)
     double PK_SKIN_COST_RATIO, PK_SKIN_MIN, PK_SKIN_MAX
@@ -41,6 +42,7 @@ cdef extern from "neighbors.h" nogil:
                         int n_extra, int *rebuilt)
     long pk_nlist_builds(const pk_nlist *nl)
     size_t pk_nlist_size(const pk_nlist *nl)
+    size_t pk_nlist_failed_bytes(const pk_nlist *nl)
     int pk_nlist_reference(const pk_nlist *nl, double *xref, double *yref,
                            double *offset_ref, double *time)
     int pk_nlist_restore(pk_nlist *nl, const pk_particles *p, const pk_box *box,
@@ -62,8 +64,6 @@ cdef extern from "contacts.h" nogil:
                         size_t *count)
 
 cdef extern from "dynamics.h" nogil:
-    int pk_half_forces_(const pk_particles *p, const pk_box *box, const pk_nlist *nl,
-                        double *fx, double *fy)
     ctypedef enum pk_flow_kind:
         PK_FLOW_NONE
         PK_FLOW_KOLMOGOROV
@@ -132,10 +132,14 @@ cdef extern from "sampling.h" nogil:
         PK_SERIES_NQ
     ctypedef struct pk_sampler:
         pass
-    pk_sampler *pk_sampler_create(size_t n_bins, double L, size_t series_cap)
+    size_t PK_SAMPLER_MAX_BINS
+    int pk_sampler_create(size_t n_bins, double L, size_t series_cap, pk_sampler **out)
     void pk_sampler_destroy(pk_sampler *s)
     int pk_sampler_accumulate(void *ctx, long step, const pk_particles *p, const pk_box *box,
                               const pk_nlist *nl, const double *vx, const double *force_x)
+    int pk_sampler_sample(pk_sampler *s, long step, const pk_particles *p, const pk_box *box,
+                          const pk_nlist *nl, const double *vx, double *force_x,
+                          double *force_y)
     void pk_sampler_read(const pk_sampler *s, double *bins, long *n_samples,
                          double *series, size_t *rows, size_t *overflow)
     void pk_sampler_reset(pk_sampler *s)

@@ -33,18 +33,23 @@ class BoxTooSmallError(ValueError):
     """The box cannot hold the minimum-image convention for these disks."""
 
 
-def raise_on_status(int status, str context="", str step_detail=""):
-    """Map a C status code to a Python exception (the only place that does);
+def raise_on_status(int status, str context="", str step_detail="", str arg_detail="",
+                    n=None, nbytes=None):
+    """Map a C status code to a Python exception (the only place that does).
     `step_detail` (what happened, what to change) is appended to the message
-    of a step too large or a blow-up (STEP_STATUSES) only."""
+    of a step too large or a blow-up (STEP_STATUSES) only, `arg_detail` (the
+    argument and what is accepted) to that of an argument out of range only;
+    an out-of-memory error names the disks `n` and the bytes `nbytes` that
+    the failed request needed, where the caller knows them."""
     if status == PK_OK:
         return
     detail = step_detail if status in STEP_STATUSES else ""
     where = (f" in {context}" if context else "") + (f": {detail}" if detail else "")
     if status == PK_ERR_ALLOC:
-        raise MemoryError(f"pykolm core{where}: out of memory")
+        raise MemoryError(f"out of memory{where}{_request(n, nbytes)}")
     if status == PK_ERR_ARG:
-        raise ValueError(f"pykolm core{where}: an argument is out of range")
+        raise ValueError(f"pykolm core{where}: an argument is out of range"
+                         + (f" ({arg_detail})" if arg_detail else ""))
     if status == PK_ERR_BOX_TOO_SMALL:
         raise BoxTooSmallError(
             f"box too small{where}: L must exceed 2 * (largest Ri + Rj) for the "
@@ -54,8 +59,23 @@ def raise_on_status(int status, str context="", str step_detail=""):
     if status == PK_ERR_STEP_TOO_LARGE:
         raise StepTooLargeError(f"a disk moved too far in one step{where}")
     if status == PK_ERR_TOO_MANY_PAIRS:
-        raise MemoryError(f"neighbour list exceeds its 32-bit indices (2^31 entries, 2^28 pairs){where}")
+        raise MemoryError(f"neighbour list exceeds its 32-bit indices (2^31 entries, 2^28 pairs){where}"
+                          f"{_request(n, None)}")
     raise RuntimeError(f"pykolm core{where}: unknown status {status}")
+
+
+# the core's failed-bytes count when a request's size did not fit in size_t
+SIZE_MAX = (1 << 64) - 1
+
+
+def _request(n, nbytes):
+    """' (N = n, needs nbytes bytes)' with the parts that are known."""
+    parts = [] if n is None else [f"N = {n}"]
+    if nbytes == SIZE_MAX:
+        parts.append("needs more than 2^64 bytes")
+    elif nbytes:
+        parts.append(f"needs {nbytes} bytes = {nbytes / 2 ** 30:.3g} GiB")
+    return f" ({', '.join(parts)})" if parts else ""
 
 
 def set_num_threads(n):
@@ -91,35 +111,72 @@ def fire_default_params():
     return d
 
 
+# bytes per disk of an Engine's arrays: x, y, radius, vx, vy, two step
+# buffers (float64) and the tags (int32)
+ENGINE_BYTES_PER_DISK = 7 * 8 + 4
+# tags are 32-bit (csrc/particles.h)
+MAX_DISKS = 2 ** 31 - 1
+
+
+def _disk_array(name, value, n, dtype=np.float64):
+    """`value` as a new contiguous array of n entries of dtype: the shape the
+    core reads n entries from (no value checks: those are the core's, or the
+    caller's)."""
+    a = np.asarray(value, dtype=dtype)
+    if a.shape != (n,):
+        raise ValueError(f"{name} has shape {a.shape}: expected ({n},), one entry per disk")
+    return np.ascontiguousarray(a).copy()
+
+
+def _read_only(a):
+    v = a.view()
+    v.flags.writeable = False
+    return v
+
+
 cdef class Engine:
-    """Disks in storage order + neighbour list + scratch buffers."""
+    """Disks in storage order + neighbour list + scratch buffers.
+
+    The arrays x, y, radius, tag, vx, vy are read-only views: the core holds
+    n entries of each, so only the constructor, restore(), set_positions() and
+    the vx, vy setters put values in, each checking the shapes."""
     cdef pk_nlist *nl
     cdef pk_particles p
     cdef pk_box box
-    cdef public object x, y, radius, tag, vx, vy
-    cdef object xbuf, ybuf
+    cdef object _x, _y, _radius, _tag, _vx, _vy, xbuf, ybuf
     # the runs the list serves (set_run): update_list judges the list as
     # their steps would
     cdef readonly double advection_amplitude, advection_q, run_dt
 
     def __cinit__(self, positions, radii, double L, double offset, double skin,
                   bint adaptive=False):
-        self.nl = pk_nlist_create(skin, adaptive)
-        if self.nl is NULL:
-            raise ValueError(f"skin={skin!r} is invalid: expected a finite number > 0")
+        raise_on_status(pk_nlist_create(skin, adaptive, &self.nl), "the neighbour list",
+                        arg_detail=f"skin={skin!r}: expected a finite number > 0")
 
     def __init__(self, positions, radii, double L, double offset, double skin,
                  bint adaptive=False):
+        """positions (n, 2) and radii (n,) in [0, L) x [0, L) with the
+        Lees-Edwards offset in [-L/2, L/2): a State's (pykolm.engine.make_engine);
+        values the core cannot use are refused by its first list build."""
         pos = np.asarray(positions, dtype=np.float64)
+        if pos.ndim != 2 or pos.shape[1] != 2:
+            raise ValueError(f"positions has shape {pos.shape}: expected (N, 2)")
         n = pos.shape[0]
-        self.x = np.ascontiguousarray(pos[:, 0]).copy()
-        self.y = np.ascontiguousarray(pos[:, 1]).copy()
-        self.radius = np.ascontiguousarray(radii, dtype=np.float64).copy()
-        self.tag = np.arange(n, dtype=np.int32)
-        self.vx = np.zeros(n)
-        self.vy = np.zeros(n)
-        self.xbuf = np.empty(n)
-        self.ybuf = np.empty(n)
+        if n > MAX_DISKS:
+            raise ValueError(f"N={n} is invalid: expected at most {MAX_DISKS} disks (32-bit tags)")
+        if not (L > 0.0 and np.isfinite(L)):
+            raise ValueError(f"L={L!r} is invalid: expected a finite number > 0")
+        try:
+            self._x = _disk_array("positions[:, 0]", pos[:, 0], n)
+            self._y = _disk_array("positions[:, 1]", pos[:, 1], n)
+            self._radius = _disk_array("radii", radii, n)
+            self._tag = np.arange(n, dtype=np.int32)
+            self._vx = np.zeros(n)
+            self._vy = np.zeros(n)
+            self.xbuf = np.empty(n)
+            self.ybuf = np.empty(n)
+        except MemoryError:
+            raise_on_status(PK_ERR_ALLOC, "the engine", n=n, nbytes=n * ENGINE_BYTES_PER_DISK)
         self.box.L = L
         self.box.offset = offset
 
@@ -127,17 +184,70 @@ cdef class Engine:
         pk_nlist_destroy(self.nl)
 
     cdef void bind(self):
-        cdef double[::1] x = self.x, y = self.y, r = self.radius
-        cdef int32_t[::1] t = self.tag
+        cdef double[::1] x = self._x, y = self._y, r = self._radius
+        cdef int32_t[::1] t = self._tag
         self.p.n = x.shape[0]
         self.p.x = &x[0] if x.shape[0] else NULL
         self.p.y = &y[0] if y.shape[0] else NULL
         self.p.radius = &r[0] if r.shape[0] else NULL
         self.p.tag = &t[0] if t.shape[0] else NULL
 
+    cdef int raise_for(self, int status, str context, str arg_detail="") except -1:
+        """raise_on_status with this engine's N and the list's failed request."""
+        raise_on_status(status, context, arg_detail=arg_detail, n=self.n,
+                        nbytes=pk_nlist_failed_bytes(self.nl))
+        return 0
+
+    @property
+    def x(self):
+        return _read_only(self._x)
+
+    @property
+    def y(self):
+        return _read_only(self._y)
+
+    @property
+    def radius(self):
+        return _read_only(self._radius)
+
+    @property
+    def tag(self):
+        """tag[i]: the user index of the disk stored at i."""
+        return _read_only(self._tag)
+
+    @property
+    def vx(self):
+        """v_x of the last step's velocities (storage order)."""
+        return _read_only(self._vx)
+
+    @vx.setter
+    def vx(self, value):
+        self._vx[:] = _disk_array("vx", value, self.n)
+
+    @property
+    def vy(self):
+        return _read_only(self._vy)
+
+    @vy.setter
+    def vy(self, value):
+        self._vy[:] = _disk_array("vy", value, self.n)
+
+    def set_positions(self, x, y):
+        """Move the disks to (x, y) (storage order; finite, in [0, L)); the
+        list is judged against them at the next look."""
+        x, y = _disk_array("x", x, self.n), _disk_array("y", y, self.n)
+        for name, v in (("x", x), ("y", y)):
+            inside = np.isfinite(v) & (v >= 0.0) & (v < self.box.L)
+            if not np.all(inside):
+                i = int(np.argmin(inside))
+                raise ValueError(f"{name}[{i}]={float(v[i])!r} is not accepted: expected a "
+                                 f"finite number in [0, L={self.box.L!r})")
+        self._x[:] = x
+        self._y[:] = y
+
     @property
     def n(self):
-        return self.x.shape[0]
+        return self._x.shape[0]
 
     @property
     def L(self):
@@ -173,9 +283,11 @@ cdef class Engine:
         Kolmogorov advection since the build taken off the displacements, an
         adaptive skin adapted before a rebuild), so that looking at contacts
         between two runs changes none of their rebuilds."""
-        _validate.real("amplitude", amplitude)
-        _validate.real("q", q)
-        _validate.real("dt", dt, low=0.0)
+        self.use_run(flow_kind, _validate.real("amplitude", amplitude),
+                     _validate.real("q", q), _validate.real("dt", dt, low=0.0))
+
+    cdef void use_run(self, int flow_kind, double amplitude, double q, double dt):
+        """set_run for values already checked (run()'s, which the core checks)."""
         kolmogorov = flow_kind == PK_FLOW_KOLMOGOROV
         self.advection_amplitude = amplitude if kolmogorov else 0.0
         self.advection_q = q if kolmogorov else 0.0
@@ -184,7 +296,7 @@ cdef class Engine:
     def update_list(self):
         """Rebuild the neighbour list if the skin criterion (for the runs of
         set_run) requires it."""
-        cdef double[::1] vx = self.vx, vy = self.vy
+        cdef double[::1] vx = self._vx, vy = self._vy
         cdef double *extra[2]
         cdef int rebuilt = 0, st
         self.bind()
@@ -195,7 +307,7 @@ cdef class Engine:
             st = pk_nlist_update(self.nl, &self.p, &self.box, self.advection_amplitude,
                                  self.advection_q, self.run_dt, extra, 2 if self.p.n else 0,
                                  &rebuilt)
-        raise_on_status(st, "the neighbour-list build")
+        self.raise_for(st, "the neighbour-list build")
         return bool(rebuilt)
 
     def forces(self):
@@ -210,7 +322,7 @@ cdef class Engine:
         with nogil:
             st = pk_contact_forces(&self.p, &self.box, self.nl, &fxv[0], &fyv[0], &obs)
         fx, fy = fx[:n], fy[:n]
-        raise_on_status(st, "the force evaluation")
+        self.raise_for(st, "the force evaluation")
         return fx, fy, dict(energy=obs.energy, sigma_xx=obs.sigma_xx,
                             sigma_xy=obs.sigma_xy, sigma_yy=obs.sigma_yy,
                             n_contacts=obs.n_contacts, max_force=obs.max_force)
@@ -228,22 +340,24 @@ cdef class Engine:
         with nogil:
             st = pk_contact_list(&self.p, &self.box, self.nl, &piv[0], &pjv[0],
                                  &ovv[0], cap, &count)
-        raise_on_status(st, "the contact list")
+        self.raise_for(st, "the contact list")
         return pi[:count], pj[:count], ov[:count]
 
     def run(self, int flow_kind, double amplitude, double q, double rate, double dt,
             long steps, double max_step, long step0=0, long every=0, sampler=None):
         """Advance `steps` steps; returns (steps_done, status, worst_step) (the
-        rebuilds: the change of `builds`)."""
+        rebuilds: the change of `builds`), status 0 or one of STEP_STATUSES (a
+        step too large, a blow-up), which the caller reports with what it
+        knows of the run; any other failure raises here."""
         cdef pk_flow flow
         flow.kind = <pk_flow_kind>flow_kind
         flow.amplitude = amplitude
         flow.q = q
         flow.rate = rate
         cdef pk_run_io io
-        cdef double[::1] xb = self.xbuf, yb = self.ybuf, vx = self.vx, vy = self.vy
+        cdef double[::1] xb = self.xbuf, yb = self.ybuf, vx = self._vx, vy = self._vy
         cdef int st
-        self.set_run(flow_kind, amplitude, q, dt)
+        self.use_run(flow_kind, amplitude, q, dt)
         self.bind()
         io.dt = dt
         io.steps = steps
@@ -262,6 +376,10 @@ cdef class Engine:
             io.vy = &vy[0]
         with nogil:
             st = pk_overdamped_run(&self.p, &self.box, self.nl, &flow, &io)
+        if st not in STEP_STATUSES:
+            self.raise_for(st, "the run", arg_detail=(
+                f"dt={dt!r}, steps={steps!r}, max_step={max_step!r}, every={every!r}, "
+                f"flow kind {flow_kind}, shear rate {rate!r}"))
         return io.steps_done, st, io.worst_step
 
     def fire(self, dict params):
@@ -274,9 +392,7 @@ cdef class Engine:
         self.bind()
         with nogil:
             st = pk_fire_minimize(&self.p, &self.box, self.nl, &prm, &w[0], &rep)
-        if st == PK_ERR_ARG:
-            raise ValueError(f"FIRE parameters out of range: {params}")
-        raise_on_status(st, "FIRE")
+        self.raise_for(st, "FIRE", arg_detail=f"parameters {params}")
         return dict(converged=bool(rep.converged), steps=rep.steps,
                     max_force=rep.max_force, energy=rep.energy, rebuilds=rep.rebuilds)
 
@@ -289,26 +405,26 @@ cdef class Engine:
         cdef double[::1] xv = xr, yv = yr
         cdef double off = 0.0, t = 0.0
         cdef int st = pk_nlist_reference(self.nl, &xv[0], &yv[0], &off, &t)
-        raise_on_status(st, "the checkpoint")
+        self.raise_for(st, "the checkpoint", arg_detail="the list was never built")
         return xr[:n], yr[:n], off, t
 
     def restore(self, x, y, radius, tag, xref, yref, double offset_ref, double time,
                 double skin):
         """Reinstate a saved storage order and rebuild the list from xref, yref
         with `skin`, `time` after its build."""
-        n = np.shape(x)[0] if np.ndim(x) == 1 else -1
+        n = self.n
         for name, a in (("x", x), ("y", y), ("radius", radius), ("tag", tag), ("xref", xref),
                         ("yref", yref)):
             if np.shape(a) != (n,):
                 raise ValueError(f"restart data are inconsistent: {name} has shape "
-                                 f"{np.shape(a)}, expected ({n},) like x")
+                                 f"{np.shape(a)}, expected ({n},), one entry per disk")
         t = np.asarray(tag)
         if not (np.issubdtype(t.dtype, np.integer) and np.array_equal(np.sort(t), np.arange(n))):
             raise ValueError(f"restart data are inconsistent: tag is not a permutation of 0..{n - 1}")
-        self.x = np.ascontiguousarray(x, dtype=np.float64).copy()
-        self.y = np.ascontiguousarray(y, dtype=np.float64).copy()
-        self.radius = np.ascontiguousarray(radius, dtype=np.float64).copy()
-        self.tag = np.ascontiguousarray(tag, dtype=np.int32).copy()
+        self._x[:] = _disk_array("x", x, n)
+        self._y[:] = _disk_array("y", y, n)
+        self._radius[:] = _disk_array("radius", radius, n)
+        self._tag[:] = _disk_array("tag", t, n, np.int32)
         cdef double[::1] xr = np.append(np.asarray(xref, dtype=np.float64), 0.0)
         cdef double[::1] yr = np.append(np.asarray(yref, dtype=np.float64), 0.0)
         self.bind()
@@ -316,7 +432,7 @@ cdef class Engine:
         with nogil:
             st = pk_nlist_restore(self.nl, &self.p, &self.box, &xr[0], &yr[0], offset_ref,
                                   time, skin)
-        raise_on_status(st, "the restart")
+        self.raise_for(st, "the restart", arg_detail=f"time={time!r}, skin={skin!r}")
 
 
 cdef class BinSampler:
@@ -328,9 +444,11 @@ cdef class BinSampler:
     cdef object force_x  # each disk's contact force F_x of a sampled step
 
     def __cinit__(self, size_t n_bins, double L, size_t series_cap):
-        self.s = pk_sampler_create(n_bins, L, series_cap)
-        if self.s is NULL:
-            raise ValueError(f"n_bins={n_bins} and L={L} are invalid: expected 1 <= n_bins <= 2**29, L > 0")
+        raise_on_status(
+            pk_sampler_create(n_bins, L, series_cap, &self.s), "the sampler",
+            arg_detail=f"n_bins={n_bins}, L={L!r}: expected 1 <= n_bins <= {PK_SAMPLER_MAX_BINS}, "
+                       "L a finite number > 0",
+            nbytes=8 * (n_bins * PK_BIN_NQ + series_cap * PK_SERIES_NQ))
         self.n_bins = n_bins
         self.L = L
         self.series_cap = series_cap
@@ -375,7 +493,7 @@ cdef class BinSampler:
         row."""
         self.require_box(engine.box.L)
         engine.update_list()
-        cdef double[::1] vx = engine.vx
+        cdef double[::1] vx = engine._vx
         cdef int st
         if engine.p.n == 0:
             return
@@ -383,11 +501,9 @@ cdef class BinSampler:
         cdef double *fx = self.force_buffer(engine.n)
         cdef double[::1] fyv = fy
         with nogil:
-            st = pk_half_forces_(&engine.p, &engine.box, engine.nl, fx, &fyv[0])
-            if st == PK_OK:
-                st = pk_sampler_accumulate(self.s, step, &engine.p, &engine.box, engine.nl,
-                                           &vx[0], fx)
-        raise_on_status(st, "the sampler")
+            st = pk_sampler_sample(self.s, step, &engine.p, &engine.box, engine.nl, &vx[0], fx,
+                                   &fyv[0])
+        engine.raise_for(st, "the sampler")
 
 
 BIN_COLUMNS = ("count", "vx", "fx", "area", "sxx", "sxy", "syy", "mop")

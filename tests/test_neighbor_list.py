@@ -282,7 +282,7 @@ rng = np.random.default_rng(0)
 n, L = 60000, 230.0
 e = _core.Engine(rng.uniform(0, L, (n, 2)), np.where(rng.random(n) < 0.5, 0.42, 0.58), L, 0.0, 0.3)
 e.forces()
-e.x[:] = rng.uniform(0, L, n); e.y[:] = rng.uniform(0, L, n)   # stale: a rebuild is due
+e.set_positions(rng.uniform(0, L, n), rng.uniform(0, L, n))   # stale: a rebuild is due
 builds = e.builds
 def vm():
     for line in open("/proc/self/status"):

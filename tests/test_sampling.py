@@ -29,8 +29,8 @@ def sampled(state, flow, n_bins):
     sim = pykolm.Simulation(state, flow)
     e = sim._engine
     fx, fy, obs = e.forces()
-    e.vx[:] = flow.velocity(e.y, e.L) + fx
-    e.vy[:] = fy
+    e.vx = flow.velocity(e.y, e.L) + fx
+    e.vy = fy
     sampler = _core.BinSampler(n_bins, e.L, 4)
     sampler.sample(e)
     bins, n_samples, series, overflow = sampler.read()
@@ -91,10 +91,14 @@ def test_drag_column_is_the_net_contact_force_of_the_bins_disks(dense):
 
 def test_disks_larger_than_the_list_knows_are_refused(dense):
     """The ghost bins are sized by the list's largest Ri + Rj: radii grown behind
-    the list's back must not make the sampler write beyond them."""
+    the list's back (through a view of the engine's radii made writable on
+    purpose: the engine's own are read-only) must not make the sampler write
+    beyond them."""
     sim = pykolm.Simulation(dense, pykolm.NoFlow())
     e = sim._engine
-    e.radius[:] = 8 * e.radius   # beyond the 4 ghost bins of these 40
+    radius = e.radius
+    radius.flags.writeable = True
+    radius *= 8                  # beyond the 4 ghost bins of these 40
     sampler = _core.BinSampler(40, e.L, 4)
     with pytest.raises(ValueError, match="in the sampler: an argument is out of range"):
         sampler.sample(e)
@@ -212,7 +216,9 @@ def test_chunks_stretched_across_the_box_edges(several_chunks):
     builds = e.builds
     top = np.argsort(e.y)[-40:]          # the highest disks: in the last chunk
     assert top.min() >= 2 * 4096
-    e.y[top] = (e.y[top] + 0.2) % e.L     # 0.2 up, some across y = L
+    y = e.y.copy()
+    y[top] = (y[top] + 0.2) % e.L         # 0.2 up, some across y = L
+    e.set_positions(e.x, y)
     assert np.any(e.y[top] < 0.2)
     n_bins = 23
     sampler = _core.BinSampler(n_bins, e.L, 4)

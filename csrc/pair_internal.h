@@ -1,21 +1,10 @@
-/* pair.h - the harmonic pair kernel shared by forces, dynamics and samplers. */
-#ifndef PK_PAIR_H
-#define PK_PAIR_H
+/* pair_internal.h - the harmonic pair kernel, the one place a pair force is
+ * computed (forces.c, contacts.c); core-internal. */
+#ifndef PK_PAIR_INTERNAL_H
+#define PK_PAIR_INTERNAL_H
 
-#include "box.h"
-
-/* Core-internal: hot loops are compiled twice, for AVX2 and for the baseline,
- * and picked at load time (ifunc). Both give the same bits: the build keeps
- * floating-point contraction off (-std=c99 / -ffp-contract=off), and the
- * SIMD loops do each disk's and pair's arithmetic in the scalar order. */
-#if defined(__x86_64__) && defined(__linux__) && defined(__GNUC__) && defined(__has_attribute)
-#if __has_attribute(target_clones) && !defined(PK_NO_CLONES)
-#define PK_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
-#endif
-#endif
-#ifndef PK_SIMD_CLONES
-#define PK_SIMD_CLONES
-#endif
+#include "box_internal.h"
+#include "simd_internal.h"
 
 /* Separation (dx, dy) = r_i - r_j to the nearest image and the force factor
  * fr = k (Ri + Rj - r) / r for overlapping pairs, 0 otherwise, so that

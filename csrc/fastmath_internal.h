@@ -1,5 +1,5 @@
-/* fastmath.h - a vectorisable sine accurate to ~1e-16 absolute, and
- * vectorisable maxima.
+/* fastmath_internal.h - a vectorisable sine accurate to ~1e-16 absolute, and
+ * vectorisable maxima; core-internal.
  *
  * libm's sin() is a scalar call that blocks vectorisation of the loops
  * using it. pk_sin: reduce theta to r in [-pi, pi] by Cody-Waite subtraction
@@ -8,13 +8,13 @@
  * whose truncation error is below 1.3e-18 on that interval. Valid for
  * |theta| < 2^28.
  */
-#ifndef PK_FASTMATH_H
-#define PK_FASTMATH_H
+#ifndef PK_FASTMATH_INTERNAL_H
+#define PK_FASTMATH_INTERNAL_H
 
 #include <stdint.h>
 #include <string.h>
 
-#include "box.h"
+#include "box_internal.h"
 
 static inline double pk_sin(double theta)
 {
@@ -42,7 +42,7 @@ static inline double pk_sin(double theta)
 }
 
 /* The Kolmogorov flow u(y) = A sin(q y), spelled once: the run loop's steps
- * (dynamics.c) and pk_nlist_update's list check (neighbors.c) must agree on
+ * (dynamics.c) and pk_nlist_update's list check (skin.c) must agree on
  * it bit for bit, or a look between runs rebuilds a list a run would keep. */
 static inline double pk_kolmogorov_u(double amplitude, double q, double y)
 {
