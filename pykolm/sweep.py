@@ -12,8 +12,9 @@ The key (run_key): sha256 of the canonical JSON of ``{"kind": ..., "config":
 ...}`` (sorted keys, no spaces, floats as Python's shortest repr, floats
 equal to an integer written as that integer), first 16 hex digits. The config
 is the kind's ``to_dict()`` of the resolved config without its execution keys
-(where the run is written, its thread count, checkpoint cadence and Verlet
-skin: results are bit-identical whatever they are).
+(where the run is written and its thread count: one point run with another
+thread count is the same run). The checkpoint cadence and the Verlet skin are
+part of the key: they change the last bits of a run's sums.
 
 Everything a sweep file can get wrong is a SweepError (a ValueError) of one
 line, raised before anything runs.
@@ -58,7 +59,10 @@ class Kind:
     summary: str
     result: str = "result.h5"
     finished: tuple = ("result.h5",)
-    execution_keys: frozenset = frozenset({"output", "threads", "checkpoint_every", "skin"})
+    # where a run is written and its thread count (the catalogue records the
+    # threads used); the checkpoint cadence and the skin stay: they change how
+    # the run's sums are chunked and ordered, so the last bits of its results
+    execution_keys: frozenset = frozenset({"output", "threads"})
 
     @property
     def available(self):

@@ -99,14 +99,14 @@ def test_key_is_the_resolved_config_not_its_spelling(tmp_path):
     assert resolve({"base": dict(BASE, amplitude=0.05, seed=4)})[0].key != pa.key
 
 
-def test_execution_keys_do_not_change_the_key():
+def test_where_and_on_how_many_threads_a_point_runs_do_not_change_its_key():
     plain = dict(BASE, amplitude=0.05)
     key = resolve({"base": plain})[0].key
-    for change in ({"checkpoint_every": 7}, {"skin": 0.3}):
-        assert resolve({"base": dict(plain, **change)})[0].key == key
     resolved = resolve({"base": plain})[0].config
     assert run_key("kolmogorov", dict(resolved, threads=3, output="/elsewhere")) == key
-    assert resolve({"base": dict(plain, fire_ftol=1e-11)})[0].key != key
+    # the checkpoint cadence and the skin chunk and order the run's sums: other last bits
+    for change in ({"checkpoint_every": 7}, {"skin": 0.3}, {"fire_ftol": 1e-11}):
+        assert resolve({"base": dict(plain, **change)})[0].key != key
 
 
 def test_canonical_form_and_a_pinned_key():
