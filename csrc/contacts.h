@@ -1,4 +1,5 @@
-/* contacts.h - harmonic disk contacts: forces, energy, virial stress.
+/* contacts.h - harmonic disk contacts: forces, energy, virial stress (public;
+ * box.h says which headers are public).
  *
  * Pair force on i from j: f_ij = k (Ri + Rj - r_ij) n_ij for r_ij < Ri + Rj,
  * n_ij = r_ij / |r_ij|, r_ij = r_i - r_j (nearest Lees-Edwards image), k = 1.

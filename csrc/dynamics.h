@@ -1,4 +1,5 @@
-/* dynamics.h - overdamped ("reservoir drag") dynamics under an imposed flow.
+/* dynamics.h - overdamped ("reservoir drag") dynamics under an imposed flow (public;
+ * box.h says which headers are public).
  *
  *   v_i = u(r_i) + F_i / eta,   r_i(t + dt) = r_i(t) + dt v_i   (eta = 1)
  *

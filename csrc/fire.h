@@ -1,4 +1,4 @@
-/* fire.h - FIRE 2.0 energy minimisation (Guenole et al., Comput. Mater. Sci.
+/* fire.h (public) - FIRE 2.0 energy minimisation (Guenole et al., Comput. Mater. Sci.
  * 173, 109584 (2020)) with the semi-implicit Euler integrator, unit masses,
  * and the classic parameters of Bitzek et al., PRL 97, 170201 (2006) as
  * defaults. Converged when max_i |F_i| < ftol.

@@ -1,4 +1,5 @@
-/* particles.h - the disk arrays the core works on (structure of arrays).
+/* particles.h - the disk arrays the core works on (structure of arrays) (public;
+ * box.h says which headers are public).
  *
  * All arrays are owned by the caller and have length n. The core keeps no
  * pointer to them after a call returns. The neighbour-list build reorders

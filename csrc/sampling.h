@@ -1,4 +1,5 @@
-/* sampling.h - bin accumulators along y, filled during a run.
+/* sampling.h - bin accumulators along y, filled during a run (public;
+ * box.h says which headers are public).
  *
  * The box is cut into n_bins slabs of width h = L / n_bins along y; bin k is
  * [k h, (k+1) h). Every sample adds, per bin:

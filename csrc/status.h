@@ -1,4 +1,5 @@
-/* status.h - status codes returned by every pykolm core function.
+/* status.h - status codes returned by every pykolm core function (public;
+ * box.h says which headers are public).
  *
  * 0 is success; errors are negative. The core never prints, exits or aborts:
  * the Python layer maps these codes to exceptions in one place

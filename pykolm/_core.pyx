@@ -448,7 +448,7 @@ cdef class BinSampler:
             pk_sampler_create(n_bins, L, series_cap, &self.s), "the sampler",
             arg_detail=f"n_bins={n_bins}, L={L!r}: expected 1 <= n_bins <= {PK_SAMPLER_MAX_BINS}, "
                        "L a finite number > 0",
-            nbytes=8 * (n_bins * PK_BIN_NQ + series_cap * PK_SERIES_NQ))
+            nbytes=8 * (int(n_bins) * int(PK_BIN_NQ) + int(series_cap) * int(PK_SERIES_NQ)))
         self.n_bins = n_bins
         self.L = L
         self.series_cap = series_cap

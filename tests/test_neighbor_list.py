@@ -271,7 +271,7 @@ def test_engine_offset_is_wrapped_and_checked():
 
 
 FAILED_BUILD = r"""
-import resource, sys
+import re, resource, sys
 import numpy as np
 import pykolm
 from pykolm import _core
@@ -295,7 +295,8 @@ for extra in range(1, 200):
         e.update_list()
         ok = True
     except MemoryError as exc:  # the build's, or (at the tightest limits) Python's own
-        failed += "neighbour-list build" in str(exc)
+        failed += re.search(r"out of memory in the neighbour-list build \(N = 60000, "
+                            r"needs [1-9][0-9]* bytes", str(exc)) is not None
         ok = False
     resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
     if ok:
@@ -321,6 +322,31 @@ def test_a_list_build_that_fails_halfway_is_not_used():
                          timeout=300, env=dict(os.environ, OMP_NUM_THREADS="1"))
     assert out.returncode == 0, out.stderr
     failed, rebuilt, rel_err = out.stdout.split()
-    assert int(failed) >= 1          # at least one build ran out of memory
+    assert int(failed) >= 1          # at least one build ran out of memory, said so with N and bytes
     assert int(rebuilt) >= 1
     assert float(rel_err) < 1e-12
+
+
+def test_engine_arrays_are_not_rebound_without_the_shape_checks():
+    """The core holds n entries of each array: x, y, radius and tag cannot be
+    rebound or written through, vx, vy and set_positions take arrays of n
+    entries only (and positions inside the box), restore data of this n."""
+    e = pykolm.Simulation(pykolm.random_packing(50, 0.5, seed=1))._engine
+    for name in ("x", "y", "radius", "tag"):
+        with pytest.raises(AttributeError):
+            setattr(e, name, np.zeros(3))
+        with pytest.raises(ValueError, match="read-only"):
+            getattr(e, name)[0] = 0
+    with pytest.raises(ValueError, match=r"vx has shape \(3,\): expected \(50,\)"):
+        e.vx = np.zeros(3)
+    e.vy = np.arange(50.0)
+    assert np.array_equal(e.vy, np.arange(50.0))
+    with pytest.raises(ValueError, match=r"y has shape \(51,\): expected \(50,\)"):
+        e.set_positions(e.x, np.zeros(51))
+    with pytest.raises(ValueError, match=r"x\[0\]=-1\.0 is not accepted: expected a finite number in \[0, L="):
+        e.set_positions(np.full(50, -1.0), e.y)
+    xref, yref, offset_ref, time = e.reference()
+    short = [a[:3] for a in (e.x, e.y, e.radius, e.tag, xref, yref)]
+    with pytest.raises(ValueError, match=r"restart data are inconsistent: x has shape \(3,\), expected \(50,\)"):
+        e.restore(*short, offset_ref, time, 0.3)
+    assert e.n == 50 and e.x.shape == (50,)

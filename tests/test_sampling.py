@@ -242,3 +242,15 @@ def test_series_rows_are_labelled_with_their_global_step(dense):
     _, n_samples, series, _ = sampler.read()
     assert n_samples == 5
     assert series[:, 0].tolist() == [0.0, 10.0, 20.0, 30.0, 40.0]
+
+
+@pytest.mark.parametrize("rows", [2 ** 62, 2 ** 44])
+def test_a_sampler_beyond_memory_is_out_of_memory_not_a_bad_argument(rows):
+    """Series rows whose bytes overflow size_t (2^62 x 48 B) or exceed any
+    address space (2^44 x 48 B = 768 TiB) are refused as out of memory with
+    the bytes they need; bins out of range are a bad argument, by name."""
+    need = 8 * (8 * 8 + 6 * rows)
+    with pytest.raises(MemoryError, match=rf"out of memory in the sampler \(needs {need} bytes"):
+        _core.BinSampler(8, 10.0, rows)
+    with pytest.raises(ValueError, match=r"in the sampler: an argument is out of range \(n_bins=0,"):
+        _core.BinSampler(0, 10.0, 4)
