@@ -245,3 +245,12 @@ def test_help_lists_every_key(main, capsys):
     text = capsys.readouterr().out
     for key in ShearConfig.__dataclass_fields__:
         assert f"  {key} " in text, key
+
+
+def test_docs_table_is_every_key_with_its_default_unit_and_meaning():
+    from pathlib import Path
+
+    from pykolm.shear_config import config_keys
+    page = (Path(__file__).parent.parent / "docs" / "shear.md").read_text()
+    for key, default, unit, meaning in config_keys():
+        assert f"| `{key}` | `{default}` | {unit} | {meaning} |" in page, key
