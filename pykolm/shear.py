@@ -331,7 +331,8 @@ def _resumable_checkpoint(ck, what):
     to fit it: a damaged or edited file is refused by name."""
     try:
         saved = ShearConfig.from_dict(json.loads(str(ck["config_json"])))
-        json.loads(str(ck["fire_json"])), json.loads(str(ck["sources_json"]))
+        for key in ("fire_json", "sources_json"):
+            json.loads(str(ck[key]))
     except (ValueError, TypeError) as exc:
         raise ValueError(f"{what} is damaged: {exc}") from None
     steps = sample_steps(*saved.window_steps, saved.samples)
