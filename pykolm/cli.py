@@ -9,7 +9,7 @@
 -> averaging window) with :func:`pykolm.run_kolmogorov`, writes result.h5,
 snapshot.gsd, checkpoint.npz, config.toml, snapshot.png (Fig. 1a) and
 profiles.png (Fig. 2) into the output directory and prints the summary that
-``show`` prints for a result file. ``fit`` is :mod:`pykolm.fem.fit_tool`.
+``show`` prints for a result file. ``fit`` is :mod:`pykolm.fit_command`.
 
 Exit status: 0 success; 2 bad input (configuration error, existing output
 directory, missing or unreadable file, invalid argument: one line
@@ -93,10 +93,10 @@ def build_parser(with_fit=True):
 
     fit_help = "fit local / 2nd / 4th-order non-local models to measured stress profiles"
     if with_fit:
-        from .fem import fit_tool  # scipy + scikit-fem: imported only for `pykolm fit`
-        p = sub.add_parser("fit", help=fit_help, description=fit_help + " (pykolm.fem.fit_tool)")
-        fit_tool.add_arguments(p)
-        p.set_defaults(handler=fit_tool.run)
+        from . import fit_command  # scipy + scikit-fem: imported only for `pykolm fit`
+        p = sub.add_parser("fit", help=fit_help, description=fit_help + " (pykolm.fit_command)")
+        fit_command.add_arguments(p)
+        p.set_defaults(handler=fit_command.run)
     else:
         sub.add_parser("fit", help=fit_help, add_help=False).add_argument(
             "rest", nargs=argparse.REMAINDER)
