@@ -34,13 +34,14 @@ class BoxTooSmallError(ValueError):
 
 
 def raise_on_status(int status, str context="", str step_detail="", str arg_detail="",
-                    n=None, nbytes=None):
+                    n=None, nbytes=None, box=None):
     """Map a C status code to a Python exception (the only place that does).
     `step_detail` (what happened, what to change) is appended to the message
     of a step too large or a blow-up (STEP_STATUSES) only, `arg_detail` (the
     argument and what is accepted) to that of an argument out of range only;
     an out-of-memory error names the disks `n` and the bytes `nbytes` that
-    the failed request needed, where the caller knows them."""
+    the failed request needed, and a box too small its (L, largest Ri + Rj)
+    `box`, where the caller knows them."""
     if status == PK_OK:
         return
     detail = step_detail if status in STEP_STATUSES else ""
@@ -51,9 +52,10 @@ def raise_on_status(int status, str context="", str step_detail="", str arg_deta
         raise ValueError(f"pykolm core{where}: an argument is out of range"
                          + (f" ({arg_detail})" if arg_detail else ""))
     if status == PK_ERR_BOX_TOO_SMALL:
+        sizes = "" if box is None else f" (L={box[0]:.6g}, 2 * (largest Ri + Rj) = {2 * box[1]:.6g})"
         raise BoxTooSmallError(
             f"box too small{where}: L must exceed 2 * (largest Ri + Rj) for the "
-            "minimum-image convention; use more disks or a lower phi")
+            f"minimum-image convention{sizes}; use more disks or a lower phi")
     if status == PK_ERR_NONFINITE:
         raise FloatingPointError(f"non-finite position or force{where}")
     if status == PK_ERR_STEP_TOO_LARGE:
@@ -193,9 +195,13 @@ cdef class Engine:
         self.p.tag = &t[0] if t.shape[0] else NULL
 
     cdef int raise_for(self, int status, str context, str arg_detail="") except -1:
-        """raise_on_status with this engine's N and the list's failed request."""
+        """raise_on_status with this engine's N, the list's failed request and
+        its box."""
+        if status == PK_OK:
+            return 0
+        box = (self.box.L, 2 * float(self._radius.max())) if self.n else None
         raise_on_status(status, context, arg_detail=arg_detail, n=self.n,
-                        nbytes=pk_nlist_failed_bytes(self.nl))
+                        nbytes=pk_nlist_failed_bytes(self.nl), box=box)
         return 0
 
     @property

@@ -31,6 +31,7 @@ class Contacts:
 
 
 def contacts_from_engine(engine):
+    """Contacts of an engine's current configuration (user order)."""
     fx, fy, obs = engine.forces()
     fx, fy = to_user_order(engine, fx, fy)
     stress = np.array([[obs["sigma_xx"], obs["sigma_xy"]], [obs["sigma_xy"], obs["sigma_yy"]]])

@@ -12,14 +12,15 @@ AUTO_SKIN_START = 0.1
 
 def make_engine(state, skin=DEFAULT_SKIN, auto_start=AUTO_SKIN_START):
     """A core Engine holding a copy of `state` (storage order = user order);
-    skin "auto" starts at auto_start and is adapted by each run."""
+    skin "auto" starts at auto_start and is adapted by each run.
+
+    The one check of `state`'s type and of `skin` (_validate.skin) for the
+    entry points that take them (Simulation, contact_forces, fire_minimize);
+    a State holds its own invariants, and the core refuses a box too small
+    for the disks (BoxTooSmallError) at the first list build."""
     if not isinstance(state, State):
         raise TypeError(f"state={state!r} is invalid: expected a pykolm.State")
     skin = _validate.skin(skin)
-    if state.N and not state.L > 4 * state.radii.max():
-        raise _core.BoxTooSmallError(
-            f"box too small: L must exceed 2 * (largest Ri + Rj) for the minimum-image convention "
-            f"(L={state.L:.6g}, 2 * (largest Ri + Rj) = {4 * state.radii.max():.6g}); use more disks or a lower phi")
     adaptive = skin == "auto"
     return _core.Engine(state.positions, state.radii, state.L, state.shear_offset,
                         auto_start if adaptive else skin, adaptive)
@@ -38,4 +39,4 @@ def to_user_order(engine, *arrays):
 def engine_state(engine):
     """The engine's configuration as a State in user order."""
     x, y, r = to_user_order(engine, engine.x, engine.y, engine.radius)
-    return State(np.column_stack([x, y]), r, engine.L, engine.offset)
+    return State.of_checked(np.column_stack([x, y]), r, engine.L, engine.offset)

@@ -19,7 +19,11 @@ def box_length(N, phi, ratio=1.4):
     """L from phi = pi (dL^2 + dS^2) N / (8 L^2) for a 50:50 mixture."""
     N = _validate.positive_int("N", N)
     phi = _validate.real("phi", phi, low=0.0, high=1.0, low_open=True, high_open=True)
-    dl, ds = diameters(ratio)
+    return _box_length(N, phi, *diameters(ratio))
+
+
+def _box_length(N, phi, dl, ds):
+    """box_length of checked values and the diameters."""
     return float(np.sqrt(np.pi * (dl ** 2 + ds ** 2) * N / (8.0 * phi)))
 
 
@@ -35,8 +39,8 @@ def random_packing(N, phi, *, ratio=1.4, seed=0):
     phi = _validate.real("phi", phi, low=0.0, high=1.0, low_open=True, high_open=True)
     seed = _validate.positive_int("seed", seed, minimum=0)
     dl, ds = diameters(ratio)
-    L = box_length(N, phi, ratio)
+    L = _box_length(N, phi, dl, ds)
     rng = np.random.Generator(np.random.Philox(key=[seed, PURPOSE_PACKING]))
     positions = rng.uniform(0.0, L, size=(N, 2))
     radii = np.where(np.arange(N) < N // 2, dl / 2, ds / 2)
-    return State(positions, radii, L)
+    return State.of_checked(positions, radii, L)

@@ -23,7 +23,22 @@ class State:
         if np.any(radii <= 0):
             raise ValueError(f"radii contain {radii[radii <= 0][0]!r}: expected values > 0")
         offset = wrap_offset(_validate.real("shear_offset", shear_offset), L)
-        self.positions = wrap_positions(pos, L, offset)
+        self._assign(pos, radii, L, offset)
+
+    @classmethod
+    def of_checked(cls, positions, radii, L, shear_offset=0.0):
+        """A State of values that already hold a State's invariants (finite
+        float64 arrays of matching shapes, radii > 0, L > 0: the engine's, a
+        packing's), wrapped as the constructor wraps them, without checking
+        them again."""
+        state = cls.__new__(cls)
+        L = float(L)
+        state._assign(np.asarray(positions, dtype=np.float64), np.asarray(radii, dtype=np.float64),
+                      L, wrap_offset(float(shear_offset), L))
+        return state
+
+    def _assign(self, positions, radii, L, offset):
+        self.positions = wrap_positions(positions, L, offset)
         self.radii = radii.copy()
         self.L = L
         self.shear_offset = float(offset)
@@ -38,7 +53,7 @@ class State:
         return float(np.pi * np.sum(self.radii ** 2) / self.L ** 2)
 
     def copy(self):
-        return State(self.positions, self.radii, self.L, self.shear_offset)
+        return State.of_checked(self.positions, self.radii, self.L, self.shear_offset)
 
     def __repr__(self):
         return f"State(N={self.N}, L={self.L:.6g}, phi={self.phi:.6g}, shear_offset={self.shear_offset:.6g})"
