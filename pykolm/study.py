@@ -25,7 +25,7 @@ from pathlib import Path
 
 from . import catalog
 from .catalog import CHECKPOINT, ERROR, LOCK, LOG, POINT, RUNS, SWEEP_FILE, SWEEP_INFO
-from .io import atomic_path
+from .atomic import atomic_path
 from .sweep import KINDS
 
 # how often the driver looks at the futures and at the running runs' checkpoints
