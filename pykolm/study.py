@@ -199,7 +199,7 @@ def run_point(directory, point, threads=None, attempt=1):
 @dataclasses.dataclass
 class SweepOutcome:
     """What a sweep did. counts: status -> runs of this sweep's points;
-    failures: (key, error) of its failed runs; ran: runs executed now;
+    failures: (key, error) of its failed runs; ran: run attempts made now (retries included);
     catalog: the catalogue files written."""
 
     directory: Path
