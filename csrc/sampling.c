@@ -88,9 +88,9 @@ typedef struct bin_grid {
 /* floor(v / h), computed as floor(v * (1 / h)), without a libm call (no SSE4.1
  * rounding in the baseline build), in 32 bits so that the loops using it
  * vectorise: truncation toward zero, one less where that rounded up. Exact
- * for |v / h| < 2^31 (adding a whole number before truncating, instead,
- * rounds: with 2^30, values within 2^-22 below an edge went into the bin
- * above it, and even a small shift moves values one ulp below an edge). */
+ * for |v / h| < 2^31 (adding a whole number before truncating would round
+ * instead: with 2^30, values within 2^-22 below an edge would go into the
+ * bin above it, and even a small shift moves values one ulp below an edge). */
 static inline int32_t floor_index(double v, bin_grid g)
 {
     const double s = v * g.inv_h, t = (double)(int32_t)s;

@@ -4,7 +4,7 @@ the box under simple shear, T u(y) under Kolmogorov flow) and the relative
 motion the flow can add is bounded instead. These tests check that no contact
 is missed, against brute force (at every step for the worst-case pairs, at the
 last step before each rebuild for dense packings), and that affine motion
-alone no longer makes the list be rebuilt."""
+alone does not make the list be rebuilt."""
 import numpy as np
 import pytest
 
@@ -148,7 +148,8 @@ def test_affine_motion_alone_does_not_age_the_list(flow):
 
 def test_dense_kolmogorov_rebuilds_less_than_advection_would():
     """A = 0.05 on a relaxed packing: the flow's bound and the non-affine
-    motion leave ~25 rebuilds in 2000 steps (counting the advection gave 68)."""
+    motion leave ~25 rebuilds in 2000 steps (counting the advection as
+    displacement would rebuild about 68 times)."""
     st = pykolm.fire_minimize(pykolm.random_packing(2000, 0.82, seed=15)).state
     sim = pykolm.Simulation(st, pykolm.KolmogorovFlow(0.05, 1), dt=0.1, skin=0.3)
     sim.run(1999)
@@ -161,8 +162,8 @@ def test_moved_offset_still_counts_after_the_shear_stops():
     Kolmogorov flow, one shear step then moves one disk back by g y while the
     offset moves by g L (the pair's true approach stays), and a flow without
     shear follows on the same list. The criterion must keep the sheared frame
-    (a_i = g y_i) whatever the flow now; two overlapping neighbours then push
-    the pair together (reviewer's reproducer)."""
+    (a_i = g y_i) whatever the flow that follows; two overlapping neighbours
+    then push the pair together."""
     L, R, skin, dt = 20.0, 0.5, 0.3, 0.001
     yi, sy, xi = L - 0.49, 0.5, 10.0
     xj, yj = le_wrap_point(xi - np.sqrt((2 * R + skin + 1e-4) ** 2 - sy ** 2), yi + sy, L, 0.0)

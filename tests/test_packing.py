@@ -53,8 +53,8 @@ def test_same_seed_same_packing_different_seed_different():
     assert np.array_equal(a.positions, b.positions) and np.array_equal(a.radii, b.radii)
     assert a.L == b.L
     assert not np.any(np.all(a.positions == c.positions, axis=1))
-    # the largest seeds stay distinct; beyond 2^63 - 1 they were cast to float64 and
-    # collided in pairs: refused now
+    # the largest seeds stay distinct; beyond 2^63 - 1 (which float64 would merge in
+    # pairs) they are refused
     big = [pykolm.random_packing(20, 0.5, seed=2 ** 63 - k).positions for k in (1, 2)]
     assert not np.array_equal(*big)
     with pytest.raises(ValueError, match=r"seed=9223372036854775808 is invalid"):

@@ -73,7 +73,7 @@ def test_edge_values_under_an_offset_keep_their_image():
 def test_offsets_at_half_box_multiples_stay_in_range_and_simulate():
     """offset - L floor(offset / L + 1/2) can round to just below -L/2: such a
     State (and an engine offset set near L/2) must still be in range, which
-    the core's list build now requires."""
+    the core's list build requires."""
     rng = np.random.default_rng(0)
     for L in (7.3, 12.345678, 1000.1, 3.0):
         for off in np.concatenate([(np.arange(-9, 10) + 0.5) * L, rng.uniform(-50, 50, 200) * L,
@@ -179,8 +179,9 @@ def test_non_numeric_positions_rejected():
 
 
 def test_complex_and_unbounded_inputs_are_refused_by_name():
-    """Complex positions used to lose their imaginary parts with a warning only;
-    an infinite offset's message named an interval that contains it."""
+    """Complex positions are refused (float64 would drop their imaginary parts
+    with a warning only); an infinite offset's message names an interval that
+    does not contain it."""
     with pytest.raises(TypeError, match=r"positions is invalid: expected a real numeric array .* not complex"):
         pykolm.State(np.full((2, 2), 1.0 + 1j), [0.5, 0.5], 10.0)
     with pytest.raises(ValueError, match=re.escape("shear_offset=inf is invalid: expected a finite number in (-inf, inf)")):
