@@ -19,6 +19,8 @@ The local law is any object with ``stress(phi, gdot)`` (odd in gdot), such as
 jackknife estimates over the run's blocks: sigma_L is non-linear in the
 profiles, so it is recomputed from the profiles of all blocks but one.
 """
+import os
+import reprlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +28,7 @@ import numpy as np
 from . import _validate
 from .fem._stats import standard_errors
 from .profiles import fourier_coefficients
+from .results import KolmogorovResult, load_result
 
 
 @dataclass(frozen=True)
@@ -45,14 +48,34 @@ class PropagatorPoint:
 
 def local_stress(profiles, law):
     """sigma_L(y) = law.stress(phi(y), shear_rate(y)) of measured profiles (a
-    dict with 'phi' and 'shear_rate', e.g. result.profiles)."""
+    dict with 'phi' and 'shear_rate', e.g. result.profiles). NaN where phi or
+    the shear rate is (a bin that held no disk); a law that gives a stress of
+    another shape, or NaN or inf at finite phi and shear rate, is refused with
+    the bins and the values there."""
     if not callable(getattr(law, "stress", None)):
         raise TypeError(f"law={law!r} is invalid: expected an object with stress(phi, gdot), "
                         "such as pykolm.fem.LocalLaw")
     if not hasattr(profiles, "__getitem__"):
         raise TypeError(f"profiles={type(profiles).__name__} is invalid: expected a dict of "
                         "profiles such as result.profiles")
-    return np.asarray(law.stress(profiles["phi"], profiles["shear_rate"]), dtype=float)
+    phi, gdot = (np.asarray(profiles[k], dtype=float) for k in ("phi", "shear_rate"))
+    if phi.shape != gdot.shape:
+        raise ValueError(f"profiles phi {phi.shape} and shear_rate {gdot.shape} differ in shape: "
+                         "expected one value of each per bin")
+    sigma = np.asarray(law.stress(phi, gdot), dtype=float)
+    if sigma.shape != phi.shape:
+        raise ValueError(f"law.stress gave a stress of shape {sigma.shape}: expected one value "
+                         f"per bin, shape {phi.shape}")
+    bad = ~np.isfinite(sigma) & np.isfinite(phi) & np.isfinite(gdot)
+    if bad.any():
+        values = {repr(float(v)) for v in sigma[bad]}
+        where = [(i[0] if len(i) == 1 else i) for i in map(tuple, np.argwhere(bad)[:3])]
+        shown = ", ".join(f"bin {i} (phi={phi[i]:.6g}, shear_rate={gdot[i]:.6g})" for i in where)
+        raise ValueError(
+            f"law.stress gave {values.pop() if len(values) == 1 else 'non-finite values'} at "
+            f"{bad.sum()} of {bad.size} bins: {shown}{', ...' if bad.sum() > 3 else ''}; "
+            "expected a finite stress at every measured phi and shear rate")
+    return sigma
 
 
 def propagator_from_blocks(blocks, L, mode, law):
@@ -66,18 +89,29 @@ def propagator_from_blocks(blocks, L, mode, law):
     if missing:
         raise ValueError(f"blocks lack {', '.join(missing)}: expected per-block profiles of "
                          f"{', '.join(names)}")
-    stack = {k: np.asarray(blocks[k], dtype=float) for k in names}
+    stack = {k: _numbers(f"blocks[{k!r}]", blocks[k]) for k in names}
     shapes = {k: v.shape for k, v in stack.items()}
     n = len(stack["phi"])
     if n < 2 or any(v.ndim != 2 or v.shape != stack["phi"].shape for v in stack.values()):
         raise ValueError(f"blocks have shapes {shapes}: expected (n_blocks, n_bins) arrays of one "
                          "shape with n_blocks >= 2")
 
+    n_bins = stack["phi"].shape[1]
+    if 2 * mode >= n_bins:
+        raise ValueError(f"mode={mode} is not resolved by {n_bins} bins: the q_n coefficient "
+                         "needs mode < n_bins / 2")
+
     def ratio(keep):
         mean = {k: v[keep].mean(axis=0) for k, v in stack.items()}
-        c_sigma, c_local = fourier_coefficients(
-            np.array([mean["sigma_xy"], local_stress(mean, law)]), L, mode)[:, 0]
-        return c_sigma / c_local if c_local != 0 else complex("nan")
+        local = local_stress(mean, law)
+        c_sigma, c_local = fourier_coefficients(np.array([mean["sigma_xy"], local]), L, mode)[:, 0]
+        if not np.isfinite(c_local):   # a bin that held no disk: no shear rate there
+            return complex("nan")
+        if abs(c_local) <= 1e-12 * np.abs(local).max():
+            raise ValueError(f"the local stress has no Fourier component at q_n (mode {mode}): "
+                             "alpha is undefined (does the law give a stress that varies with "
+                             "the shear rate?)")
+        return c_sigma / c_local
 
     full = ratio(np.ones(n, dtype=bool))
     leave_one_out = np.array([ratio(np.arange(n) != i) for i in range(n)]).real
@@ -86,9 +120,22 @@ def propagator_from_blocks(blocks, L, mode, law):
                            phase=float(np.angle(full)), mode=mode, L=L)
 
 
+def _numbers(name, value):
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} is invalid: expected a numeric (n_blocks, n_bins) array") from None
+
+
 def measure_propagator(result, law):
-    """:class:`PropagatorPoint` of a Kolmogorov run (a KolmogorovResult, e.g.
-    from pykolm.load_result) with the local law `law`."""
+    """:class:`PropagatorPoint` of a Kolmogorov run with the local law `law`;
+    `result` is a KolmogorovResult or the path of its result.h5 (read with
+    pykolm.load_result)."""
+    if isinstance(result, (str, os.PathLike)):
+        result = load_result(result)
+    elif not isinstance(result, KolmogorovResult):
+        raise TypeError(f"result={reprlib.repr(result)} is invalid: expected a KolmogorovResult "
+                        "or the path of a result.h5")
     if getattr(result, "blocks", None) is None:
         raise ValueError("the result holds no per-block profiles (its writer did not record "
                          "them): rerun or resume it to measure the propagator")
@@ -122,7 +169,10 @@ def fit_propagator(q, alpha, alpha_err=None, *, linear_term=True):
     the paper's large-A case). Points: PropagatorPoint.q, .alpha, .alpha_err
     of several runs."""
     q = np.abs(_validate.array("q", q, (None,)))
+    with np.errstate(over="ignore"):
+        _validate.elements("q", q, np.isfinite(q ** 2), "a wave number whose square is finite (1/d0)")
     alpha = _validate.array("alpha", alpha, (len(q),))
+    linear_term = _validate.flag("linear_term", linear_term)
     k = 3 if linear_term else 2
     if len(q) < k:
         raise ValueError(f"q has {len(q)} points: the fit needs at least {k}")

@@ -1,4 +1,6 @@
 """The propagator alpha(q_n) from block profiles, and the Eq. (6) fit."""
+import re
+
 import numpy as np
 import pytest
 
@@ -69,6 +71,8 @@ def test_measure_propagator_of_a_run_is_that_of_its_profiles(tmp_path):
     assert point.alpha == pytest.approx((c_s / c_l).real, rel=1e-10)
     assert point.phase == pytest.approx(np.angle(c_s / c_l), abs=1e-10)
     assert 0 < point.alpha_err < np.inf
+    assert pykolm.measure_propagator(tmp_path / "result.h5", LAW) == point   # read by path
+    assert pykolm.measure_propagator(str(tmp_path / "result.h5"), LAW) == point
 
 
 def test_propagator_inputs_refused_by_name():
@@ -89,3 +93,91 @@ def test_propagator_inputs_refused_by_name():
         fit_propagator([0.1, 0.2], [1.0, 0.9])
     with pytest.raises(ValueError, match=r"alpha_err\[1\]=0.0 is not accepted"):
         fit_propagator([0.1, 0.2, 0.3], [1.0, 0.9, 0.8], [0.1, 0.0, 0.1])
+    with pytest.raises(ValueError, match="alpha contains non-finite values"):
+        fit_propagator([0.1, 0.2, 0.3], [1.0, np.nan, 0.8])
+    with pytest.raises(ValueError, match=r"q\[2\]=1e\+200 is not accepted: expected a wave number"):
+        fit_propagator([0.1, 0.2, 1e200], [1.0, 0.9, 0.8])
+    with pytest.raises(TypeError, match="linear_term='no' is invalid: expected True or False"):
+        fit_propagator([0.1, 0.2, 0.3], [1.0, 0.9, 0.8], linear_term="no")
+    blocks = {"sigma_xy": np.ones((3, 8)), "phi": np.full((3, 8), 0.8), "shear_rate": np.ones((3, 8))}
+    with pytest.raises(ValueError, match=r"mode=4 is not resolved by 8 bins: the q_n coefficient "
+                                         r"needs mode < n_bins / 2"):
+        propagator_from_blocks(blocks, 10.0, 4, LAW)
+    with pytest.raises(TypeError, match=r"blocks\['phi'\] is invalid: expected a numeric"):
+        propagator_from_blocks({**blocks, "phi": [["a"] * 8] * 3}, 10.0, 1, LAW)
+
+
+class NonFiniteAt:
+    """LAW, except at the bins where phi > 0.805: there it gives `value`."""
+
+    def __init__(self, value):
+        self.value = value
+
+    def stress(self, phi, gdot):
+        return np.where(np.asarray(phi) > 0.805, self.value, LAW.stress(phi, gdot))
+
+
+@pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf])
+def test_a_law_giving_non_finite_stress_is_refused_by_bin(value):
+    """A law that gives NaN or inf at finite phi and shear rate is named with
+    the bins and the phi and shear rate there; alpha is never silently NaN."""
+    blocks, L = synthetic_blocks(0.8, np.random.default_rng(1), noise=0.0)
+    blocks["phi"] = np.tile(0.8 + 0.01 * np.cos(2 * 2 * np.pi / L * profiles.bin_centres(L, 40)), (10, 1))
+    bad = np.flatnonzero(blocks["phi"][0] > 0.805)
+    with pytest.raises(ValueError, match=rf"law.stress gave {value} at {bad.size} of 40 bins") as info:
+        propagator_from_blocks(blocks, L, 1, NonFiniteAt(value))
+    message = str(info.value)
+    assert f"bin {bad[0]} (phi={blocks['phi'][0, bad[0]]:.6g}, shear_rate=" in message
+    assert "expected a finite stress" in message
+    with pytest.raises(ValueError, match=rf"at {bad.size} of 40 bins"):
+        pykolm.local_stress({"phi": blocks["phi"][0], "shear_rate": blocks["shear_rate"][0]},
+                            NonFiniteAt(value))
+
+
+def test_a_law_giving_a_stress_of_another_shape_is_refused():
+    class Scalar:
+        def stress(self, phi, gdot):
+            return 1.0
+
+    class Ragged:
+        def stress(self, phi, gdot):
+            return np.ones(np.shape(phi)[-1] - 1)
+
+    blocks, L = synthetic_blocks(0.8, np.random.default_rng(1))
+    for law, shape in ((Scalar(), r"\(\)"), (Ragged(), r"\(39,\)")):
+        with pytest.raises(ValueError, match=rf"law.stress gave a stress of shape {shape}: "
+                                             r"expected one value per bin, shape \(40,\)"):
+            propagator_from_blocks(blocks, L, 1, law)
+
+
+def test_a_bin_without_disks_gives_nan_not_an_error():
+    """A bin that held no disk in some block has no shear rate: its local
+    stress is NaN by the input, not by the law, and alpha is NaN."""
+    blocks, L = synthetic_blocks(0.8, np.random.default_rng(1))
+    blocks["shear_rate"][3, 7] = np.nan
+    point = propagator_from_blocks(blocks, L, 1, LAW)
+    assert np.isnan(point.alpha)
+
+
+def test_a_local_stress_without_the_imposed_mode_is_refused():
+    """sigma_hat_L(q_n) = 0 (a law that gives no stress) leaves alpha undefined."""
+    class Zero:
+        def stress(self, phi, gdot):
+            return np.zeros(np.shape(phi))
+
+    blocks, L = synthetic_blocks(0.8, np.random.default_rng(1))
+    with pytest.raises(ValueError, match=r"the local stress has no Fourier component at q_n "
+                                         r"\(mode 1\): alpha is undefined"):
+        propagator_from_blocks(blocks, L, 1, Zero())
+
+
+def test_measure_propagator_accepts_a_result_file_and_refuses_other_types(tmp_path):
+    with pytest.raises(FileNotFoundError, match="result file 'x' does not exist"):
+        pykolm.measure_propagator("x", LAW)   # a str is the path of a result file
+    for wrong in (3, {"blocks": {}}, None):
+        with pytest.raises(TypeError, match=re.escape(f"result={wrong!r} is invalid: expected a "
+                                                      "KolmogorovResult or the path of a result.h5")):
+            pykolm.measure_propagator(wrong, LAW)
+    (tmp_path / "foreign.h5").write_bytes(b"not hdf5")
+    with pytest.raises(ValueError, match="foreign.h5"):
+        pykolm.measure_propagator(tmp_path / "foreign.h5", LAW)
