@@ -16,6 +16,9 @@ import numpy as np
 # compiled callers hold them in
 INT64_MAX = 2 ** 63 - 1
 
+# fewest samples of the period a profile the models fit may have
+MIN_SAMPLES = 4
+
 
 def positive_int(name, value, minimum=1, maximum=INT64_MAX):
     """An integer (not a bool) in [minimum, maximum]."""
@@ -144,7 +147,7 @@ def is_uniform(gaps, tol):
     return bool(np.all(np.abs(gaps - gaps.mean()) <= tol))
 
 
-def covering_grid(name, y, L, minimum=4):
+def covering_grid(name, y, L, minimum=MIN_SAMPLES):
     """Return ``y`` as a sample grid of the period: increasing, in [0, L), covering it.
 
     Covering means the periodic wrap-around gap ``L - y[-1] + y[0]`` is no

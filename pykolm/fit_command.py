@@ -8,8 +8,10 @@ Input (one or more files):
         ``profiles/sigma_local`` and optionally ``profiles/sigma_xy_err``; the
         box length from the file attribute ``L`` (else ``--L``, else inferred
         from the uniform bin grid).
-  CSV:  header with columns ``y, sigma_xy, sigma_local`` and optionally
-        ``sigma_xy_err``; ``--L`` or inferred the same way.
+  CSV:  a header line with columns ``y, sigma_xy, sigma_local`` and optionally
+        ``sigma_xy_err`` (a leading ``#`` allowed), then at least
+        ``fem._checks.MIN_SAMPLES`` rows of numbers; text after ``#`` and
+        blank lines are not data; ``--L`` or inferred the same way.
 Inferring L: uniform bins centred in [0, L) give L = y[-1] + y[0]; bins
 starting at y = 0 give L = y[-1] + dy.
 
@@ -131,8 +133,11 @@ def _one_line(exc):
 
 def _fit_one(path, stem, orders, out, L_arg, n_elements):
     data = read_profiles(path, L_arg)
-    cmp = compare_models(data["y"], data["sigma_xy"], data["sigma_local"], data["L"],
-                         orders=orders, sigma_err=data["sigma_xy_err"], n_elements=n_elements)
+    try:
+        cmp = compare_models(data["y"], data["sigma_xy"], data["sigma_local"], data["L"],
+                             orders=orders, sigma_err=data["sigma_xy_err"], n_elements=n_elements)
+    except ValueError as exc:   # names the parameter and the value, not the file
+        raise FitCommandError(f"{path}: {exc}") from None
     print(f"{path}: L = {data['L']:.6g} d0, {data['y'].size} bins, "
           f"{'weighted by sigma_xy_err' if data['sigma_xy_err'] is not None else 'unweighted'}")
     print(cmp.table())
@@ -168,6 +173,9 @@ def read_profiles(path, L=None):
                 _checks.finite_array(key, column)
             except ValueError as exc:  # names the column, the row and the value
                 raise FitCommandError(f"{path}: {exc}") from None
+    if data["y"].size < _checks.MIN_SAMPLES:
+        raise FitCommandError(f"{path}: {data['y'].size} bin(s): a fit needs at least "
+                              f"{_checks.MIN_SAMPLES} samples of the period")
     if not np.all(np.diff(data["y"]) > 0):
         raise FitCommandError(f"{path}: y must increase from row to row (sorted bins)")
     L = L if L is not None else L_file
@@ -213,26 +221,53 @@ def _read_hdf5(path):
                         "local law's prediction from a simple-shear calibration as "
                         "profiles/sigma_local" if key == "sigma_local" else "")
                 raise FitCommandError(f"{path}: missing dataset {name}{hint}")
-            data[key] = np.asarray(f[name][()], dtype=float).ravel()
+            try:
+                data[key] = np.asarray(f[name][()], dtype=float).ravel()
+            except (TypeError, ValueError, AttributeError):   # text, compound, a group
+                raise FitCommandError(f"{path}: dataset {name} is not numeric") from None
         L = f.attrs.get("L", f["profiles"].attrs.get("L"))
     return data, (None if L is None else float(np.asarray(L)))
 
 
 def _read_csv(path):
+    """The columns of a CSV file: a header line of column names (a leading
+    '#' allowed, as numpy.savetxt writes it), then rows of numbers; text
+    after '#' and blank lines are not data."""
     try:
         # utf-8-sig: spreadsheets and pandas write a byte-order mark, which
         # would otherwise stick to the first column's name
-        table = np.genfromtxt(path, delimiter=",", names=True, dtype=float, comments="#",
-                              encoding="utf-8-sig")
-    except ValueError as exc:
-        detail = " ".join(str(exc).split())  # numpy lists every bad line: keep the first
-        if len(detail) > 160:
-            detail = detail[:160].rsplit(" ", 1)[0] + " ..."
-        raise FitCommandError(f"{path}: not a readable CSV file: expected comma-separated numbers "
-                           f"under a header line of column names ({detail})") from None
-    if table.dtype.names is None:
-        raise FitCommandError(f"{path}: no header line with column names")
-    cols = [c.strip() for c in table.dtype.names]
+        text = path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = exc.object[:exc.start].count(b"\n") + 1
+        raise FitCommandError(f"{path}: not a readable CSV file: it is not UTF-8 text "
+                              f"(line {line})") from None
+    lines = [(k, raw) for k, raw in enumerate(text.splitlines(), 1) if raw.strip()]
+    if not lines:
+        raise FitCommandError(f"{path}: the file holds no header line: expected a line of column "
+                              "names (y,sigma_xy,sigma_local[,sigma_xy_err]) and rows of numbers")
+    (_, header), rows = lines[0], [(k, raw.split("#", 1)[0]) for k, raw in lines[1:]]
+    cols = [c.strip() for c in header.strip().removeprefix("#").split("#", 1)[0].split(",")]
+    if all(_is_number(c) for c in cols):
+        raise FitCommandError(f"{path}: line {lines[0][0]} holds numbers, not column names: "
+                              "expected a header line y,sigma_xy,sigma_local[,sigma_xy_err]")
+    twice = sorted({c for c in cols if cols.count(c) > 1})
+    if twice:
+        raise FitCommandError(f"{path}: column {', '.join(twice)} appears twice in the header")
+    rows = [(k, [cell.strip() for cell in row.split(",")]) for k, row in rows if row.strip()]
+    if not rows:
+        raise FitCommandError(f"{path}: no rows of numbers under the header line")
+    expected = "expected comma-separated numbers under a header line of column names"
+    table = np.empty((len(rows), len(cols)))
+    for r, (k, cells) in enumerate(rows):
+        if len(cells) != len(cols):
+            raise FitCommandError(f"{path}: line {k} has {len(cells)} fields, the header "
+                                  f"{len(cols)}: {expected}")
+        for c, cell in enumerate(cells):
+            try:
+                table[r, c] = float(cell)
+            except ValueError:
+                what = "the cell is empty" if not cell else f"{_shorten(cell)!r} is not a number"
+                raise FitCommandError(f"{path}: line {k}, column {cols[c]}: {what}: {expected}") from None
     data = {}
     for key in ("y", "sigma_xy", "sigma_local", "sigma_xy_err"):
         if key not in cols:
@@ -240,8 +275,20 @@ def _read_csv(path):
                 data[key] = None
                 continue
             raise FitCommandError(f"{path}: missing column {key} (columns: {', '.join(cols)})")
-        data[key] = np.atleast_1d(table[table.dtype.names[cols.index(key)]]).astype(float)
+        data[key] = table[:, cols.index(key)]
     return data
+
+
+def _is_number(text):
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _shorten(text, limit=40):
+    return text if len(text) <= limit else text[:limit] + "..."
 
 
 def _report(path, data, cmp):

@@ -192,3 +192,70 @@ def test_hooks_work_in_a_subparser(tmp_path):
     args = parser.parse_args(["fit", str(write_csv(tmp_path / "s.csv")), "--out", str(tmp_path)])
     assert fit_command.run(args) == 0
     assert (tmp_path / "s_fit.json").is_file()
+
+
+HEADER = "y,sigma_xy,sigma_local\n"
+
+
+@pytest.mark.parametrize("name, text, argv, message", [
+    ("empty.csv", "", [], "empty.csv: the file holds no header line: expected a line of column "
+                          "names (y,sigma_xy,sigma_local[,sigma_xy_err]) and rows of numbers"),
+    ("blank.csv", "\n  \n", [], "blank.csv: the file holds no header line"),
+    ("header.csv", HEADER, [], "header.csv: no rows of numbers under the header line"),
+    ("header.csv", HEADER, ["--L", "20"], "header.csv: no rows of numbers under the header line"),
+    ("one.csv", HEADER + "0.5,1,1\n", [], "one.csv: 1 bin(s): a fit needs at least 4"),
+    ("three.csv", HEADER + "0.5,1,1\n1.5,2,2\n2.5,1,1\n", ["--L", "3"],
+     "three.csv: 3 bin(s): a fit needs at least 4"),
+    ("word.csv", HEADER + "0.5,1,1\n1.5,2,x\n2.5,1,1\n", [],
+     "word.csv: line 3, column sigma_local: 'x' is not a number"),
+    ("gap.csv", HEADER + "0.5,1,1\n1.5,,2\n2.5,1,1\n", [],
+     "gap.csv: line 3, column sigma_xy: the cell is empty"),
+    ("ragged.csv", HEADER + "0.5,1,1\n1.5,2,2,3\n", [],
+     "ragged.csv: line 3 has 4 fields, the header 3"),
+    ("twice.csv", "y,sigma_xy,y\n", [], "twice.csv: column y appears twice in the header"),
+    ("headless.csv", "0.5,1,1\n1.5,2,2\n", [],
+     "headless.csv: line 1 holds numbers, not column names: expected a header line y,sigma_xy,"),
+    ("latin1.csv", "y,sigma_xy,sigma_local\n0.5,1,1 # \xb5\n", [],
+     "latin1.csv: not a readable CSV file: it is not UTF-8 text (line 2)"),
+])
+def test_unreadable_csv_is_one_line_naming_the_file(tmp_path, capsys, name, text, argv, message):
+    """Through the `pykolm` command: each defect is one line naming the file
+    (and the line and column where it has one), exit status 2."""
+    from pykolm.cli import main
+
+    path = tmp_path / name
+    path.write_bytes(text.encode("latin-1"))
+    assert main(["fit", str(path), "--out", str(tmp_path / "o"), *argv]) == 2
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("pykolm fit: error: ") and "Traceback" not in err
+    assert f"{path.parent}/{message}" in lines[0]
+    assert not (tmp_path / "o").exists() or not list((tmp_path / "o").iterdir())
+
+
+def test_csv_header_may_be_a_comment_and_comments_are_ignored(tmp_path):
+    """numpy.savetxt writes its header as '# y,sigma_xy,...'; text after '#'
+    and blank lines are not data."""
+    src = write_csv(tmp_path / "plain.csv")
+    rows = src.read_text().splitlines()
+    commented = tmp_path / "commented.csv"
+    commented.write_text("\n".join(["# " + rows[0], *(r + "  # a note" for r in rows[1:3]), "",
+                                    *rows[3:]]) + "\n")
+    a, b = fit_command.read_profiles(src), fit_command.read_profiles(commented)
+    assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def test_fit_errors_name_the_file(tmp_path, capsys):
+    """A profile the fit refuses (here a y grid that does not cover the box)
+    is named by the file it came from."""
+    src = write_csv(tmp_path / "x.csv")
+    assert fit_command.main([str(src), "--L", "40", "--out", str(tmp_path)]) == 2
+    assert f"{src}: y does not cover" in capsys.readouterr().err
+
+
+def test_hdf5_dataset_of_text_is_refused_by_name(tmp_path, capsys):
+    src = write_h5(tmp_path / "t.h5", drop="sigma_xy")
+    with h5py.File(src, "a") as f:
+        f["profiles/sigma_xy"] = np.array([b"a"] * Y.size)
+    assert fit_command.main([str(src), "--out", str(tmp_path)]) == 2
+    assert f"{src}: dataset profiles/sigma_xy is not numeric" in capsys.readouterr().err
