@@ -1,6 +1,8 @@
-"""checkpoint.npz: everything a Kolmogorov run needs to continue
-bit-identically (the Simulation's state, entries "sim_*", and the run's
-accumulated sums), in one versioned format.
+"""checkpoint.npz: everything a run needs to continue bit-identically (the
+Simulation's state, entries "sim_*", and the run's accumulated sums), in one
+versioned format, sealed by checksums. The entries listed here are a
+Kolmogorov run's (KOLMOGOROV_KEYS); a simple-shear run's are its own
+(pykolm.shear.CHECKPOINT_KEYS) in the same format.
 
 Entries of format 2 (FORMAT_VERSION):
   format_version   int, this format's number (separate from the package version)
@@ -35,6 +37,9 @@ NAME = "checkpoint.npz"
 # what a run's checkpoint holds besides the Simulation's ("sim_" keys)
 RUN_KEYS = ("pykolm_version", "config_json", "fire_json", "sources_json", "block_bins",
             "block_samples", "current", "current_samples", "series", "wall", "resumed")
+SIMULATION_ENTRIES = tuple("sim_" + k for k in SIMULATION_KEYS)
+# every entry of a Kolmogorov run's checkpoint
+KOLMOGOROV_KEYS = RUN_KEYS + SIMULATION_ENTRIES
 _UNSEALED = ("checksums",)
 
 
@@ -60,12 +65,12 @@ def write_checkpoint(path, data):
             np.savez(fh, **arrays)
 
 
-def read_checkpoint(path, what=None):
+def read_checkpoint(path, what=None, keys=None):
     """The entries of the checkpoint at `path`, upgraded to FORMAT_VERSION,
     once it is readable, of a format this pykolm reads, intact (each entry
-    matches its checksum), complete and finite. Anything else raises one
-    ValueError line that starts with `what` (default: the path) and names
-    the entry."""
+    matches its checksum), complete (it holds `keys`, default KOLMOGOROV_KEYS,
+    a Kolmogorov run's) and finite. Anything else raises one ValueError line
+    that starts with `what` (default: the path) and names the entry."""
     what = repr(str(path)) if what is None else what
     try:
         with np.load(path, allow_pickle=False) as z:
@@ -79,7 +84,7 @@ def read_checkpoint(path, what=None):
     if version >= 2:
         _verify(data, what)
     data = upgrade(data, version)
-    require_keys(data, RUN_KEYS + tuple("sim_" + k for k in SIMULATION_KEYS), what)
+    require_keys(data, KOLMOGOROV_KEYS if keys is None else keys, what)
     for k, v in data.items():
         if v.dtype.kind == "f" and not np.all(np.isfinite(v)):
             index = tuple(int(i) for i in np.argwhere(~np.isfinite(v))[0])
