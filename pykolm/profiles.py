@@ -115,26 +115,55 @@ def momentum_residual(profiles, L, mode):
     return ik, float(np.sqrt(np.mean(mop ** 2)) / scale) if scale > 0 else 0.0
 
 
+# a trend over fewer blocks has no error
+MIN_TREND_BLOCKS = 4
+
+
+def too_few_blocks(n):
+    """The undetermined verdict of a steady-state check over n <
+    MIN_TREND_BLOCKS blocks, or None for enough blocks."""
+    if n < MIN_TREND_BLOCKS:
+        return dict(steady=False, details=f"undetermined: {n} blocks give no error of a trend "
+                                          f"(n_blocks >= {MIN_TREND_BLOCKS} do)")
+    return None
+
+
+def trend_test(label, values, n_sigma=3.0, tolerance=0.02):
+    """Whether `values` (one per block of the window, in order, finite, at
+    least MIN_TREND_BLOCKS) hold steady: a straight line through them gives
+    the change over the window and its standard error; consistent when the
+    change is not significant (Student's t with n - 2 degrees of freedom, at
+    the two-sided level of n_sigma normal standard deviations: errors from a
+    few blocks need the t quantile, or steady runs are called drifting), or
+    is below `tolerance` of the mean (a drift too small to matter however
+    precise the data). Returns (consistent, a line of the verdict's details
+    that starts with `label`)."""
+    from scipy import stats
+    values = np.asarray(values, dtype=float)
+    n = len(values)
+    threshold = stats.t.isf(stats.norm.sf(n_sigma), n - 2)
+    k = np.arange(n) - (n - 1) / 2
+    mean = values.mean()
+    slope = np.sum(k * (values - mean)) / np.sum(k * k)
+    rest = values - mean - slope * k
+    slope_err = np.sqrt(np.sum(rest ** 2) / (n - 2) / np.sum(k * k))
+    change, change_err = slope * (n - 1), slope_err * (n - 1)
+    ok = bool(abs(change) <= threshold * change_err or abs(change) <= tolerance * abs(mean))
+    return ok, (f"{label}: {mean:.4g}, change over the window {change:+.2g} +- {change_err:.2g}"
+                f" -> {'consistent' if ok else 'DRIFTING'}")
+
+
 def steady_state_check(blocks, L, mode, n_sigma=3.0, tolerance=0.02):
     """Look for a trend over the window's blocks in the q_n Fourier
     amplitudes of sigma_xy and v_x and in the 2 q_n amplitude of phi
     (migration: phi follows |shear rate|, of period half the flow's, and is
-    the slowest to settle). Per quantity, a straight line through the block
-    amplitudes gives the change over the window and its standard error;
-    steady when the change is not significant (Student's t with n_blocks - 2
-    degrees of freedom, at the two-sided level of n_sigma normal standard
-    deviations: errors from a few blocks need the t quantile, or steady runs
-    are called drifting), or is below `tolerance` of the mean amplitude (a
-    drift too small to matter however precise the data). phi's 2 q_n is left
-    out where the bins cannot resolve it; fewer than 4 blocks leave the
-    verdict undetermined (no error of a trend)."""
-    from scipy import stats
+    the slowest to settle), each by trend_test. phi's 2 q_n is left out
+    where the bins cannot resolve it; fewer than MIN_TREND_BLOCKS blocks
+    leave the verdict undetermined (too_few_blocks)."""
     n = len(blocks)
-    if n < 4:
-        return dict(steady=False, details=f"undetermined: {n} blocks give no error of a trend "
-                                          "(n_blocks >= 4 do)")
-    threshold = stats.t.isf(stats.norm.sf(n_sigma), n - 2)
-    k = np.arange(n) - (n - 1) / 2
+    undetermined = too_few_blocks(n)
+    if undetermined:
+        return undetermined
     verdicts, details = [], []
     for name, m in (("sigma_xy", 1), ("v_x", 1), ("phi", 2)):
         label = f"|{name}(q_n)|" if m == 1 else f"|{name}({m} q_n)|"
@@ -147,15 +176,9 @@ def steady_state_check(blocks, L, mode, n_sigma=3.0, tolerance=0.02):
             verdicts.append(False)
             details.append(f"{label}: undetermined (a bin held no disk in some block)")
             continue
-        mean = amps.mean()
-        slope = np.sum(k * (amps - mean)) / np.sum(k * k)
-        rest = amps - mean - slope * k
-        slope_err = np.sqrt(np.sum(rest ** 2) / (n - 2) / np.sum(k * k))
-        change, change_err = slope * (n - 1), slope_err * (n - 1)
-        ok = bool(abs(change) <= threshold * change_err or abs(change) <= tolerance * mean)
+        ok, line = trend_test(label, amps, n_sigma, tolerance)
         verdicts.append(ok)
-        details.append(f"{label}: {mean:.4g}, change over the window {change:+.2g} +- {change_err:.2g}"
-                       f" -> {'consistent' if ok else 'DRIFTING'}")
+        details.append(line)
     tested = (f"Each amplitude is tested for a drift by a straight line through its {n} block values; "
               f"steady means that no change over the window exceeds both {n_sigma:g} sigma "
               f"(Student's t) and {tolerance:.0%} of the amplitude. ")
