@@ -5,7 +5,9 @@ units and meaning of every dataset as its attributes.
 write_result writes a KolmogorovResult atomically; load_result reads one
 back after checking that the datasets a result needs are there, of the
 shapes they must have, and finite (one ValueError line naming the file and
-the dataset otherwise).
+the dataset otherwise). The parts every pykolm result file shares (the
+run's attributes, described datasets, the final state, ResultReader's
+checks on load) are here for the simple-shear result too (pykolm.shear).
 """
 import json
 from dataclasses import dataclass, field
@@ -57,12 +59,51 @@ HARMONICS_TEXT = ("rows m = 1, 2, 3 of c_m = (2/n) sum f(y) exp(-i m q_n y); col
                   "propagate any other); NaN where the bins cannot resolve m q_n")
 
 
+def describe(dataset, units, meaning):
+    """Give an HDF5 dataset its `units` and `description` attributes."""
+    dataset.attrs["units"] = units
+    dataset.attrs["description"] = meaning
+
+
 def _describe(dataset, name, kind="", table=FIELDS):
-    """The units and meaning of a dataset (`kind`: what it is of it)."""
+    """The units and meaning of a dataset of `table` (`kind`: what it is of it)."""
     if name in table:
         units, meaning = table[name]
-        dataset.attrs["units"] = units
-        dataset.attrs["description"] = kind + meaning
+        describe(dataset, units, kind + meaning)
+
+
+def write_attributes(f, result, parameters, **more):
+    """The file attributes of a run's result: `parameters` (name -> value),
+    result.metadata (a key that repeats a config key is refused), the
+    pykolm version, units, config_json (the config's to_dict), the steady
+    verdict (steady, steady_details) and `more`."""
+    from ._version import __version__
+    clash = set(result.config.__dataclass_fields__) & set(result.metadata)
+    if clash:  # a metadata key would overwrite a parameter in the file's attributes
+        raise ValueError(f"result metadata repeats config keys {sorted(clash)}")
+    for k, v in parameters.items():
+        f.attrs[k] = v
+    for k, v in result.metadata.items():
+        f.attrs[k] = v
+    f.attrs.setdefault("pykolm_version", __version__)
+    f.attrs["units"] = UNITS
+    f.attrs["config_json"] = json.dumps(result.config.to_dict())
+    f.attrs["steady"] = bool(result.steady["steady"])
+    f.attrs["steady_details"] = result.steady["details"]
+    for k, v in more.items():
+        f.attrs[k] = v
+
+
+def write_state(group, state, **arrays):
+    """The State `state` (positions, radii; attributes L, shear_offset) and
+    `arrays` (name -> array, of SNAPSHOT_FIELDS) into the HDF5 group, each
+    dataset described."""
+    group.attrs["L"] = state.L
+    group.attrs["shear_offset"] = state.shear_offset
+    group.attrs["units"] = "L, shear_offset: d0"
+    for k, v in dict(positions=state.positions, radii=state.radii, **arrays).items():
+        group[k] = v
+        _describe(group[k], k, table=SNAPSHOT_FIELDS)
 
 
 @dataclass
@@ -104,23 +145,10 @@ def write_result(path, result):
     metadata), the metadata, units, the steady verdict and the residuals."""
     import h5py
 
-    from ._version import __version__
     config = result.config.to_dict()   # without the keys left at None
-    clash = set(result.config.__dataclass_fields__) & set(result.metadata)
-    if clash:  # a metadata key would overwrite a parameter in the file's attributes
-        raise ValueError(f"result metadata repeats config keys {sorted(clash)}")
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
-        for k, v in config.items():
-            f.attrs[k] = v
-        for k, v in result.metadata.items():
-            f.attrs[k] = v
-        f.attrs.setdefault("pykolm_version", __version__)
-        f.attrs["units"] = UNITS
-        f.attrs["steady"] = bool(result.steady["steady"])
-        f.attrs["steady_details"] = result.steady["details"]
-        f.attrs["momentum_residual"] = result.momentum_residual
-        f.attrs["momentum_residual_mop"] = result.momentum_residual_mop
-        f.attrs["config_json"] = json.dumps(config)
+        write_attributes(f, result, config, momentum_residual=result.momentum_residual,
+                         momentum_residual_mop=result.momentum_residual_mop)
         g = f.create_group("profiles")
         for k, v in result.profiles.items():
             g[k] = v
@@ -147,17 +175,9 @@ def write_result(path, result):
             g[k] = v
             _describe(g[k], k, "" if k in ("step", "time", "strain") else "of the whole box: ")
         if result.final_state is not None:
-            g = f.create_group("snapshot")
-            g.attrs["L"] = result.final_state.L
-            g.attrs["shear_offset"] = result.final_state.shear_offset
-            g.attrs["units"] = "L, shear_offset: d0"
             ci, cj, ov = result.contacts
-            arrays = dict(positions=result.final_state.positions, radii=result.final_state.radii,
-                          velocities=result.final_velocities, contact_i=ci, contact_j=cj,
-                          contact_overlap=ov)
-            for k, v in arrays.items():
-                g[k] = v
-                _describe(g[k], k, table=SNAPSHOT_FIELDS)
+            write_state(f.create_group("snapshot"), result.final_state, velocities=result.final_velocities,
+                        contact_i=ci, contact_j=cj, contact_overlap=ov)
 
 
 def load_result(path):
@@ -170,30 +190,38 @@ def load_result(path):
     bin held no disk in some block, and accepted so only when the blocks
     show such a bin (or the file holds no blocks/).
     """
+    refusal = f"cannot read {str(Path(path))!r} as a pykolm result"
+    with open_result(path, refusal) as f:
+        return _read(f, ResultReader(refusal))
+
+
+def open_result(path, refusal):
+    """The HDF5 file at `path`, open for reading: FileNotFoundError where
+    there is none, a ValueError line `refusal: ...` where it is not HDF5."""
     import h5py
 
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"result file {str(path)!r} does not exist")
     try:
-        f = h5py.File(path, "r")
+        return h5py.File(path, "r")
     except OSError as exc:
-        raise ValueError(f"cannot read {str(path)!r} as a pykolm result: it is not an HDF5 file "
-                         f"({' '.join(str(exc).split())})") from None
-    with f:
-        return _read(f, _Checker(path))
+        raise ValueError(f"{refusal}: it is not an HDF5 file ({' '.join(str(exc).split())})") from None
 
 
-class _Checker:
-    """Reads the datasets of one result.h5, refusing damage by name."""
+class ResultReader:
+    """Reads the datasets and attributes of one result file, refusing damage
+    by name: each failure is one ValueError line `refusal: what`."""
 
-    def __init__(self, path):
-        self.where = str(path)
+    def __init__(self, refusal):
+        self.refusal = refusal
 
     def fail(self, what):
-        raise ValueError(f"cannot read {self.where!r} as a pykolm result: {what}")
+        raise ValueError(f"{self.refusal}: {what}")
 
     def dataset(self, f, name, shape=None, nan_ok=False):
+        """The numbers of dataset `name`, of `shape` (None: any length on that
+        axis) where given, finite (but NaN where nan_ok)."""
         import h5py
         if name not in f:
             self.fail(f"dataset '{name}' is missing (a damaged result)")
@@ -201,6 +229,8 @@ class _Checker:
         if not isinstance(d, h5py.Dataset):
             self.fail(f"'{name}' is not a dataset (a damaged result)")
         v = d[()]
+        if isinstance(v, np.generic):   # a scalar dataset
+            v = np.asarray(v)
         if not isinstance(v, np.ndarray) or v.dtype.kind not in "biuf":
             self.fail(f"dataset '{name}' does not hold numbers")
         if shape is not None and (v.ndim != len(shape) or any(s is not None and s != n
@@ -210,26 +240,48 @@ class _Checker:
         bad = np.isinf(v) if nan_ok else ~np.isfinite(v)
         if v.dtype.kind == "f" and bad.any():
             index = tuple(int(i) for i in np.argwhere(bad)[0])
-            self.fail(f"dataset '{name}' holds {float(v[index])!r} at {index if len(index) > 1 else index[0]} "
-                      "(a damaged result)")
+            where = index if len(index) > 1 else index[0] if index else "()"
+            self.fail(f"dataset '{name}' holds {float(v[index])!r} at {where} (a damaged result)")
         return v
 
     def attribute(self, f, name):
+        """File attribute `name`; missing, it is refused."""
         if name not in f.attrs:
             self.fail(f"attribute '{name}' is missing (not a pykolm result, or a damaged one)")
         return f.attrs[name]
 
+    def config(self, f, cls):
+        """The run config (of class `cls`) of the file's config_json attribute."""
+        from .config import ConfigError
+        try:
+            return cls.from_dict(json.loads(self.attribute(f, "config_json")))
+        except (TypeError, ValueError) as exc:   # ConfigError and JSONDecodeError are ValueErrors
+            kind = "a config that is not valid" if isinstance(exc, ConfigError) else "no JSON config"
+            self.fail(f"attribute 'config_json' holds {kind} ({' '.join(str(exc).split())})")
+
+    def steady(self, f):
+        """The steady verdict of write_attributes: {'steady': bool, 'details': str}."""
+        return dict(steady=bool(self.attribute(f, "steady")), details=str(self.attribute(f, "steady_details")))
+
+    def metadata(self, f, skip):
+        """The file attributes but the names in `skip`, as plain Python values."""
+        return {k: (v.tolist() if isinstance(v, np.ndarray) else v.item() if isinstance(v, np.generic) else v)
+                for k, v in f.attrs.items() if k not in skip}
+
+    def state(self, f, group="snapshot"):
+        """The State of write_state in `group`."""
+        from .state import State
+        positions = self.dataset(f, group + "/positions", (None, 2))
+        g = f[group]
+        return State(positions, self.dataset(f, group + "/radii", (len(positions),)),
+                     g.attrs["L"], g.attrs["shear_offset"])
+
 
 def _read(f, check):
-    from .config import ConfigError, KolmogorovConfig
-    from .state import State
+    from .config import KolmogorovConfig
     if "profiles" not in f:
         check.fail("not a pykolm result: it has no 'profiles' group")
-    try:
-        config = KolmogorovConfig.from_dict(json.loads(check.attribute(f, "config_json")))
-    except (TypeError, ValueError) as exc:   # ConfigError and JSONDecodeError are ValueErrors
-        kind = "a config that is not valid" if isinstance(exc, ConfigError) else "no JSON config"
-        check.fail(f"attribute 'config_json' holds {kind} ({' '.join(str(exc).split())})")
+    config = check.config(f, KolmogorovConfig)
     blocks = None
     if "blocks" in f:
         blocks = {k: check.dataset(f, f"blocks/{k}", (None, None), nan_ok=k in VELOCITIES)
@@ -262,23 +314,19 @@ def _read(f, check):
     series["step"] = series["step"].astype(np.int64)
     for k in ATTRIBUTES:
         check.attribute(f, k)
-    skip = set(config.__dataclass_fields__) | set(ATTRIBUTES)
-    meta = {k: (v.tolist() if isinstance(v, np.ndarray) else v.item() if isinstance(v, np.generic) else v)
-            for k, v in f.attrs.items() if k not in skip}
+    meta = check.metadata(f, set(config.__dataclass_fields__) | set(ATTRIBUTES))
     state = velocities = contacts = None
     if "snapshot" in f:
         g = "snapshot/"
-        positions = check.dataset(f, g + "positions", (None, 2))
-        n = len(positions)
-        state = State(positions, check.dataset(f, g + "radii", (n,)),
-                      f["snapshot"].attrs["L"], f["snapshot"].attrs["shear_offset"])
+        state = check.state(f)
+        n = len(state.positions)
         velocities = check.dataset(f, g + "velocities", (n, 2))
         ci = check.dataset(f, g + "contact_i", (None,))
         contacts = (ci, check.dataset(f, g + "contact_j", (len(ci),)),
                     check.dataset(f, g + "contact_overlap", (len(ci),)))
     return KolmogorovResult(
         config=config, profiles=prof, errors=err, fourier=fourier, fourier_err=fourier_err,
-        series=series, steady=dict(steady=bool(f.attrs["steady"]), details=str(f.attrs["steady_details"])),
+        series=series, steady=check.steady(f),
         momentum_residual=float(f.attrs["momentum_residual"]),
         momentum_residual_mop=float(f.attrs["momentum_residual_mop"]), metadata=meta,
         final_state=state, final_velocities=velocities, contacts=contacts, blocks=blocks)
