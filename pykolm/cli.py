@@ -2,6 +2,10 @@
 
     pykolm --version
     pykolm run [CONFIG.toml] [--output DIR] [--force | --resume] [--threads N] [--no-progress]
+    pykolm shear [CONFIG.toml] [--output DIR] [--force | --resume] [--threads N] [--no-progress]
+    pykolm sweep SWEEP.toml [-o DIR] [--workers K] [--threads-per-worker T] [--scheduler ADDRESS]
+                 [--dry-run] [--no-progress]
+    pykolm status DIR
     pykolm show RESULT.h5
     pykolm fit PROFILES... [--order {2,4,both}] [--out DIR] [--L L] [--n-elements M]
 
@@ -9,50 +13,33 @@
 -> averaging window) with :func:`pykolm.run_kolmogorov`, writes result.h5,
 snapshot.gsd, checkpoint.npz, config.toml, snapshot.png (Fig. 1a) and
 profiles.png (Fig. 2) into the output directory and prints the summary that
-``show`` prints for a result file. ``fit`` is :mod:`pykolm.fit_command`.
+``show`` prints for a result file. ``shear`` is a simple-shear run
+(:mod:`pykolm.shear_command`), ``sweep`` and ``status`` run and follow a sweep
+of runs (:mod:`pykolm.sweep_commands`), ``fit`` is :mod:`pykolm.fit_command`;
+``show`` prints the summary of a Kolmogorov or a simple-shear result.
 
 Exit status: 0 success; 2 bad input (configuration error, existing output
 directory, missing or unreadable file, invalid argument: one line
 ``pykolm: error: ...`` on stderr, no traceback); 1 a run that failed
-(unstable integration, out of memory); 130 interrupted (Ctrl-C; ``run
---resume`` continues from the last checkpoint).
+(unstable integration, out of memory); 130 interrupted (Ctrl-C or SIGTERM;
+``run --resume`` continues from the last checkpoint).
 """
 import argparse
 import os
 import signal
 import sys
 import threading
-import textwrap
 from pathlib import Path
 
-PROG = "pykolm"
+from .cli_common import (PROG, CLIError, add_run_arguments, config_and_output, error, fmt, integer,
+                         interrupted, keys_help)
 
-class CLIError(Exception):
-    """A user-facing error of the command line itself (exit status 2)."""
-
+# the names pykolm.sweep_commands imports from here
+_error, _integer = error, integer
 
 def _version():
     from ._version import __version__
     return __version__
-
-
-def config_keys_help():
-    """The ``run --help`` epilog: every KolmogorovConfig key with its default,
-    unit and meaning (pykolm.config.config_keys, the table of docs/config.md)."""
-    from .config import config_keys
-    keys = config_keys()
-    width = max(len(k) for k, *_ in keys)
-    lines = ["configuration keys (TOML, all optional; docs/config.md has the same table):"]
-    for key, default, unit, meaning in keys:
-        head = f"  {key:<{width}} = {default:<16} "
-        wrapped = textwrap.wrap(f"[{unit}] {meaning}", width=max(30, 96 - len(head)))
-        lines.append(head + wrapped[0])
-        lines += [" " * len(head) + w for w in wrapped[1:]]
-    lines += ["", "example CONFIG.toml:", '  N = 2048', '  phi = 0.82', '  amplitude = 1e-3',
-              '  mode = 2', '  window = [20.0, 50.0]', '  output = "kolmogorov-n2"', "",
-              "files written to the output directory: config.toml, checkpoint.npz, result.h5,",
-              "snapshot.gsd, snapshot.png (Fig. 1a), profiles.png (Fig. 2a-d)."]
-    return "\n".join(lines)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -65,8 +52,8 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser(with_fit=True):
     parser = _Parser(
-        prog=PROG, description="Soft athermal disks under Kolmogorov flow (Saitoh & Tighe, "
-                               "PRL 122, 188001): run, inspect and fit.")
+        prog=PROG, description="Soft athermal disks under Kolmogorov flow and simple shear (Saitoh "
+                               "& Tighe, PRL 122, 188001): run, sweep, inspect and fit.")
     parser.add_argument("--version", action="version", version=f"{PROG} {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
@@ -74,21 +61,21 @@ def build_parser(with_fit=True):
                        description="Random packing -> FIRE -> Kolmogorov flow -> time average "
                                    "over the window; writes the results and both figures into "
                                    "the output directory and prints a summary.",
-                       epilog=config_keys_help(), formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("config", nargs="?", metavar="CONFIG.toml",
-                   help="TOML file of configuration keys (default: the embedded defaults)")
-    p.add_argument("--output", "-o", metavar="DIR", help="output directory (default: the config's output)")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--force", action="store_true", help="overwrite an existing output directory")
-    g.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
-    p.add_argument("--threads", type=_integer, metavar="N", help="OpenMP threads (overrides the config)")
-    p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+                       epilog=_run_keys_help(), formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_run_arguments(p)
     p.set_defaults(handler=_cmd_run)
 
+    from . import shear_command
+    shear_command.add_command(sub)
+    from . import sweep_commands   # dask is imported only when a sweep runs
+    sweep_commands.add_commands(sub)
+
     p = sub.add_parser("show", help="print the summary of a result file",
-                       description="Parameters, steady-state verdict, momentum-balance residuals, "
-                                   "Fourier amplitudes, wall time and version of a result.h5.")
-    p.add_argument("result", metavar="RESULT.h5", help="result file written by `pykolm run`")
+                       description="Parameters, steady-state verdict, balance residuals, Fourier "
+                                   "amplitudes or steady stresses, wall time and version of a "
+                                   "result.h5.")
+    p.add_argument("result", metavar="RESULT.h5",
+                   help="result file (or output directory) of `pykolm run` or `pykolm shear`")
     p.set_defaults(handler=_cmd_show)
 
     fit_help = "fit local / 2nd / 4th-order non-local models to measured stress profiles"
@@ -111,22 +98,16 @@ def _command(argv):
     return None
 
 
-def _integer(text):
-    """An integer option; its range is the config key's, checked there."""
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+def _run_keys_help():
+    from .config import KolmogorovConfig
+    return keys_help(KolmogorovConfig, "docs/config.md",
+                     ["N = 2048", "phi = 0.82", "amplitude = 1e-3", "mode = 2", "window = [20.0, 50.0]",
+                      'output = "kolmogorov-n2"'],
+                     "config.toml, checkpoint.npz, result.h5, snapshot.gsd, snapshot.png (Fig. 1a), "
+                     "profiles.png (Fig. 2a-d)")
 
 
 # --------------------------------------------------------------------------- summary
-
-def _fmt(x, spec=".4g"):
-    try:
-        return format(float(x), spec)
-    except (TypeError, ValueError):
-        return str(x)
-
 
 def format_summary(result, source=None):
     """A short human-readable summary of a KolmogorovResult (what `show` prints)."""
@@ -137,19 +118,19 @@ def format_summary(result, source=None):
     lines = []
     head = f"pykolm result{f': {source}' if source else ''}"
     lines.append(head)
-    lines.append(f"  parameters   N={cfg.N} phi={_fmt(cfg.phi)} ratio={_fmt(cfg.ratio)} A={_fmt(A)} "
-                 f"n={cfg.mode} dt={_fmt(cfg.dt)} seed={cfg.seed}")
+    lines.append(f"  parameters   N={cfg.N} phi={fmt(cfg.phi)} ratio={fmt(cfg.ratio)} A={fmt(A)} "
+                 f"n={cfg.mode} dt={fmt(cfg.dt)} seed={cfg.seed}")
     # the window as run: its edges rounded to whole blocks (config.window_steps)
     w0, w1 = (np.asarray(meta["window_steps"], dtype=float) / cfg.steps_per_strain
               if "window_steps" in meta else cfg.window)
     box = []
     if "L" in meta:
-        box.append(f"L={_fmt(meta['L'])} d0")
+        box.append(f"L={fmt(meta['L'])} d0")
     if "q_n" in meta:
-        box.append(f"q_n={_fmt(meta['q_n'])}/d0")
+        box.append(f"q_n={fmt(meta['q_n'])}/d0")
     if "n_bins" in meta:
         box.append(f"{meta['n_bins']} bins")
-    lines.append(f"  window       {_fmt(w0)} <= A t/d0 <= {_fmt(w1)} in {cfg.n_blocks} blocks; "
+    lines.append(f"  window       {fmt(w0)} <= A t/d0 <= {fmt(w1)} in {cfg.n_blocks} blocks; "
                  + ", ".join(box))
     steady = result.steady or {}
     verdict = "yes" if steady.get("steady") else "NO"
@@ -158,10 +139,10 @@ def format_summary(result, source=None):
     if meta.get("fire_converged") is not None:
         lines.append(f"  FIRE         {'converged' if meta['fire_converged'] else 'NOT converged'}"
                      f" in {meta.get('fire_steps', '?')} steps, max force "
-                     f"{_fmt(meta.get('fire_max_force', float('nan')), '.3g')} "
-                     f"(fire_ftol {_fmt(cfg.fire_ftol, '.3g')})")
-    lines.append(f"  momentum balance residual  Irving-Kirkwood {_fmt(result.momentum_residual, '.3g')}"
-                 f", method of planes {_fmt(result.momentum_residual_mop, '.3g')}")
+                     f"{fmt(meta.get('fire_max_force', float('nan')), '.3g')} "
+                     f"(fire_ftol {fmt(cfg.fire_ftol, '.3g')})")
+    lines.append(f"  momentum balance residual  Irving-Kirkwood {fmt(result.momentum_residual, '.3g')}"
+                 f", method of planes {fmt(result.momentum_residual_mop, '.3g')}")
     fourier = result.fourier or {}
     names = [k for k in ("v_x", "shear_rate", "sigma_xy", "sigma_yy", "phi") if k in fourier]
     if names:
@@ -174,7 +155,7 @@ def format_summary(result, source=None):
     wall = meta.get("wall_time")
     run = []
     if wall is not None:
-        run.append(f"wall time {_fmt(wall, '.3g')} s")
+        run.append(f"wall time {fmt(wall, '.3g')} s")
     if meta.get("threads_used") is not None:
         run.append(f"{meta['threads_used']} thread{'s' if meta['threads_used'] != 1 else ''}")
     if meta.get("steps") is not None:
@@ -190,54 +171,19 @@ def format_summary(result, source=None):
 # --------------------------------------------------------------------------- commands
 
 def _cmd_run(args):
-    import shlex
+    from .config import KolmogorovConfig
+    from .kolmogorov import CONFIG, FIGURES, run_kolmogorov
 
-    from .config import ConfigError, KolmogorovConfig, read_toml
-    from .kolmogorov import CHECKPOINT, CONFIG, FIGURES, run_kolmogorov
-
-    out = None if args.output is None else Path(args.output)
-    if args.config is not None:
-        path = Path(args.config)
-        if path.exists() and not path.is_file():
-            raise CLIError(f"config file {str(path)!r} is not a file")
-        table = read_toml(path)
-        cfg = KolmogorovConfig.from_dict(table)
-        if out is None and _is_run_config(path, table):
-            out = path.parent   # a run folder's own config.toml: that run, wherever it is now
-    elif args.resume and out is not None and (out / CONFIG).is_file():
-        # `run --resume -o DIR`: the run's own config, not the embedded defaults
-        cfg = KolmogorovConfig.from_toml(out / CONFIG)
-    else:
-        cfg = KolmogorovConfig()
-    if args.threads is not None:
-        try:
-            cfg = cfg.replace(threads=args.threads)
-        except ConfigError as exc:
-            raise CLIError(f"--threads {args.threads}: {exc}") from None
-    out = Path(cfg.output) if out is None else out
+    cfg, out = config_and_output(args, KolmogorovConfig, CONFIG)
     try:
         result = run_kolmogorov(cfg, output=out, resume=args.resume, force=args.force,
                                 progress=args.progress)
     except KeyboardInterrupt:
-        if (out / CHECKPOINT).is_file():
-            _error(f"interrupted: continue from the last checkpoint with "
-                   f"`pykolm run --resume -o {shlex.quote(str(out))}`")
-        else:
-            _error("interrupted before the first checkpoint (during the packing's FIRE "
-                   "relaxation): nothing to resume; start again with --force")
-        return 130
+        return interrupted("run", out)
     write_figures(result, out)
     print(format_summary(result, str(out / "result.h5")))
     print(f"  figures      {', '.join(str(out / name) for name in FIGURES)}")
     return 0
-
-
-def _is_run_config(path, table):
-    """Whether `path` is the config.toml a run wrote into its folder: named
-    so, without an output key (the folder is the output), next to the run's
-    checkpoint."""
-    from .kolmogorov import CHECKPOINT, CONFIG
-    return path.name == CONFIG and "output" not in table and (path.parent / CHECKPOINT).is_file()
 
 
 def write_figures(result, out):
@@ -265,11 +211,28 @@ def _cmd_show(args):
     if not path.exists():
         raise FileNotFoundError(f"result file {str(path)!r} does not exist")
     try:
+        from .shear import KIND as SHEAR, load_shear_result
+        if _result_kind(path) == SHEAR:
+            from .shear_command import format_shear_summary
+            print(format_shear_summary(load_shear_result(path), str(path)))
+            return 0
         result = load_result(path)   # a ValueError names the file and the damage
     except (OSError, KeyError, TypeError) as exc:  # what its checks do not foresee
         raise CLIError(f"cannot read {str(path)!r} as a pykolm result: {_one_line(exc)}") from None
     print(format_summary(result, str(path)))
     return 0
+
+
+def _result_kind(path):
+    """The `kind` attribute of an HDF5 result file (None: none, or not HDF5,
+    which the result's loader refuses by name)."""
+    import h5py
+    try:
+        with h5py.File(path, "r") as f:
+            kind = f.attrs.get("kind")
+    except OSError:
+        return None
+    return kind if isinstance(kind, str) else None
 
 
 # --------------------------------------------------------------------------- entry point
@@ -281,10 +244,6 @@ def _one_line(exc):
     if isinstance(exc, KeyError):
         text = f"missing entry {text}"
     return " ".join(text.split())
-
-
-def _error(message):
-    print(f"{PROG}: error: {message}", file=sys.stderr)
 
 
 def _terminate(signum, frame):
@@ -317,20 +276,20 @@ def _main(argv):
         code = exc.code
         return code if isinstance(code, int) else (0 if code is None else 2)
     except KeyboardInterrupt:   # `run` says how to resume (_cmd_run)
-        _error("interrupted")
+        error("interrupted")
         return 130
     except (CLIError, ValueError, OSError) as exc:
         # ConfigError and ValueError from the API, OutputExistsError (a FileExistsError),
         # missing or unreadable files
-        _error(_one_line(exc))
+        error(_one_line(exc))
         return 2
     except (RuntimeError, FloatingPointError, MemoryError) as exc:
         # a run that failed: unstable integration (StepTooLargeError), out of memory
-        _error(_one_line(exc))
+        error(_one_line(exc))
         return 1
     except Exception as exc:  # a bug of ours: still one line, the traceback on request
         if os.environ.get("PYKOLM_TRACEBACK"):
             raise
-        _error(f"internal error ({type(exc).__name__}: {_one_line(exc)}); "
+        error(f"internal error ({type(exc).__name__}: {_one_line(exc)}); "
                "PYKOLM_TRACEBACK=1 shows where")
         return 1

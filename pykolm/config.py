@@ -1,4 +1,6 @@
-"""Parameters of a Kolmogorov-flow run, from TOML or a dict, validated.
+"""Parameters of a run, from TOML or a dict, validated: RunConfig, what
+every run's config shares (pykolm.shear_config builds on it), and
+KolmogorovConfig, a Kolmogorov-flow run's.
 
 Every error is a ConfigError whose message is one line naming the key and
 what is accepted (the CLI prints it and exits with status 2).
@@ -33,51 +35,45 @@ def _physical_memory():
         return None
 
 
-def _key(default, unit, meaning):
-    """A config key: its default, unit and meaning (the table of
-    config_table, `pykolm run --help` and docs/config.md)."""
+def config_key(default, unit, meaning):
+    """A field of a run config: its default, unit and meaning (the rows of
+    config_keys: the commands' --help and the docs' key tables)."""
     return field(default=default, metadata=dict(unit=unit, meaning=meaning))
 
 
-@dataclass(frozen=True)
-class KolmogorovConfig:
-    """A Kolmogorov-flow run (units d0, t0 = eta/k). Each key's meaning,
-    unit and default: config_table() (docs/config.md). Keys left at None
-    take the default the table describes."""
+# unit and meaning of the keys every run has (run_key)
+RUN_KEYS = {
+    "N": ("1", "number of disks, a 50:50 mixture of large and small"),
+    "phi": ("1", "area fraction pi (dL^2 + dS^2) N / (8 L^2), 0 < phi < 1"),
+    "ratio": ("1", "diameter ratio dL/dS >= 1"),
+    "seed": ("1", "seed of the random packing (>= 0)"),
+    "fire_ftol": ("k d0", "FIRE tolerance on the largest force on a disk"),
+    "threads": ("1", "OpenMP threads (unset: OMP_NUM_THREADS or all cores; --threads overrides it)"),
+    "skin": ("d0", 'Verlet-list skin, or "auto" (adapted to the flow); the trajectory does not depend on it'),
+    "checkpoint_every": ("steps", "steps between checkpoints (unset: about 1% of the run)"),
+    "output": ("path", "output directory (~ expanded; --output overrides it)"),
+}
 
-    N: int = _key(4096, "1", "number of disks, a 50:50 mixture of large and small")
-    phi: float = _key(0.82, "1", "area fraction pi (dL^2 + dS^2) N / (8 L^2), 0 < phi < 1")
-    ratio: float = _key(1.4, "1", "diameter ratio dL/dS >= 1")
-    amplitude: float = _key(1e-3, "d0/t0", "forcing amplitude A > 0 of u = A sin(q_n y)")
-    mode: int = _key(2, "1", "wave number index n >= 1 of q_n = 2 pi n / L (the wavelength L/n "
-                             "must be at least two disk diameters)")
-    dt: float = _key(0.1, "t0", "Euler time step")
-    seed: int = _key(0, "1", "seed of the random packing (>= 0)")
-    window: tuple = _key((20.0, 50.0), "A t / d0",
-                         "averaging window [start, end]: the transient before start is discarded; "
-                         "its edges round to whole blocks of n_blocks * sample_every steps (by at "
-                         "most 5% of the window)")
-    bin_width: float | None = _key(None, "d0", "profile bin width (unset: min(1, wavelength/16)); "
-                                               "at most wavelength/4")
-    output: str = _key("kolmogorov-run", "path", "output directory (~ expanded; --output overrides it)")
-    sample_every: int = _key(10, "steps", "steps between samples of the profiles and time series")
-    checkpoint_every: int | None = _key(None, "steps", "steps between checkpoints (unset: about 1% "
-                                                       "of the run)")
-    n_blocks: int = _key(10, "1", "blocks of the window, for standard errors and the steady-state "
-                                  "check's trend (>= 4 for a new run; each should outlast the "
-                                  "correlation time)")
-    fire_ftol: float = _key(1e-12, "k d0", "FIRE tolerance on the largest force on a disk")
-    threads: int | None = _key(None, "1", "OpenMP threads (unset: OMP_NUM_THREADS or all cores; "
-                                          "--threads overrides it)")
-    skin: float | str = _key("auto", "d0", 'Verlet-list skin, or "auto" (adapted to the flow); '
-                                           "the trajectory does not depend on it")
-    derivative: str = _key("spectral", "-", 'how shear_rate = dv_x/dy is taken: "spectral" (FFT '
-                                            'of the periodic profile) or "central" (second-order '
-                                            "finite differences)")
+
+def run_key(name, default):
+    """A field of a run config for a key every run has (RUN_KEYS), with
+    this run's default."""
+    return config_key(default, *RUN_KEYS[name])
+
+
+class RunConfig:
+    """What the config dataclasses of every run (frozen, fields made by
+    config_key) share: each value is checked as it is set (check_value, the
+    class's rule per key, then _check_together, the rules between keys); the
+    keys N, phi and ratio of a random packing; the dict and TOML forms.
+
+    A subclass defines check_value(key, value) as a staticmethod (the value
+    checked, or a ConfigError naming the key) and may extend _check_together.
+    """
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
-            object.__setattr__(self, f.name, _check(f.name, getattr(self, f.name)))
+            object.__setattr__(self, f.name, self.check_value(f.name, getattr(self, f.name)))
         self._check_together()
 
     def replace(self, **changes):
@@ -93,14 +89,13 @@ class KolmogorovConfig:
             for cached in ("box_length", "largest_diameter"):
                 new.__dict__.pop(cached, None)
         for k, v in changes.items():
-            object.__setattr__(new, k, _check(k, v))
+            object.__setattr__(new, k, self.check_value(k, v))
         new._check_together()
         return new
 
     def _check_together(self):
-        """The rules between keys."""
-        if self.window[1] <= self.window[0]:
-            raise ConfigError(f"window={list(self.window)}: expected [start, end] with end > start >= 0")
+        """The box of N disks at phi and ratio must exceed twice the largest
+        diameter (the minimum-image convention of the neighbour list)."""
         L = self.box_length
         largest = self.largest_diameter
         if not L > 2 * largest:
@@ -108,15 +103,117 @@ class KolmogorovConfig:
                 f"N={self.N}: too few disks at phi={self.phi} (the box, L={L:.4g}, must exceed twice "
                 f"the largest diameter, {2 * largest:.4g}, for the minimum-image convention): "
                 f"expected N >= {self.smallest_N()}")
+
+    def check_new_run(self):
+        """What a new run needs beyond a readable config: n_blocks >= 4 (the
+        steady-state check's trend needs its error; readable configs may
+        hold 2, of runs that still resume)."""
+        if self.n_blocks < 4:
+            raise ConfigError(f"n_blocks={self.n_blocks}: expected at least 4 (the steady-state "
+                              "check fits a trend over the blocks and needs its error)")
+
+    @functools.cached_property
+    def box_length(self):
+        """L of the packing (pykolm.packing.box_length), computed once per config."""
+        from .packing import box_length
+        return box_length(self.N, self.phi, self.ratio)
+
+    @functools.cached_property
+    def largest_diameter(self):
+        """dL, or dS for a single disk (the first N // 2 disks are large)."""
+        from .packing import diameters
+        large, small = diameters(self.ratio)
+        return large if self.N >= 2 else small
+
+    def smallest_N(self):
+        """The fewest disks (at least 2) whose box at this phi and ratio exceeds
+        twice the large diameter, as the neighbour list needs."""
+        from .packing import box_length, diameters
+        large, small = diameters(self.ratio)
+        n = max(2, math.floor(32 * self.phi * large ** 2 / (math.pi * (large ** 2 + small ** 2))))
+        while not box_length(n, self.phi, self.ratio) > 2 * large:
+            n += 1
+        return n
+
+    def to_dict(self, without=()):
+        """The keys whose value is set (not None), but those in `without`."""
+        d = dataclasses.asdict(self)
+        return {k: list(v) if isinstance(v, tuple) else v   # windows as TOML arrays
+                for k, v in d.items() if v is not None and k not in without}
+
+    @classmethod
+    def from_dict(cls, data):
+        """The config of a table of keys (a dict); an unknown key or a bad
+        value raises ConfigError."""
+        if not isinstance(data, dict):
+            raise ConfigError(f"config must be a table of keys, got {type(data).__name__}")
+        names = {f.name for f in dataclasses.fields(cls)}
+        for key in data:
+            if key not in names:
+                raise ConfigError(f"unknown config key {key!r}: accepted keys are {', '.join(sorted(names))}")
+        return cls(**data)
+
+    @classmethod
+    def from_toml(cls, path):
+        """The config of the TOML file at `path` (read_toml, then from_dict)."""
+        return cls.from_dict(read_toml(path))
+
+    def to_toml(self, without=()):
+        """to_dict as TOML text, one `key = value` line a key."""
+        return "".join(f"{k} = {toml_value(v)}\n" for k, v in self.to_dict(without).items())
+
+
+@dataclass(frozen=True)
+class KolmogorovConfig(RunConfig):
+    """A Kolmogorov-flow run (units d0, t0 = eta/k). Each key's meaning,
+    unit and default: config_keys(KolmogorovConfig) (docs/config.md). Keys left at None
+    take the default the table describes."""
+
+    N: int = run_key("N", 4096)
+    phi: float = run_key("phi", 0.82)
+    ratio: float = run_key("ratio", 1.4)
+    amplitude: float = config_key(1e-3, "d0/t0", "forcing amplitude A > 0 of u = A sin(q_n y)")
+    mode: int = config_key(2, "1", "wave number index n >= 1 of q_n = 2 pi n / L (the wavelength L/n "
+                           "must be at least two disk diameters)")
+    dt: float = config_key(0.1, "t0", "Euler time step")
+    seed: int = run_key("seed", 0)
+    window: tuple = config_key((20.0, 50.0), "A t / d0",
+                               "averaging window [start, end]: the transient before start is discarded; "
+                               "its edges round to whole blocks of n_blocks * sample_every steps (by at "
+                               "most 5% of the window)")
+    bin_width: float | None = config_key(None, "d0", "profile bin width (unset: min(1, wavelength/16)); "
+                                         "at most wavelength/4")
+    output: str = run_key("output", "kolmogorov-run")
+    sample_every: int = config_key(10, "steps", "steps between samples of the profiles and time series")
+    checkpoint_every: int | None = run_key("checkpoint_every", None)
+    n_blocks: int = config_key(10, "1", "blocks of the window, for standard errors and the steady-state "
+                               "check's trend (>= 4 for a new run; each should outlast the "
+                               "correlation time)")
+    fire_ftol: float = run_key("fire_ftol", 1e-12)
+    threads: int | None = run_key("threads", None)
+    skin: float | str = run_key("skin", "auto")
+    derivative: str = config_key("spectral", "-", 'how shear_rate = dv_x/dy is taken: "spectral" (FFT '
+                                 'of the periodic profile) or "central" (second-order '
+                                 "finite differences)")
+
+    @staticmethod
+    def check_value(key, value):
+        """`value` of `key` checked by a Kolmogorov run's rules (check_value)."""
+        return check_value(key, value)
+
+    def _check_together(self):
+        """The rules between keys."""
+        if self.window[1] <= self.window[0]:
+            raise ConfigError(f"window={list(self.window)}: expected [start, end] with end > start >= 0")
+        super()._check_together()
+        L = self.box_length
         if self.bin_width is not None and self.bin_width > L / 2:
             raise ConfigError(f"bin_width={self.bin_width}: expected a number in (0, L/2 = {L / 2:.4g}]")
 
     def check_new_run(self):
         """What a new run needs beyond a readable config (results and
         checkpoints of runs outside these limits still load and resume)."""
-        if self.n_blocks < 4:  # readable configs may hold 2 (runs that still resume)
-            raise ConfigError(f"n_blocks={self.n_blocks}: expected at least 4 (the steady-state "
-                              "check fits a trend over the blocks and needs its error)")
+        super().check_new_run()
         L = self.box_length
         if not L / self.mode >= 2.0:
             raise ConfigError(f"mode={self.mode}: the wavelength L/mode = {L / self.mode:.3g} d0 is "
@@ -170,29 +267,6 @@ class KolmogorovConfig:
                 f"machine's {memory / 2**30:.3g} GiB: expected a shorter window or a larger "
                 "sample_every, amplitude or dt")
 
-    @functools.cached_property
-    def box_length(self):
-        """L of the packing (pykolm.packing.box_length), computed once per config."""
-        from .packing import box_length
-        return box_length(self.N, self.phi, self.ratio)
-
-    @functools.cached_property
-    def largest_diameter(self):
-        """dL, or dS for a single disk (the first N // 2 disks are large)."""
-        from .packing import diameters
-        large, small = diameters(self.ratio)
-        return large if self.N >= 2 else small
-
-    def smallest_N(self):
-        """The fewest disks (at least 2) whose box at this phi and ratio exceeds
-        twice the large diameter, as the neighbour list needs."""
-        from .packing import box_length, diameters
-        large, small = diameters(self.ratio)
-        n = max(2, math.floor(32 * self.phi * large ** 2 / (math.pi * (large ** 2 + small ** 2))))
-        while not box_length(n, self.phi, self.ratio) > 2 * large:
-            n += 1
-        return n
-
     @property
     def n_bins(self):
         """Bins along y: width bin_width, or min(1, wavelength/16) by default."""
@@ -215,33 +289,12 @@ class KolmogorovConfig:
 
     @property
     def checkpoint_interval(self):
+        """Steps between checkpoints: checkpoint_every, or about 1% of the run
+        in whole sample intervals."""
         if self.checkpoint_every is not None:
             return self.checkpoint_every
         total = self.window_steps[1]
         return max(self.sample_every, int(math.ceil(total / 100 / self.sample_every)) * self.sample_every)
-
-    def to_dict(self, without=()):
-        """The keys whose value is set (not None), but those in `without`."""
-        d = dataclasses.asdict(self)
-        d["window"] = list(self.window)
-        return {k: v for k, v in d.items() if v is not None and k not in without}
-
-    @classmethod
-    def from_dict(cls, data):
-        if not isinstance(data, dict):
-            raise ConfigError(f"config must be a table of keys, got {type(data).__name__}")
-        names = {f.name for f in dataclasses.fields(cls)}
-        for key in data:
-            if key not in names:
-                raise ConfigError(f"unknown config key {key!r}: accepted keys are {', '.join(sorted(names))}")
-        return cls(**data)
-
-    @classmethod
-    def from_toml(cls, path):
-        return cls.from_dict(read_toml(path))
-
-    def to_toml(self, without=()):
-        return "".join(f"{k} = {toml_value(v)}\n" for k, v in self.to_dict(without).items())
 
 
 def read_toml(path):
@@ -291,7 +344,11 @@ _RULES = {
 }
 
 
-def _check(key, value):
+def check_value(key, value):
+    """`value` of config key `key` checked by the rules of a Kolmogorov run's
+    keys, which every run shares for the keys it has (N, phi, ..., output,
+    window as [start, end] numbers >= 0); a bad value raises a one-line
+    ConfigError naming the key, the value and what is accepted."""
     if key == "output":
         if not isinstance(value, str) or not value or "\0" in value:
             raise ConfigError(f"output={value!r}: expected a non-empty directory path string "
@@ -322,17 +379,17 @@ def _check(key, value):
         raise ConfigError(str(exc)) from None
 
 
-def config_keys():
-    """(key, default as TOML or "unset", unit, meaning) of every config key,
-    from the KolmogorovConfig class."""
+def config_keys(cls):
+    """(key, default as TOML or "unset", unit, meaning) of every key of the
+    run config class `cls` (KolmogorovConfig, ShearConfig), from its fields."""
     return [(f.name, "unset" if f.default is None else toml_value(f.default), f.metadata["unit"],
-             f.metadata["meaning"]) for f in dataclasses.fields(KolmogorovConfig)]
+             f.metadata["meaning"]) for f in dataclasses.fields(cls)]
 
 
 def config_reference():
     """docs/config.md: the table of every config key, made from the
     KolmogorovConfig class (tests/test_cli.py checks that the page equals it)."""
-    rows = [f"| `{k}` | `{d}` | {u} | {m} |" for k, d, u, m in config_keys()]
+    rows = [f"| `{k}` | `{d}` | {u} | {m} |" for k, d, u, m in config_keys(KolmogorovConfig)]
     return "\n".join([
         "# Configuration keys",
         "",

@@ -8,10 +8,8 @@ The run advances in chunks that end on sample and checkpoint steps; a
 checkpoint holds the engine state and every sample so far, so a resumed run
 is bit-identical to an uninterrupted one.
 """
-import dataclasses
 import json
 import time
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,15 +17,15 @@ import numpy as np
 
 from . import _core, checkpoint
 from ._version import __version__, source_revision
-from .config import ConfigError
 from .flows import SimpleShear
 from .atomic import atomic_path, remove_leftovers
 from .kolmogorov import OutputExistsError
 from .minimize import fire_minimize
 from .packing import random_packing
-from .profiles import block_statistics
+from .profiles import block_statistics, too_few_blocks, trend_test
+from .results import ResultReader, describe, open_result, write_attributes, write_state
 from .shear_config import ShearConfig
-from .simulate import CHECKPOINT_KEYS as SIM_CHECKPOINT_KEYS, Simulation, require_keys
+from .simulate import Simulation
 from .state import State
 
 __all__ = ["CHECKPOINT", "CONFIG", "RESULT", "SERIES", "ShearConfig", "ShearResult", "load_shear_result",
@@ -40,7 +38,6 @@ CONFIG = "config.toml"
 CONFIG_HEADER = ("# the config of the shear run in this folder (its output: this folder);\n"
                  "# continue it with `pykolm shear --resume -o FOLDER`\n")
 KIND = "pykolm simple-shear result"   # the result file's `kind` attribute
-UNITS = "lengths d0 = (dL + dS)/2; times t0 = eta/k; stresses k (2D, force per length); eta = k = 1"
 #: name -> (units, meaning) of each sample's columns, in order
 SERIES = {
     "step": ("1", "step of the sample"),
@@ -59,10 +56,10 @@ STEADY = {
     "pressure": ("k", "pressure (sigma_xx + sigma_yy) / 2"),
     "contact_number": ("1", "contacts per disk, 2 n_contacts / N (rattlers included)"),
 }
-# what a shear run's checkpoint (pykolm.checkpoint's format, sealed) holds
-# besides the Simulation's ("sim_" keys): the samples so far as rows of SERIES
-RUN_CHECKPOINT_KEYS = ("pykolm_version", "config_json", "fire_json", "sources_json", "series", "wall",
-                       "resumed")
+#: every entry of a run's checkpoint (pykolm.checkpoint's format): the run's
+#: records, the samples so far as rows of SERIES, and the Simulation's
+CHECKPOINT_KEYS = ("pykolm_version", "config_json", "fire_json", "sources_json", "series", "wall",
+                   "resumed") + checkpoint.SIMULATION_ENTRIES
 
 
 # --------------------------------------------------------------------------- the protocol
@@ -110,30 +107,14 @@ def window_statistics(series, window_steps, *, rate, dt, L, N, n_blocks):
 
 
 def steady_state_check(blocks, n_sigma=3.0, tolerance=0.02):
-    """A trend over the window's block means (name -> (n_blocks,)), the test
-    of pykolm.profiles.steady_state_check: per quantity, a straight line
-    through the blocks gives the change over the window and its standard
-    error; steady when the change is not significant (Student's t, n_blocks
-    - 2 degrees of freedom, two-sided at n_sigma normal deviations) or below
-    `tolerance` of the mean. Fewer than 4 blocks: undetermined."""
-    from scipy import stats
-    n = len(next(iter(blocks.values())))
-    if n < 4:
-        return dict(steady=False, details=f"undetermined: {n} blocks give no error of a trend "
-                                          "(n_blocks >= 4 do)")
-    threshold = stats.t.isf(stats.norm.sf(n_sigma), n - 2)
-    k = np.arange(n) - (n - 1) / 2
-    verdicts, details = [], []
-    for name, values in blocks.items():
-        mean = values.mean()
-        slope = np.sum(k * (values - mean)) / np.sum(k * k)
-        slope_err = np.sqrt(np.sum((values - mean - slope * k) ** 2) / (n - 2) / np.sum(k * k))
-        change, change_err = slope * (n - 1), slope_err * (n - 1)
-        ok = bool(abs(change) <= threshold * change_err or abs(change) <= tolerance * abs(mean))
-        verdicts.append(ok)
-        details.append(f"{name}: {mean:.4g}, change over the window {change:+.2g} +- {change_err:.2g}"
-                       f" -> {'consistent' if ok else 'DRIFTING'}")
-    return dict(steady=all(verdicts), details="; ".join(details))
+    """The steady-state verdict of the window's block means (name ->
+    (n_blocks,)): each name's by pykolm.profiles.trend_test; fewer than 4
+    blocks leave it undetermined."""
+    undetermined = too_few_blocks(len(next(iter(blocks.values()))))
+    if undetermined:
+        return undetermined
+    tests = [trend_test(name, values, n_sigma, tolerance) for name, values in blocks.items()]
+    return dict(steady=all(ok for ok, _ in tests), details="; ".join(line for _, line in tests))
 
 
 # --------------------------------------------------------------------------- results
@@ -168,11 +149,6 @@ class ShearResult:
         return (start * self.config.rate * self.config.dt, end * self.config.rate * self.config.dt)
 
 
-def _describe(dataset, units, meaning):
-    dataset.attrs["units"] = units
-    dataset.attrs["description"] = meaning
-
-
 def write_shear_result(path, result):
     """result.h5: attributes every parameter ("none" for None), the metadata,
     kind, units, the verdict and the power balance; groups steady/ (means and
@@ -181,66 +157,53 @@ def write_shear_result(path, result):
 
     config = result.config.to_dict()
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
-        for k in result.config.__dataclass_fields__:
-            f.attrs[k] = config.get(k, "none")
-        for k, v in result.metadata.items():
-            f.attrs[k] = v
-        f.attrs.update(kind=KIND, units=UNITS, config_json=json.dumps(config),
-                       steady=bool(result.steady["steady"]), steady_details=result.steady["details"],
-                       energy_drift=result.energy_drift, power_residual=result.power_residual)
+        write_attributes(f, result, {k: config.get(k, "none") for k in result.config.__dataclass_fields__},
+                         kind=KIND, energy_drift=result.energy_drift, power_residual=result.power_residual)
         g = f.create_group("steady")
         for k, (units, meaning) in STEADY.items():
             g[k] = result.mean[k]
-            _describe(g[k], units, f"window mean of the {meaning}")
+            describe(g[k], units, f"window mean of the {meaning}")
             g[k + "_err"] = result.err[k]
-            _describe(g[k + "_err"], units, f"block standard error of the {meaning}")
+            describe(g[k + "_err"], units, f"block standard error of the {meaning}")
         g = f.create_group("blocks")
         g.attrs["layout"] = "(n_blocks,): the mean of each block of the window, in order"
         for k, v in result.blocks.items():
             g[k] = v
-            _describe(g[k], STEADY[k][0], f"per block: {STEADY[k][1]}")
+            describe(g[k], STEADY[k][0], f"per block: {STEADY[k][1]}")
         g = f.create_group("series")
         g.attrs["layout"] = "one row per sample; those with step > window_steps[0] are the window's"
         for k, (units, meaning) in SERIES.items():
             g[k] = result.series[k]
-            _describe(g[k], units, meaning)
-        g = f.create_group("snapshot")
-        g["positions"], g["radii"] = result.final_state.positions, result.final_state.radii
-        g.attrs["L"], g.attrs["shear_offset"] = result.final_state.L, result.final_state.shear_offset
+            describe(g[k], units, meaning)
+        write_state(f.create_group("snapshot"), result.final_state)
 
 
 def load_shear_result(path):
     """The ShearResult in a result.h5 written by run_shear_job; a missing,
     foreign or damaged file raises (FileNotFoundError, ValueError) naming it."""
-    import h5py
-
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"result file {str(path)!r} does not exist")
-    try:
-        with h5py.File(path, "r") as f:
-            if f.attrs.get("kind") != KIND:
-                raise ValueError(f"{str(path)!r} is not a pykolm simple-shear result (its kind "
-                                 f"attribute is {f.attrs.get('kind')!r}, expected {KIND!r})")
-            config = ShearConfig.from_dict(json.loads(f.attrs["config_json"]))
-            mean = {k: float(f["steady"][k][()]) for k in STEADY}
-            err = {k: float(f["steady"][k + "_err"][()]) for k in STEADY}
-            blocks = {k: f["blocks"][k][()] for k in STEADY}
-            series = {k: f["series"][k][()] for k in SERIES}
-            g = f["snapshot"]
-            state = State(g["positions"][()], g["radii"][()], g.attrs["L"], g.attrs["shear_offset"])
+    refusal = f"{str(Path(path))!r} is not a readable pykolm simple-shear result"
+    check = ResultReader(refusal)
+    with open_result(path, refusal) as f:
+        if f.attrs.get("kind") != KIND:
+            raise ValueError(f"{str(Path(path))!r} is not a pykolm simple-shear result (its kind "
+                             f"attribute is {f.attrs.get('kind')!r}, expected {KIND!r})")
+        try:
+            config = check.config(f, ShearConfig)
+            n_blocks, n_samples = config.n_blocks, len(check.dataset(f, "series/step", (None,)))
+            mean = {k: float(check.dataset(f, f"steady/{k}", ())) for k in STEADY}
+            err = {k: float(check.dataset(f, f"steady/{k}_err", ())) for k in STEADY}
+            blocks = {k: check.dataset(f, f"blocks/{k}", (n_blocks,)) for k in STEADY}
+            series = {k: check.dataset(f, f"series/{k}", (n_samples,)) for k in SERIES}
             skip = set(ShearConfig.__dataclass_fields__) | {
                 "kind", "units", "config_json", "steady", "steady_details", "energy_drift", "power_residual"}
-            meta = {k: (v.tolist() if isinstance(v, np.ndarray) else v.item() if isinstance(v, np.generic)
-                        else v) for k, v in f.attrs.items() if k not in skip}
             return ShearResult(
-                config=config, mean=mean, err=err, blocks=blocks, series=series,
-                steady=dict(steady=bool(f.attrs["steady"]), details=str(f.attrs["steady_details"])),
-                energy_drift=float(f.attrs["energy_drift"]), power_residual=float(f.attrs["power_residual"]),
-                metadata=meta, final_state=state)
-    except (OSError, KeyError, TypeError, ConfigError, json.JSONDecodeError) as exc:
-        what = f"missing entry {exc}" if isinstance(exc, KeyError) else str(exc)
-        raise ValueError(f"{str(path)!r} is not a readable pykolm simple-shear result: {what}") from None
+                config=config, mean=mean, err=err, blocks=blocks, series=series, steady=check.steady(f),
+                energy_drift=float(check.attribute(f, "energy_drift")),
+                power_residual=float(check.attribute(f, "power_residual")),
+                metadata=check.metadata(f, skip), final_state=check.state(f))
+        except (KeyError, TypeError) as exc:   # what the checks do not foresee
+            what = f"missing entry {exc}" if isinstance(exc, KeyError) else str(exc)
+            check.fail(what)
 
 
 # --------------------------------------------------------------------------- the run
@@ -267,7 +230,7 @@ def run_shear_job(config=None, *, output=None, resume=False, force=False, progre
     """
     cfg = config if isinstance(config, ShearConfig) else ShearConfig.from_dict(config or {})
     out = Path(output if output is not None else cfg.output)
-    cfg = dataclasses.replace(cfg, output=str(out.resolve()))
+    cfg = cfg.replace(output=str(out.resolve()))
     if resume and force:
         raise ValueError("resume and force exclude each other: choose one")
     if out.exists() and not out.is_dir():
@@ -276,14 +239,14 @@ def run_shear_job(config=None, *, output=None, resume=False, force=False, progre
         if not (out / CHECKPOINT).is_file():
             raise ValueError(f"cannot resume: no {CHECKPOINT} in {str(out)!r}")
         what = f"cannot resume {str(out)!r}: its {CHECKPOINT}"
-        ck = _read_checkpoint(out / CHECKPOINT, what)
+        ck = checkpoint.read_checkpoint(out / CHECKPOINT, what, keys=CHECKPOINT_KEYS)
         saved = _resumable_checkpoint(ck, what)
         a, b = _run_keys(saved.to_dict()), _run_keys(cfg.to_dict())
         if a != b:
             diff = "; ".join(f"{k}: checkpoint {a.get(k)!r}, config {b.get(k)!r}"
                              for k in sorted(a.keys() | b.keys()) if a.get(k) != b.get(k))
             raise ValueError(f"cannot resume {str(out)!r}: the config differs from the checkpoint's ({diff})")
-        cfg = dataclasses.replace(cfg, skin=saved.skin)  # the list goes on with the checkpoint's skin
+        cfg = cfg.replace(skin=saved.skin)  # the list goes on with the checkpoint's skin
     else:
         cfg.check_new_run()
         if out.exists() and any(out.iterdir()) and not force:
@@ -307,23 +270,6 @@ def run_shear_job(config=None, *, output=None, resume=False, force=False, progre
 def _run_keys(d):
     # threads and skin change the speed only; output is where the run is
     return {k: v for k, v in d.items() if k not in ("output", "threads", "skin")}
-
-
-def _read_checkpoint(path, what):
-    """The entries of a shear run's checkpoint, once it is readable, of this
-    format and intact (its checksums: pykolm.checkpoint's seal) and complete;
-    anything else raises one ValueError line starting with `what`."""
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            data = {k: z[k] for k in z.files}
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
-        raise ValueError(f"{what} is not a readable checkpoint ({type(exc).__name__}: "
-                         f"{' '.join(str(exc).split())})") from None
-    if checkpoint._format_version(data, what) != checkpoint.FORMAT_VERSION:
-        raise ValueError(f"{what} has no format_version {checkpoint.FORMAT_VERSION}: not a shear run's checkpoint")
-    checkpoint._verify(data, what)
-    require_keys(data, RUN_CHECKPOINT_KEYS + tuple("sim_" + k for k in SIM_CHECKPOINT_KEYS), what)
-    return data
 
 
 def _resumable_checkpoint(ck, what):

@@ -5,49 +5,67 @@ fire_ftol, threads, skin, checkpoint_every, output) are checked by
 :mod:`pykolm.config`'s rules, so both runs accept and refuse the same
 values with the same messages; every error is a one-line ConfigError.
 """
-import dataclasses
 import math
 import numbers
 from dataclasses import dataclass
 
 from . import _validate
-from .config import ConfigError, KolmogorovConfig, _check, _key, toml_value
+from .config import ConfigError, RunConfig, check_value, config_key, run_key
 
 
 @dataclass(frozen=True)
-class ShearConfig:
+class ShearConfig(RunConfig):
     """A simple-shear run (units d0, t0 = eta/k). Each key's meaning, unit
-    and default: config_keys() (docs/shear.md).
+    and default: pykolm.config.config_keys(ShearConfig) (docs/shear.md).
 
     The flow u = (rate y, 0) with Lees-Edwards images shears a FIRE-relaxed
     random packing; the strain window [start, end] of rate * t is sampled at
     `samples` steps spread evenly over it, in n_blocks blocks of equal size.
     """
 
-    N: int = _key(1024, "1", "number of disks, a 50:50 mixture of large and small")
-    phi: float = _key(0.82, "1", "area fraction pi (dL^2 + dS^2) N / (8 L^2), 0 < phi < 1")
-    ratio: float = _key(1.4, "1", "diameter ratio dL/dS >= 1")
-    rate: float = _key(1e-3, "1/t0", "shear rate gdot > 0 of u = (gdot y, 0) with Lees-Edwards images")
-    window: tuple = _key((3.0, 6.0), "gdot t", "averaging window [start, end] in strain: the transient "
-                                               "before start is discarded; its edges round to steps")
-    dt: float = _key(0.1, "t0", "Euler time step (gdot dt <= 1/4)")
-    seed: int = _key(0, "1", "seed of the random packing (>= 0)")
-    samples: int = _key(200, "1", "samples spread evenly over the window, a multiple of n_blocks and "
-                                  "at most its steps")
-    n_blocks: int = _key(10, "1", "blocks of the window, for standard errors and the steady-state "
-                                  "check's trend (>= 4 for a new run)")
-    fire_ftol: float = _key(1e-12, "k d0", "FIRE tolerance on the largest force on a disk")
-    threads: int | None = _key(None, "1", "OpenMP threads (unset: OMP_NUM_THREADS or all cores; "
-                                          "--threads overrides it)")
-    skin: float | str = _key("auto", "d0", 'Verlet-list skin, or "auto" (adapted to the flow); '
-                                           "the trajectory does not depend on it")
-    checkpoint_every: int | None = _key(None, "steps", "steps between checkpoints (unset: about 1% "
-                                                       "of the run)")
-    output: str = _key("shear-run", "path", "output directory (~ expanded; --output overrides it)")
+    N: int = run_key("N", 1024)
+    phi: float = run_key("phi", 0.82)
+    ratio: float = run_key("ratio", 1.4)
+    rate: float = config_key(1e-3, "1/t0", "shear rate gdot > 0 of u = (gdot y, 0) with Lees-Edwards images")
+    window: tuple = config_key((3.0, 6.0), "gdot t", "averaging window [start, end] in strain: the transient "
+                               "before start is discarded; its edges round to steps")
+    dt: float = config_key(0.1, "t0", "Euler time step (gdot dt <= 1/4)")
+    seed: int = run_key("seed", 0)
+    samples: int = config_key(200, "1", "samples spread evenly over the window, a multiple of n_blocks and "
+                              "at most its steps")
+    n_blocks: int = config_key(10, "1", "blocks of the window, for standard errors and the steady-state "
+                               "check's trend (>= 4 for a new run)")
+    fire_ftol: float = run_key("fire_ftol", 1e-12)
+    threads: int | None = run_key("threads", None)
+    skin: float | str = run_key("skin", "auto")
+    checkpoint_every: int | None = run_key("checkpoint_every", None)
+    output: str = run_key("output", "shear-run")
 
-    def __post_init__(self):
-        for f in dataclasses.fields(self):
-            object.__setattr__(self, f.name, _check_key(f.name, getattr(self, f.name)))
+    @staticmethod
+    def check_value(key, value):
+        """`value` of `key` checked: window, rate and samples by the rules of
+        a shear run, the other keys by pykolm.config.check_value."""
+        if key == "window":
+            ok = (isinstance(value, (list, tuple)) and len(value) == 2
+                  and all(isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
+                          for v in value) and 0 <= value[0] < value[1])
+            if not ok:
+                shown = list(value) if isinstance(value, (list, tuple)) else value
+                raise ConfigError(f"window={shown!r} is invalid: expected [start, end] in strain gdot t "
+                                  "with end > start >= 0")
+            return (float(value[0]), float(value[1]))
+        try:
+            if key == "rate":
+                return _validate.real("rate", value, low=0.0, low_open=True)
+            if key == "samples":
+                return _validate.positive_int("samples", value)
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(str(exc)) from None
+        return check_value(key, value)
+
+    def _check_together(self):
+        """The rules between keys: samples, rate and dt fit the window, and
+        the box rule of every run (RunConfig)."""
         if self.samples % self.n_blocks:
             raise ConfigError(f"samples={self.samples} is not accepted: expected a multiple of "
                               f"n_blocks={self.n_blocks}")
@@ -61,15 +79,7 @@ class ShearConfig:
         if end - start < self.samples:
             raise ConfigError(f"samples={self.samples} is not accepted: the window has {end - start} "
                               f"steps at rate={self.rate!r}, dt={self.dt!r}: expected at most that many samples")
-        # the box rule of a Kolmogorov run (L > twice the large diameter)
-        KolmogorovConfig(N=self.N, phi=self.phi, ratio=self.ratio)
-
-    def check_new_run(self):
-        """What a new run needs beyond a readable config: n_blocks >= 4 (the
-        steady-state check's trend needs its error)."""
-        if self.n_blocks < 4:
-            raise ConfigError(f"n_blocks={self.n_blocks}: expected at least 4 (the steady-state "
-                              "check fits a trend over the blocks and needs its error)")
+        super()._check_together()
 
     @property
     def window_steps(self):
@@ -78,39 +88,7 @@ class ShearConfig:
 
     @property
     def checkpoint_interval(self):
+        """Steps between checkpoints: checkpoint_every, or about 1% of the run."""
         if self.checkpoint_every is not None:
             return self.checkpoint_every
         return max(1, math.ceil(self.window_steps[1] / 100))
-
-    # a run config's generic parts, KolmogorovConfig's: they read only the
-    # dataclass fields (and the window, a tuple in both)
-    to_dict = KolmogorovConfig.to_dict
-    from_dict = classmethod(KolmogorovConfig.from_dict.__func__)
-    from_toml = classmethod(KolmogorovConfig.from_toml.__func__)
-    to_toml = KolmogorovConfig.to_toml
-
-
-def _check_key(key, value):
-    if key == "window":
-        ok = (isinstance(value, (list, tuple)) and len(value) == 2
-              and all(isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
-                      for v in value) and 0 <= value[0] < value[1])
-        if not ok:
-            shown = list(value) if isinstance(value, (list, tuple)) else value
-            raise ConfigError(f"window={shown!r} is invalid: expected [start, end] in strain gdot t "
-                              "with end > start >= 0")
-        return (float(value[0]), float(value[1]))
-    try:
-        if key == "rate":
-            return _validate.real("rate", value, low=0.0, low_open=True)
-        if key == "samples":
-            return _validate.positive_int("samples", value)
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(str(exc)) from None
-    return _check(key, value)
-
-
-def config_keys():
-    """(key, default as TOML or "unset", unit, meaning) of every ShearConfig key."""
-    return [(f.name, "unset" if f.default is None else toml_value(f.default), f.metadata["unit"],
-             f.metadata["meaning"]) for f in dataclasses.fields(ShearConfig)]

@@ -580,13 +580,13 @@ def test_each_config_value_is_checked_once_from_the_command_line_to_the_run(tmp_
     import collections
     from pykolm import config as config_module
     counts = collections.Counter()
-    check = config_module._check
+    check = config_module.check_value
 
     def counted(key, value):
         counts[key] += 1
         return check(key, value)
 
-    monkeypatch.setattr(config_module, "_check", counted)
+    monkeypatch.setattr(config_module, "check_value", counted)
     cfg = write_config(tmp_path / "c.toml", TINY)
     assert cli.main(["run", str(cfg), "-o", str(tmp_path / "o"), "--threads", "1", "--no-progress"]) == 0
     expected = {f.name: 1 for f in dataclasses.fields(KolmogorovConfig)}

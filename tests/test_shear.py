@@ -47,17 +47,8 @@ def raise_interrupt():
 
 
 @pytest.fixture
-def main(monkeypatch):
-    """cli.main with `shear` among the sub-commands of the parser it builds."""
-    build = cli.build_parser
-
-    def with_shear(*args, **kwargs):
-        parser = build(*args, **kwargs)
-        sub = next(a for a in parser._actions if a.dest == "command")
-        if "shear" not in sub.choices:
-            shear_command.add_command(sub)
-        return parser
-    monkeypatch.setattr(cli, "build_parser", with_shear)
+def main():
+    """cli.main, whose parser has the `shear` sub-command."""
     return cli.main
 
 
@@ -240,6 +231,16 @@ def test_command_runs_refuses_and_resumes_after_sigterm(main, tiny, tmp_path, mo
     assert "exists: use --force" in capsys.readouterr().err
 
 
+def test_show_prints_a_shear_results_summary(main, tiny, capsys):
+    """`pykolm show` of a shear run's folder or result.h5 is the summary the run printed."""
+    result, out = tiny
+    assert main(["show", str(out)]) == 0
+    shown = capsys.readouterr().out
+    assert shown == shear_command.format_shear_summary(load_shear_result(out / RESULT), str(out / RESULT)) + "\n"
+    assert f"sigma_xy     {result.mean['sigma_xy']:.5g} +- " in shown
+    assert main(["show", str(out / RESULT)]) == 0 and capsys.readouterr().out == shown
+
+
 def test_help_lists_every_key(main, capsys):
     assert main(["shear", "--help"]) == 0
     text = capsys.readouterr().out
@@ -250,7 +251,7 @@ def test_help_lists_every_key(main, capsys):
 def test_docs_table_is_every_key_with_its_default_unit_and_meaning():
     from pathlib import Path
 
-    from pykolm.shear_config import config_keys
+    from pykolm.config import config_keys
     page = (Path(__file__).parent.parent / "docs" / "shear.md").read_text()
-    for key, default, unit, meaning in config_keys():
+    for key, default, unit, meaning in config_keys(ShearConfig):
         assert f"| `{key}` | `{default}` | {unit} | {meaning} |" in page, key

@@ -1,0 +1,120 @@
+"""What pykolm's sub-commands share (pykolm.cli builds the parser of them
+all): one-line errors, the arguments and config of a run command, the
+interrupt message, the config-keys help and the numbers of summaries."""
+import argparse
+import sys
+import textwrap
+from pathlib import Path
+
+PROG = "pykolm"
+
+
+class CLIError(Exception):
+    """A user-facing error of the command line itself (exit status 2)."""
+
+
+def keys_help(cls, page, example, files):
+    """A run command's --help epilog: every key of the run config class
+    `cls` with its default, unit and meaning (pykolm.config.config_keys; the
+    docs `page` has the same table), the lines of an `example` config file
+    and the `files` the run writes."""
+    from .config import config_keys
+    keys = config_keys(cls)
+    width = max(len(k) for k, *_ in keys)
+    lines = [f"configuration keys (TOML, all optional; {page} has the same table):"]
+    for key, default, unit, meaning in keys:
+        head = f"  {key:<{width}} = {default:<16} "
+        wrapped = textwrap.wrap(f"[{unit}] {meaning}", width=max(30, 96 - len(head)))
+        lines.append(head + wrapped[0])
+        lines += [" " * len(head) + w for w in wrapped[1:]]
+    lines += ["", "example CONFIG.toml:", *("  " + line for line in example), ""]
+    lines += textwrap.wrap(f"files written to the output directory: {files}.", width=80)
+    return "\n".join(lines)
+
+
+def add_run_arguments(parser):
+    """The arguments of a run command (``run``, ``shear``): CONFIG.toml,
+    --output, --force | --resume, --threads, --no-progress."""
+    parser.add_argument("config", nargs="?", metavar="CONFIG.toml",
+                        help="TOML file of configuration keys (default: the embedded defaults)")
+    parser.add_argument("--output", "-o", metavar="DIR", help="output directory (default: the config's output)")
+    g = parser.add_mutually_exclusive_group()
+    g.add_argument("--force", action="store_true", help="overwrite an existing output directory")
+    g.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
+    parser.add_argument("--threads", type=integer, metavar="N", help="OpenMP threads (overrides the config)")
+    parser.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+
+
+def integer(text):
+    """An integer option (argparse type); its range is the config key's,
+    checked there."""
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+
+
+def fmt(x, spec=".4g"):
+    """A number of a summary formatted by `spec`; anything else as str."""
+    try:
+        return format(float(x), spec)
+    except (TypeError, ValueError):
+        return str(x)
+
+
+def config_and_output(args, cls, config_name):
+    """The config (of run config class `cls`) and output directory of a run
+    command's arguments: CONFIG.toml where given (a run folder's own
+    config.toml, `config_name`, continues that run in that folder), else the
+    config.toml of DIR for --resume -o DIR, else the embedded defaults;
+    --threads replaces the config's threads, --output its output."""
+    from .config import ConfigError, read_toml
+
+    out = None if args.output is None else Path(args.output)
+    if args.config is not None:
+        path = Path(args.config)
+        if path.exists() and not path.is_file():
+            raise CLIError(f"config file {str(path)!r} is not a file")
+        table = read_toml(path)
+        cfg = cls.from_dict(table)
+        if out is None and is_run_config(path, table, config_name):
+            out = path.parent   # a run folder's own config.toml: that run, wherever it is now
+    elif args.resume and out is not None and (out / config_name).is_file():
+        # `--resume -o DIR`: the run's own config, not the embedded defaults
+        cfg = cls.from_toml(out / config_name)
+    else:
+        cfg = cls()
+    if args.threads is not None:
+        try:
+            cfg = cfg.replace(threads=args.threads)
+        except ConfigError as exc:
+            raise CLIError(f"--threads {args.threads}: {exc}") from None
+    return cfg, Path(cfg.output) if out is None else out
+
+
+def is_run_config(path, table, config_name):
+    """Whether `path` is the config file (`config_name`) a run wrote into its
+    folder: named so, without an output key (the folder is the output), next
+    to the run's checkpoint."""
+    from .checkpoint import NAME as CHECKPOINT
+    return path.name == config_name and "output" not in table and (path.parent / CHECKPOINT).is_file()
+
+
+def interrupted(command, out):
+    """Say on stderr how an interrupted run in `out` continues (`pykolm
+    COMMAND --resume -o OUT`), or that it cannot; returns the exit status 130."""
+    import shlex
+
+    from .checkpoint import NAME as CHECKPOINT
+    if (Path(out) / CHECKPOINT).is_file():
+        error(f"interrupted: continue from the last checkpoint with "
+              f"`pykolm {command} --resume -o {shlex.quote(str(out))}`")
+    else:
+        error("interrupted before the first checkpoint (during the packing's FIRE "
+              "relaxation): nothing to resume; start again with --force")
+    return 130
+
+
+def error(message):
+    """Print `message` as the command line's one-line error on stderr."""
+    print(f"{PROG}: error: {message}", file=sys.stderr)
