@@ -3,7 +3,8 @@
 The paper calibrates its local law, Eq. (1), by simple shear over a grid of
 (phi, gdot) (DESIGN.md section 3, step 1). :func:`run_shear` measures the
 steady stresses of one such flow (a FIRE-relaxed random packing, Lees-Edwards
-boundaries); :func:`fit_local_law` fits Eq. (1) below jamming,
+boundaries: the protocol of pykolm.shear, in memory); :func:`fit_local_law`
+fits Eq. (1) below jamming,
 
     sigma = etabar gdot / (gdot^a + c (phi_J - phi)^b),
 
@@ -17,12 +18,7 @@ import numpy as np
 from . import _validate
 from .fem import LocalLaw
 from .fem._stats import standard_errors
-from ._version import __version__, source_revision
-from .profiles import block_statistics
-from .flows import SimpleShear
-from .minimize import fire_minimize
-from .packing import random_packing
-from .simulate import Simulation
+from .shear import ShearConfig, measure_shear
 
 
 @dataclass(frozen=True)
@@ -58,46 +54,13 @@ def run_shear(N, phi, rate, *, window=(1.0, 3.0), dt=0.1, seed=0, ratio=1.4, sam
     window[1]] (the transient before it discarded) from `samples` samples
     spread evenly over it, in n_blocks blocks of equal size. Returns a
     :class:`ShearPoint`."""
-    N = _validate.positive_int("N", N, minimum=2)
-    phi = _validate.real("phi", phi, low=0.0, high=1.0, low_open=True, high_open=True)
-    rate = _validate.real("rate", rate, low=0.0, low_open=True)
-    dt = _validate.real("dt", dt, low=0.0, low_open=True)
-    window = tuple(float(w) for w in _validate.array("window", window, (2,)))
-    if not 0 <= window[0] < window[1]:
-        raise ValueError(f"window={list(window)} is invalid: expected [start, end] with end > start >= 0")
-    n_blocks = _validate.positive_int("n_blocks", n_blocks, minimum=2)
-    samples = _validate.positive_int("samples", samples, minimum=n_blocks)
-    if samples % n_blocks:
-        raise ValueError(f"samples={samples} is not accepted: expected a multiple of n_blocks={n_blocks}")
-    start, end = (int(round(w / (rate * dt))) for w in window)
-    if end - start < samples:
-        raise ValueError(f"samples={samples} is not accepted: the window has {end - start} steps "
-                         f"at rate={rate!r}, dt={dt!r}: expected at most that many samples")
-    source = source_revision()
-    relaxed = fire_minimize(random_packing(N, phi, ratio=ratio, seed=seed), ftol=fire_ftol).state
-    sim = Simulation(relaxed, SimpleShear(rate), dt=dt)
-    sim.run(start)
-    energy0 = sim.contacts().energy
-    sxy, syy, power = np.empty(samples), np.empty(samples), np.empty(samples)
-    # sample k at step start + (k + 1) (end - start) / samples, rounded: the
-    # samples reach the window's end
-    targets = start + np.rint(np.arange(1, samples + 1) * ((end - start) / samples)).astype(int)
-    for k, target in enumerate(targets):
-        sim.run(int(target) - sim.step)
-        c = sim.contacts()
-        sxy[k], syy[k] = c.stress[0, 1], c.stress[1, 1]
-        power[k] = np.sum(c.forces ** 2)
-
-    mean, err = block_statistics([dict(xy=x.mean(), yy=y.mean()) for x, y in
-                                  zip(sxy.reshape(n_blocks, -1), syy.reshape(n_blocks, -1))])
-    (mxy, exy), (myy, eyy) = ((float(mean[k]), float(err[k])) for k in ("xy", "yy"))
-    work = mxy * rate * sim.L ** 2
-    change = (c.energy - energy0) / ((end - start) * dt)
-    return ShearPoint(phi=phi, rate=rate, sigma_xy=mxy, sigma_xy_err=exy, sigma_yy=myy,
-                      sigma_yy_err=eyy, energy_drift=float(change / work),
-                      power_residual=float(abs(work - power.mean() - change) / abs(work)),
-                      N=N, seed=seed, window=(start * rate * dt, end * rate * dt),
-                      n_samples=samples, pykolm_version=__version__, pykolm_source=source)
+    r = measure_shear(ShearConfig(N=N, phi=phi, rate=rate, window=tuple(window), dt=dt, seed=seed, ratio=ratio,
+                                  samples=samples, n_blocks=n_blocks, fire_ftol=fire_ftol))
+    return ShearPoint(phi=r.config.phi, rate=r.config.rate, sigma_xy=r.mean["sigma_xy"],
+                      sigma_xy_err=r.err["sigma_xy"], sigma_yy=r.mean["sigma_yy"], sigma_yy_err=r.err["sigma_yy"],
+                      energy_drift=r.energy_drift, power_residual=r.power_residual, N=r.config.N,
+                      seed=r.config.seed, window=r.window, n_samples=r.config.samples,
+                      pykolm_version=r.metadata["pykolm_version"], pykolm_source=r.metadata["pykolm_source"])
 
 
 @dataclass(frozen=True)
