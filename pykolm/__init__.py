@@ -16,6 +16,8 @@ from .results import KolmogorovResult, load_result
 from .kolmogorov import OutputExistsError, run_kolmogorov
 from .propagator import fit_propagator, local_stress, measure_propagator
 from .rheology import fit_local_law, run_shear
+from .shear import ShearConfig, ShearResult, load_shear_result, run_shear_job
+from .catalog import load_sweep
 
 __all__ = [
     "BoxTooSmallError", "ConfigError", "Contacts", "KolmogorovConfig", "KolmogorovResult",
@@ -23,4 +25,5 @@ __all__ = [
     "Simulation", "State", "StepTooLargeError", "box_length", "contact_forces", "diameters",
     "fire_minimize", "get_num_threads", "have_openmp", "random_packing", "set_num_threads",
     "fit_propagator", "local_stress", "measure_propagator", "fit_local_law", "run_shear",
+    "ShearConfig", "ShearResult", "load_shear_result", "run_shear_job", "load_sweep",
 ]
