@@ -1,17 +1,30 @@
 /* cells.c - the cell grid of a list build: disks sorted into cells, and
  * stored in cell order for locality (neighbors.h). */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "neighbors_internal.h"
 #include "status.h"
 
-void pk_cells_setup_(pk_nlist *nl, const pk_box *box, double max_radius)
+/* Cells a side: as many as fit cells of the cutoff's size, at most
+ * sqrt(max(PK_CELLS_PER_DISK n, PK_CELLS_MIN)) so that a dilute box costs
+ * O(n) memory and time, not (L / cutoff)^2 (cells larger than the cutoff
+ * still hold every pair within it in the 3 x 3 block around a disk's cell);
+ * a dense box (fewer cells than that) keeps the cutoff's grid. Computed in
+ * doubles: L / rc can exceed an int. */
+#define PK_CELLS_PER_DISK 4.0
+#define PK_CELLS_MIN 1024.0
+#define PK_CELLS_SIDE_MAX (1 << 15)
+
+void pk_cells_setup_(pk_nlist *nl, const pk_box *box, size_t n, double max_radius)
 {
     double rc = 2.0 * max_radius + nl->skin;
-    int nc = (int)(box->L / rc);
-    if (nc < 3) { nl->ncx = nl->ncy = 0; return; }
-    if (nc > 1 << 15) nc = 1 << 15;
+    double side = floor(box->L / rc);
+    double cap = floor(sqrt(fmax(PK_CELLS_PER_DISK * (double)n, PK_CELLS_MIN)));
+    side = fmin(fmin(side, cap), PK_CELLS_SIDE_MAX);
+    if (!(side >= 3.0)) { nl->ncx = nl->ncy = 0; return; }
+    int nc = (int)side;
     nl->ncx = nl->ncy = nc;
     nl->inv_cs_x = nl->inv_cs_y = nc / box->L;
 }

@@ -40,6 +40,21 @@ double pk_nlist_sigma_max(const pk_nlist *nl) { return nl->sigma_max; }
 long pk_nlist_builds(const pk_nlist *nl) { return nl->builds; }
 size_t pk_nlist_size(const pk_nlist *nl) { return nl->built ? (size_t)nl->start[nl->n] : 0; }
 size_t pk_nlist_failed_bytes(const pk_nlist *nl) { return nl->failed_bytes; }
+size_t pk_nlist_cells(const pk_nlist *nl) { return nl->built ? (size_t)nl->ncx * (size_t)nl->ncy : 0; }
+
+size_t pk_nlist_bytes(const pk_nlist *nl)
+{
+    /* a capacity counts once its arrays exist (each is allocated with it) */
+    const size_t disks = nl->start ? nl->disk_cap : 0, half_disks = nl->h_ustart ? nl->h_ncap : 0;
+    const size_t pairs = nl->nbr ? nl->nbr_cap : 0, half_pairs = nl->h_ui ? nl->h_cap : 0;
+    return sizeof *nl
+         + nl->cell_cap * sizeof(int32_t)                                  /* cell_start */
+         + disks * (sizeof(int32_t) + 2 * sizeof(double))                  /* start, xref, yref */
+         + pairs * sizeof(int32_t)                                         /* nbr */
+         + half_disks * (2 * sizeof(int32_t))                              /* h_ustart, h_rperm */
+         + (half_disks / PK_HALF_BLOCK + 1) * sizeof(int32_t)              /* h_pmax */
+         + half_pairs * (sizeof(uint8_t) + sizeof(int32_t) + 3 * sizeof(double)); /* ui, uj, usig, fxy */
+}
 
 int pk_nlist_grow_(pk_nlist *nl, void **q, size_t count, size_t size)
 {
@@ -92,7 +107,7 @@ static int build_with(pk_nlist *nl, pk_particles *p, const pk_box *box,
     int st = check_particles(p, box, &rmax);
     if (st) return st;
     if ((st = reserve(nl, p->n))) return st;
-    pk_cells_setup_(nl, box, rmax);
+    pk_cells_setup_(nl, box, p->n, rmax);
     if (!xs) { xs = p->x; ys = p->y; }
     if (p->n == 0) nl->ncx = nl->ncy = 0; /* nothing to sort; arrays may be NULL */
     if (nl->ncx > 0) {

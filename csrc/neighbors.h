@@ -99,6 +99,11 @@ long pk_nlist_builds(const pk_nlist *nl);
 size_t pk_nlist_size(const pk_nlist *nl);
 /* The size in bytes of the last allocation that failed (0 if none did). */
 size_t pk_nlist_failed_bytes(const pk_nlist *nl);
+/* The cells of the last build's grid (0: never built, or an all-pairs
+ * build): at most max(4 n, 1024), so a dilute box costs O(n). */
+size_t pk_nlist_cells(const pk_nlist *nl);
+/* The bytes the list holds between builds (its arrays, cell grid included). */
+size_t pk_nlist_bytes(const pk_nlist *nl);
 
 /* Checkpoint support (nlist_restore.c): the reference positions and offset
  * of the last build and the time since (and pk_nlist_built_skin).

@@ -141,11 +141,11 @@ double pk_nlist_offset_ref_(const pk_nlist *nl);
  * bytes in nl->failed_bytes when it fails: PK_OK or PK_ERR_ALLOC. */
 int pk_nlist_grow_(pk_nlist *nl, void **q, size_t count, size_t size);
 
-/* The build's steps: the cell grid for cutoff 2 max_radius + skin (ncx = 0:
- * too few cells, all pairs), the disks sorted into cells by (xs, ys) and
+/* The build's steps: the cell grid of n disks for cutoff 2 max_radius + skin
+ * (ncx = 0: too few cells, all pairs; at most O(n) cells, cells.c), the disks sorted into cells by (xs, ys) and
  * stored in that order (cells.c); the full rows (full_list.c); the half list
  * (half_list.c). */
-void pk_cells_setup_(pk_nlist *nl, const pk_box *box, double max_radius);
+void pk_cells_setup_(pk_nlist *nl, const pk_box *box, size_t n, double max_radius);
 int pk_cells_bin_(pk_nlist *nl, const pk_particles *p, const double *xs, const double *ys);
 void pk_cells_reorder_(pk_nlist *nl, pk_particles *p, double **extra, int n_extra);
 int pk_full_list_fill_(pk_nlist *nl, const pk_particles *p, const pk_box *box,

@@ -43,6 +43,8 @@ cdef extern from "neighbors.h" nogil:
     long pk_nlist_builds(const pk_nlist *nl)
     size_t pk_nlist_size(const pk_nlist *nl)
     size_t pk_nlist_failed_bytes(const pk_nlist *nl)
+    size_t pk_nlist_cells(const pk_nlist *nl)
+    size_t pk_nlist_bytes(const pk_nlist *nl)
     int pk_nlist_reference(const pk_nlist *nl, double *xref, double *yref,
                            double *offset_ref, double *time)
     int pk_nlist_restore(pk_nlist *nl, const pk_particles *p, const pk_box *box,

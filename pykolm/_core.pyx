@@ -283,6 +283,17 @@ cdef class Engine:
         """The skin the current list was built with."""
         return pk_nlist_built_skin(self.nl)
 
+    @property
+    def cells(self):
+        """Cells of the last build's grid (0: not built, or all pairs); at
+        most max(4 N, 1024)."""
+        return pk_nlist_cells(self.nl)
+
+    @property
+    def list_bytes(self):
+        """Bytes the neighbour list holds between builds (cell grid included)."""
+        return pk_nlist_bytes(self.nl)
+
     def set_run(self, int flow_kind, double amplitude, double q, double dt):
         """The flow and time step of the runs the list serves (run() sets its
         own): update_list then judges the list as their next step would (the

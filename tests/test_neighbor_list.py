@@ -10,7 +10,8 @@ import pytest
 
 import pykolm
 
-from reference import check_before_rebuilds, le_wrap_point, rebuild_steps, step_and_check
+from reference import (all_pairs, assert_close_rel, check_before_rebuilds, le_wrap_point,
+                       rebuild_steps, step_and_check)
 
 
 @pytest.mark.parametrize("where", ["middle", "across_edge"])
@@ -351,3 +352,63 @@ def test_engine_arrays_are_not_rebound_without_the_shape_checks():
     with pytest.raises(ValueError, match=r"restart data are inconsistent: x has shape \(3,\), expected \(50,\)"):
         e.restore(*short, offset_ref, time, 0.3)
     assert e.n == 50 and e.x.shape == (50,)
+
+
+def peak_rss_bytes():
+    import resource
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024   # KiB on Linux
+
+
+@pytest.mark.parametrize("L", [3e3, 3e4])
+def test_dilute_box_costs_order_N(L):
+    """8 disks at L = 3e4 would need (L / cutoff)^2 = 4e8 cells of the
+    cutoff's size: the grid has at most max(4 N, 1024) cells (larger than the
+    cutoff), so the build takes milliseconds and the list holds kilobytes.
+    The one contact is found."""
+    import time
+    rng = np.random.default_rng(4)
+    pos = rng.uniform(0, L, (8, 2))
+    pos[1] = pos[0] + [0.6, 0.7]
+    st = pykolm.State(pos, [0.5] * 8, L)
+    peak = peak_rss_bytes()
+    start = time.perf_counter()
+    sim = pykolm.Simulation(st, pykolm.SimpleShear(1e-3), dt=0.1)
+    sim.run(20)
+    c = sim.contacts()
+    assert time.perf_counter() - start < 0.5
+    assert peak_rss_bytes() - peak < 64 * 2 ** 20
+    e = sim._engine
+    assert 9 <= e.cells <= 1024 and e.list_bytes < 2 ** 16
+    assert c.n_contacts == 1
+    f, u, nc, _ = all_pairs(sim.state.positions, sim.state.radii, L, sim.state.shear_offset)
+    assert_close_rel(c.forces, f, rtol=1e-12, what="forces")
+
+
+@pytest.mark.parametrize("offset_frac", [0.0, 0.3])
+def test_coarse_grid_of_a_dilute_box_lists_every_contact(offset_frac):
+    """At phi = 0.01 the cutoff's grid would have about 40 N cells: the
+    capped one (4 N) has cells larger than the cutoff, and the forces of
+    touching pairs (some across the Lees-Edwards edge) match brute force."""
+    base = pykolm.random_packing(400, 0.01, seed=6)
+    pos = base.positions.copy()
+    rng = np.random.default_rng(6)
+    pos[1::2] = pos[::2] + rng.uniform(-0.7, 0.7, (200, 2))
+    pos[::40, 1] = base.L - 0.2
+    pos[1::40] = pos[::40] + [0.3, 0.5]
+    st = pykolm.State(pos, base.radii, base.L, offset_frac * base.L)
+    e = pykolm.engine.make_engine(st, 0.3)
+    e.update_list()
+    assert e.cells == 40 ** 2 < (np.floor(base.L / (2 * base.radii.max() + 0.3))) ** 2
+    c = pykolm.contact_forces(st, skin=0.3)
+    f, u, nc, _ = all_pairs(st.positions, st.radii, st.L, st.shear_offset)
+    assert nc == c.n_contacts > 100
+    assert_close_rel(c.forces, f, rtol=1e-12, what="forces")
+
+
+def test_dense_grid_has_cells_of_the_cutoff():
+    """A dense packing's grid is the cutoff's: floor(L / (2 Rmax + skin)) a side."""
+    st = pykolm.random_packing(2000, 0.82, seed=1)
+    for skin in (0.1, 0.3, 1.0):
+        e = pykolm.engine.make_engine(st, skin)
+        e.update_list()
+        assert e.cells == int(st.L // (2 * st.radii.max() + skin)) ** 2
