@@ -19,8 +19,10 @@ Output per input ``NAME.EXT`` in ``--out`` (``NAME_EXT`` when two inputs share
 NAME): ``NAME_fit.json`` (all fit results),
 ``NAME_fit.png`` (paper Fig. 3 style) and ``NAME_fit.vtu`` (point data
 sigma_measured, sigma_local, sigma_2nd, sigma_4th on the bins), all written
-atomically; a table on stdout. Bad input: exit status 2 and one line
-``pykolm fit: error: ...`` on stderr.
+atomically; a table on stdout. Bad input, or an output that cannot be
+written (read-only, no permission): exit status 2 and one line ``pykolm fit:
+error: ...`` on stderr; a full disk or quota: the same line naming the file,
+exit status 1.
 
 Hooks for the ``pykolm`` CLI: :func:`add_arguments` (fills a subparser),
 :func:`run` (takes the parsed namespace, returns the exit status) and
@@ -39,7 +41,7 @@ import numpy as np
 from ._version import __version__, source_revision
 from .fem import _checks, compare_models, profiles_mesh
 from .figures import plot_fit
-from .atomic import atomic_path
+from .atomic import DiskFullError, atomic_path
 
 PROG = "pykolm fit"
 _ORDERS = {"2": (0, 2), "4": (0, 4), "both": (0, 2, 4)}
@@ -69,7 +71,8 @@ def add_arguments(parser):
 
 
 def run(args):
-    """Run the fits for parsed arguments; returns the exit status (0 ok, 2 bad input)."""
+    """Run the fits for parsed arguments; returns the exit status (0 ok, 1 a
+    full disk or quota, 2 bad input or an output that cannot be written)."""
     try:
         orders = _ORDERS[_order(str(args.order))]
         out = Path(args.out)
@@ -82,6 +85,9 @@ def run(args):
                 _fit_one(path, stem, orders, out, args.L, args.n_elements)
             except (TypeError, KeyError) as exc:  # an HDF5 file whose parts are not ours
                 raise FitCommandError(f"cannot read {str(path)!r} as profiles: {_one_line(exc)}") from None
+    except DiskFullError as exc:   # the file system failed, not the input
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        return 1
     except (FitCommandError, ValueError, OSError, argparse.ArgumentTypeError) as exc:
         print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
         return 2

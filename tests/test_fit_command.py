@@ -1,7 +1,9 @@
 """End-to-end tests of the `pykolm fit` command (pykolm.fit_command): inputs, outputs, errors."""
 
 import argparse
+import errno
 import json
+import os
 
 import h5py
 import meshio
@@ -259,3 +261,23 @@ def test_hdf5_dataset_of_text_is_refused_by_name(tmp_path, capsys):
         f["profiles/sigma_xy"] = np.array([b"a"] * Y.size)
     assert fit_command.main([str(src), "--out", str(tmp_path)]) == 2
     assert f"{src}: dataset profiles/sigma_xy is not numeric" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("code, status", [(errno.ENOSPC, 1), (errno.EDQUOT, 1), (errno.EROFS, 2),
+                                          (errno.EACCES, 2)])
+def test_a_failed_write_names_the_output_file(tmp_path, capsys, monkeypatch, code, status):
+    """A full disk or quota is a failed run (1), an output place that cannot
+    be written bad input (2); either way the one line names the file."""
+    from pykolm.cli import main
+
+    src = write_csv(tmp_path / "x.csv")
+
+    def fail(fd):
+        raise OSError(code, os.strerror(code))
+
+    monkeypatch.setattr(os, "fsync", fail)
+    assert main(["fit", str(src), "--out", str(tmp_path / "o")]) == status
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines == [f"pykolm fit: error: cannot write {str(tmp_path / 'o' / 'x_fit.json')!r}: "
+                     f"{os.strerror(code)} ({errno.errorcode[code]})"]
+    assert list((tmp_path / "o").iterdir()) == []
