@@ -1,9 +1,24 @@
 """Imposed flow fields u(r) for the overdamped dynamics (units d0/t0)."""
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import _core, _validate
+
+# the shortest Kolmogorov wavelength L/n, in d0 (two disk diameters): below
+# it the forcing varies within a disk and the binned profiles cannot resolve it
+MIN_WAVELENGTH = 2.0
+
+
+def check_wavelength(mode, L):
+    """ValueError unless the wavelength L/mode of a Kolmogorov flow in a box of
+    length L is at least MIN_WAVELENGTH (two disk diameters): the one rule of
+    Simulation (through KolmogorovFlow.core_args) and of the run config."""
+    if not L / mode >= MIN_WAVELENGTH:
+        raise ValueError(f"mode={mode} is invalid for L={L:.6g}: the wavelength L/mode = "
+                         f"{L / mode:.3g} d0 is shorter than two disk diameters "
+                         f"({MIN_WAVELENGTH:g} d0): expected mode <= {math.floor(L / MIN_WAVELENGTH)}")
 
 
 @dataclass(frozen=True)
@@ -29,7 +44,9 @@ class NoFlow:
 class KolmogorovFlow:
     """u = (A sin(q_n y), 0) with q_n = 2 pi n / L (paper Eq. 2).
 
-    amplitude: A >= 0 in d0/t0; mode: n, a positive integer.
+    amplitude: A >= 0 in d0/t0; mode: n, a positive integer. The wavelength
+    L/n needs the box: a Simulation refuses one shorter than two disk
+    diameters (check_wavelength).
     """
 
     amplitude: float
@@ -54,6 +71,7 @@ class KolmogorovFlow:
         return self.amplitude * dt / L
 
     def core_args(self, L):
+        check_wavelength(self.mode, L)
         return (self.kind, self.amplitude, self.wavenumber(L), 0.0)
 
 

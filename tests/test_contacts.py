@@ -291,3 +291,9 @@ def test_input_state_not_modified():
     pos, rad = base.positions.copy(), base.radii.copy()
     pykolm.contact_forces(base)
     assert np.array_equal(base.positions, pos) and np.array_equal(base.radii, rad)
+
+
+def test_tiny_box_is_refused_by_name_not_nan():
+    """At L = 1e-150 the stress's area L^2 underflows: the State refuses the box."""
+    with pytest.raises(ValueError, match=r"L=1e-150 is invalid: expected a box length in \[1e-06, 1e\+09\]"):
+        pykolm.contact_forces(pykolm.State([[0.0, 0.0], [3e-151, 0.0]], [1e-151, 1e-151], 1e-150))

@@ -186,3 +186,73 @@ def test_complex_and_unbounded_inputs_are_refused_by_name():
         pykolm.State(np.full((2, 2), 1.0 + 1j), [0.5, 0.5], 10.0)
     with pytest.raises(ValueError, match=re.escape("shear_offset=inf is invalid: expected a finite number in (-inf, inf)")):
         pykolm.State([[0.0, 0.0], [1.0, 1.0]], [0.5, 0.5], 10.0, np.inf)
+
+
+def test_positions_beyond_the_wrapping_bound_are_refused_by_name():
+    """x + 1e17 at L = 7.9 would wrap every x to 0: refused, naming the disk."""
+    pos = np.array([[1.0, 2.0], [3.0, 4.0], [5.0 + 1e17, 6.0]])
+    with pytest.raises(ValueError, match=re.escape("positions[2, 0]=1e+17 is invalid: expected "
+                                                   "|position| <= 2^20 L = 8283750.4")):
+        pykolm.State(pos, [0.5] * 3, 7.9)
+    with pytest.raises(ValueError, match=re.escape("positions[0, 1]=-8283750.5 is invalid")):
+        pykolm.State([[0.0, -8283750.5]], [0.5], 7.9)
+
+
+def test_positions_at_the_wrapping_bound_keep_their_place():
+    """At |x| = 2^20 L the wrapped value is exact to 2^-32 L (here L = 8,
+    where every value below is exact)."""
+    L = 8.0
+    far = 2.0 ** 20 * L
+    st = pykolm.State([[far - 0.75 * L, -far + 0.25 * L], [-far, far]], [0.5, 0.5], L)
+    assert np.array_equal(st.positions, [[0.25 * L, 0.25 * L], [0.0, 0.0]])
+    st = pykolm.State([[1.0, 2.0]], [0.5], 7.9, shear_offset=0.0)
+    moved = pykolm.State([[1.0 + 12345 * 7.9, 2.0 - 678 * 7.9]], [0.5], 7.9)
+    assert np.allclose(moved.positions, st.positions, rtol=0, atol=2.0 ** -32 * 7.9)
+
+
+@pytest.mark.parametrize("bad", [9.99e-7, 1.001e9, 1e-150, 1e200])
+def test_box_lengths_outside_the_range_are_refused(bad):
+    with pytest.raises(ValueError, match=rf"L={re.escape(repr(bad))} is invalid: expected a box "
+                                         r"length in \[1e-06, 1e\+09\]"):
+        pykolm.State([[0.0, 0.0]], [1e-7], bad)
+
+
+@pytest.mark.parametrize("L", [1e-6, 3.3e-6, 1e9, 7.77e8, 10.0])
+@pytest.mark.parametrize("offset_frac", [0.0, 0.3, -0.5, 0.4999999999])
+def test_every_position_lands_in_the_box_at_extreme_lengths(L, offset_frac):
+    """Edge values (one ulp inside or outside an edge, far images) and random
+    ones all land in [0, L), whatever L in the range."""
+    eps = np.finfo(float).eps
+    edges = np.array([0.0, -0.0, -1e-300, -eps * L, -0.5 * eps * L, L, L * (1 - eps / 2),
+                      L * (1 + eps), 2 * L, -L, -2.0 ** 20 * L, 2.0 ** 20 * L,
+                      (2.0 ** 20 - 1e-12) * L])
+    xs, ys = np.meshgrid(edges, edges)
+    rng = np.random.default_rng(5)
+    pos = np.concatenate([np.column_stack([xs.ravel(), ys.ravel()]),
+                          rng.uniform(-2.0 ** 20 * L, 2.0 ** 20 * L, size=(2000, 2)),
+                          rng.uniform(-3 * L, 4 * L, size=(2000, 2))])
+    st = pykolm.State(pos, np.full(len(pos), 1e-8 * L), L, offset_frac * L)
+    assert np.all(st.positions >= 0.0) and np.all(st.positions < L)
+    assert -L / 2 <= st.shear_offset < L / 2
+
+
+@pytest.mark.parametrize("field", ["radii", "positions"])
+def test_boolean_arrays_are_refused(field):
+    """True would be taken as 1.0 (radii of 1: phi 3.19 for a box of the
+    disks' count): refused by name."""
+    args = {"positions": [[1.0, 2.0], [3.0, 4.0]], "radii": [0.5, 0.5]}
+    args[field] = np.ones(np.shape(args[field]), dtype=bool)
+    with pytest.raises(TypeError, match=rf"{field} is invalid: expected a real numeric array .* not bool"):
+        pykolm.State(args["positions"], args["radii"], 10.0)
+
+
+def test_offsets_beyond_the_wrapping_bound_are_refused():
+    """1e20 would wrap to 0 and hide the caller's error: |offset| <= 2^20 L,
+    the positions' bound."""
+    with pytest.raises(ValueError, match=re.escape("shear_offset=1e+20 is invalid: expected "
+                                                   "|shear_offset| <= 2^20 L = 10485760.0")):
+        pykolm.State([[1.0, 2.0]], [0.5], 10.0, 1e20)
+    with pytest.raises(ValueError, match=r"shear_offset=-10485760\.000002 is invalid"):
+        pykolm.State([[1.0, 2.0]], [0.5], 10.0, -10485760.000002)
+    assert pykolm.State([[1.0, 2.0]], [0.5], 10.0, 10485760.0).shear_offset == 0.0
+    assert pykolm.State([[1.0, 2.0]], [0.5], 10.0, -10485757.5).shear_offset == 2.5
