@@ -8,6 +8,7 @@ arrays, flags, elements) is generic; the second holds the array and grid
 checks of the profiles the models take.
 """
 import numbers
+import reprlib
 
 import numpy as np
 
@@ -99,6 +100,14 @@ def fraction(name, value):
 def finite_float(name, value):
     """Return ``value`` as a finite float."""
     return real(name, value)
+
+
+def numeric(name, value, accepted="a number or an array of numbers"):
+    """Return ``value`` as a float array of any shape, NaN and inf kept."""
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name}={reprlib.repr(value)} is invalid: expected {accepted}") from None
 
 
 def finite_array(name, value, size=None):

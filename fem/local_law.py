@@ -58,7 +58,7 @@ class LocalLaw:
 
     def viscosity(self, phi, gdot):
         """eta_o(phi, |gdot|) of Eq. (1); broadcasts; +inf above phi_J at gdot = 0 with a yield stress."""
-        phi, g = np.broadcast_arrays(np.asarray(phi, float), np.abs(np.asarray(gdot, float)))
+        phi, g = np.broadcast_arrays(_checks.numeric("phi", phi), np.abs(_checks.numeric("gdot", gdot)))
         with np.errstate(divide="ignore", invalid="ignore"):
             below = self.etabar / (g ** self.a + self.c * np.clip(self.phi_J - phi, 0.0, None) ** self.b)
             above = self.etabar * g ** (-self.a)
@@ -70,7 +70,7 @@ class LocalLaw:
 
     def stress(self, phi, gdot):
         """Local stress eta_o(phi, |gdot|) gdot (odd in gdot; 0 at gdot = 0, also in the yield branch)."""
-        phi, g = np.broadcast_arrays(np.asarray(phi, float), np.asarray(gdot, float))
+        phi, g = np.broadcast_arrays(_checks.numeric("phi", phi), _checks.numeric("gdot", gdot))
         m = np.abs(g)
         with np.errstate(invalid="ignore"):  # inf * 0 at m = 0, replaced by 0
             return np.sign(g) * np.where(m > 0, self.viscosity(phi, m) * m, 0.0)

@@ -36,4 +36,5 @@ def number_density(phi, ratio=RATIO):
     ``phi`` (a number or an array): phi / :func:`mean_disk_area`, that is
     8 phi / (pi (dL^2 + dS^2))."""
     area = mean_disk_area(ratio)
-    return np.asarray(phi, dtype=float) / area if np.ndim(phi) else float(phi) / area
+    phi = _checks.numeric("phi", phi)
+    return phi / area if phi.ndim else float(phi) / area

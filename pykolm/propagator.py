@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _validate
+from .fem._checks import numeric
 from .fem._stats import standard_errors
 from .profiles import fourier_coefficients
 from .results import KolmogorovResult, load_result
@@ -58,7 +59,8 @@ def local_stress(profiles, law):
     if not hasattr(profiles, "__getitem__"):
         raise TypeError(f"profiles={type(profiles).__name__} is invalid: expected a dict of "
                         "profiles such as result.profiles")
-    phi, gdot = (np.asarray(profiles[k], dtype=float) for k in ("phi", "shear_rate"))
+    phi, gdot = (numeric(f"profiles[{k!r}]", profiles[k], "a numeric profile")
+                 for k in ("phi", "shear_rate"))
     if phi.shape != gdot.shape:
         raise ValueError(f"profiles phi {phi.shape} and shear_rate {gdot.shape} differ in shape: "
                          "expected one value of each per bin")
@@ -89,7 +91,8 @@ def propagator_from_blocks(blocks, L, mode, law):
     if missing:
         raise ValueError(f"blocks lack {', '.join(missing)}: expected per-block profiles of "
                          f"{', '.join(names)}")
-    stack = {k: _numbers(f"blocks[{k!r}]", blocks[k]) for k in names}
+    stack = {k: numeric(f"blocks[{k!r}]", blocks[k], "a numeric (n_blocks, n_bins) array")
+             for k in names}
     shapes = {k: v.shape for k, v in stack.items()}
     n = len(stack["phi"])
     if n < 2 or any(v.ndim != 2 or v.shape != stack["phi"].shape for v in stack.values()):
@@ -118,13 +121,6 @@ def propagator_from_blocks(blocks, L, mode, law):
     err = np.sqrt((n - 1) / n * np.sum((leave_one_out - leave_one_out.mean()) ** 2))
     return PropagatorPoint(q=2 * np.pi * mode / L, alpha=float(full.real), alpha_err=float(err),
                            phase=float(np.angle(full)), mode=mode, L=L)
-
-
-def _numbers(name, value):
-    try:
-        return np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name} is invalid: expected a numeric (n_blocks, n_bins) array") from None
 
 
 def measure_propagator(result, law):

@@ -49,6 +49,14 @@ def test_local_law_refuses_bad_parameters(bad, match):
         LocalLaw(**{**SHEAR, "phi_J": PHI_J, **bad})
 
 
+def test_local_law_refuses_non_numeric_phi_and_shear_rate_by_name():
+    law = LocalLaw(**SHEAR, phi_J=PHI_J)
+    with pytest.raises(TypeError, match=r"phi='a' is invalid: expected a number or an array"):
+        law.stress("a", 1e-3)
+    with pytest.raises(TypeError, match=r"gdot=\['fast'\] is invalid: expected a number"):
+        law([0.8], ["fast"])
+
+
 def test_local_law_refuses_a_negative_or_non_numeric_yield_stress():
     """Checked where it is used (phi > phi_J): a negative sigma_o would give
     a stress opposite to the shear rate; below phi_J it is never asked for."""

@@ -38,3 +38,8 @@ def test_paper_mixture_values():
 def test_bad_ratio_is_refused_by_name():
     with pytest.raises(ValueError, match=r"ratio=0\.5 is invalid"):
         number_density(0.8, ratio=0.5)
+
+
+def test_number_density_refuses_what_is_not_a_number():
+    with pytest.raises(TypeError, match="phi='x' is invalid: expected a number or an array"):
+        number_density("x")

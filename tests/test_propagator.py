@@ -103,7 +103,7 @@ def test_propagator_inputs_refused_by_name():
     with pytest.raises(ValueError, match=r"mode=4 is not resolved by 8 bins: the q_n coefficient "
                                          r"needs mode < n_bins / 2"):
         propagator_from_blocks(blocks, 10.0, 4, LAW)
-    with pytest.raises(TypeError, match=r"blocks\['phi'\] is invalid: expected a numeric"):
+    with pytest.raises(TypeError, match=r"blocks\['phi'\]=\[\['a', .*\]\] is invalid: expected a numeric"):
         propagator_from_blocks({**blocks, "phi": [["a"] * 8] * 3}, 10.0, 1, LAW)
 
 
