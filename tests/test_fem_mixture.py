@@ -18,9 +18,10 @@ def test_number_density_is_a_packings_count_per_area(N, phi, ratio):
 
 def test_box_of_n_disks_from_the_mean_disk_area_is_bit_identical():
     """L = sqrt(N mean_disk_area / phi) is pykolm.box_length to the last bit (the
-    trajectory fingerprint depends on L's bits)."""
+    trajectory fingerprint depends on L's bits) for the 50:50 mixture of even
+    N (an odd N holds one small disk more than large ones)."""
     rng = np.random.default_rng(0)
-    for N, phi, ratio in zip(rng.integers(2, 10 ** 6, 500), rng.uniform(0.05, 0.95, 500),
+    for N, phi, ratio in zip(2 * rng.integers(1, 5 * 10 ** 5, 500), rng.uniform(0.05, 0.95, 500),
                              rng.uniform(1.0, 3.0, 500)):
         assert pykolm.box_length(int(N), phi, ratio) == np.sqrt(mean_disk_area(ratio) * int(N) / phi)
 
