@@ -5,6 +5,9 @@ numpy owns every particle array; the C core gets pointers for the duration
 of a call only. `Engine` keeps disks in the core's storage order (sorted
 along the cell list at each rebuild); `tag` maps storage to user order.
 """
+import os
+import warnings
+
 import numpy as np
 cimport numpy as cnp
 from libc.stdint cimport int32_t
@@ -80,9 +83,27 @@ def _request(n, nbytes):
     return f" ({', '.join(parts)})" if parts else ""
 
 
+def available_cores():
+    """The cores this process may run on (its CPU affinity where the system
+    has one, else os.cpu_count())."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
 def set_num_threads(n):
-    """Set the number of OpenMP threads of the core (1 <= n <= 65536)."""
-    pk_set_num_threads(_validate.positive_int("n_threads", n, maximum=_validate.MAX_THREADS))
+    """Set the number of OpenMP threads of the core (1 <= n <= 65536).
+
+    More threads than available_cores() is allowed but warned about
+    (RuntimeWarning): threads beyond the cores take turns on them and each
+    step waits for the slowest (290x slower at 1000 threads on 2 cores)."""
+    n = _validate.positive_int("n_threads", n, maximum=_validate.MAX_THREADS)
+    cores = available_cores()
+    if n > cores:
+        warnings.warn(f"n_threads={n} exceeds the {cores} cores available to this process: "
+                      "the extra threads take turns on them and make every step slower; "
+                      f"expected n_threads <= {cores}", RuntimeWarning)
+    pk_set_num_threads(n)
 
 
 def get_num_threads():

@@ -149,3 +149,33 @@ def test_initial_delay_must_be_a_bool():
     for bad in ("no", 0, None):
         with pytest.raises(TypeError, match=re.escape(f"initial_delay={bad!r} is invalid: expected True or False")):
             pykolm.fire_minimize(pykolm.random_packing(64, 0.8), initial_delay=bad)
+
+
+def test_coincident_centres_are_refused_by_name():
+    """Disks at exactly one centre have energy but no contact direction (zero
+    force at r_ij = 0): no minimum, so FIRE must not start from them."""
+    L = pykolm.box_length(64, 0.82)
+    centre = np.full((64, 2), 0.3 * L)
+    st = pykolm.State(centre, pykolm.random_packing(64, 0.82).radii, L)
+    message = re.escape(f"disks 0 and 1 have the same centre ({float(st.positions[0, 0])!r}, "
+                        f"{float(st.positions[0, 1])!r})")
+    with pytest.raises(ValueError, match=message + r".*64 disks share a centre"):
+        pykolm.fire_minimize(st)
+    with pytest.raises(ValueError, match=message):
+        pykolm.contact_forces(st)
+    with pytest.raises(ValueError, match=message):
+        pykolm.Simulation(st, dt=0.1)
+
+
+def test_coincident_after_wrapping_is_refused_and_near_coincident_relaxes():
+    """Centres one box apart are one centre; centres 1e-9 d0 apart have a
+    direction and relax."""
+    L = 6.0
+    pos = [[1.0, 2.0], [4.0, 4.0], [1.0 + L, 2.0 - L]]
+    with pytest.raises(ValueError, match=r"disks 0 and 2 have the same centre \(1\.0, 2\.0\)"):
+        pykolm.fire_minimize(pykolm.State(pos, [0.5] * 3, L))
+    pos[2] = [1.0 + 1e-9, 2.0]
+    res = pykolm.fire_minimize(pykolm.State(pos, [0.5] * 3, L))
+    assert res.converged and res.energy == 0.0
+    gap = np.hypot(*(res.state.positions[0] - res.state.positions[2]))
+    assert gap >= 1.0 - 1e-9

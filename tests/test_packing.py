@@ -34,8 +34,7 @@ def test_composition_and_phi(N):
     assert np.all(st.radii[: N // 2] == dl / 2)
     assert np.all(st.radii[N // 2:] == ds / 2)   # odd N: the extra disk is small
     assert st.L == pytest.approx(pykolm.box_length(N, phi), rel=1e-15)
-    if N % 2 == 0:
-        assert st.phi == pytest.approx(phi, rel=1e-13)
+    assert st.phi == pytest.approx(phi, rel=1e-13)
     assert np.all(st.positions >= 0) and np.all(st.positions < st.L)
     assert st.shear_offset == 0.0
 
@@ -116,3 +115,37 @@ def test_box_length_rejects_bad_input(N, phi, name):
     value = N if name == "N" else phi
     with pytest.raises(ValueError, match=rf"{name}={re.escape(repr(value))} is invalid"):
         pykolm.box_length(N, phi)
+
+
+@pytest.mark.parametrize("N", [1, 3, 5, 101])
+@pytest.mark.parametrize("phi", [0.82, 0.3])
+def test_odd_N_gives_the_requested_phi(N, phi):
+    """Odd N: N//2 large and N - N//2 small disks, and L such that those disks
+    fill phi exactly (box_length says the same L)."""
+    st = pykolm.random_packing(N, phi, seed=2)
+    dl, ds = pykolm.diameters()
+    assert np.count_nonzero(st.radii == dl / 2) == N // 2
+    assert np.count_nonzero(st.radii == ds / 2) == N - N // 2
+    assert st.phi == pytest.approx(phi, rel=1e-14)
+    area = np.pi * (N // 2 * dl ** 2 + (N - N // 2) * ds ** 2) / 4
+    assert st.L == pytest.approx(np.sqrt(area / phi), rel=1e-15)
+    assert st.L == pykolm.box_length(N, phi)
+
+
+def test_even_N_box_length_is_the_mixture_formula_bit_for_bit():
+    dl, ds = pykolm.diameters()
+    for N in (2, 100, 16384):
+        assert pykolm.box_length(N, 0.82) == float(np.sqrt(np.pi * (dl ** 2 + ds ** 2) * N / (8.0 * 0.82)))
+
+
+def test_packing_beyond_memory_is_refused_before_allocating():
+    """10^11 disks would need terabytes: refused by name with the bytes it
+    would need, not a numpy allocation error."""
+    with pytest.raises(MemoryError, match=r"N=100000000000 is too large for this machine: a packing "
+                                          r"of it needs about [0-9.e+]+ GiB \(80 bytes a disk\), more than"):
+        pykolm.random_packing(10 ** 11, 0.8)
+
+
+def test_packing_outside_the_box_range_is_refused():
+    with pytest.raises(ValueError, match=r"N=1 and phi=1e-20 are invalid together: they give L=7\.[0-9]+e\+09"):
+        pykolm.random_packing(1, 1e-20)

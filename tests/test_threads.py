@@ -91,3 +91,17 @@ def test_fire_bit_identical_across_threads(restore_threads):
     assert a.steps == b.steps
     assert np.array_equal(a.state.positions, b.state.positions)
     assert a.energy == b.energy and a.max_force == b.max_force
+
+
+def test_more_threads_than_cores_warns(restore_threads):
+    """Threads beyond the cores share them: every step waits for the slowest
+    (290x slower at 1000 threads on 2 cores)."""
+    import os
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    with pytest.warns(RuntimeWarning, match=rf"n_threads={cores + 1} exceeds the {cores} cores"):
+        pykolm.set_num_threads(cores + 1)
+    assert pykolm.get_num_threads() == cores + 1
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        pykolm.set_num_threads(cores)
