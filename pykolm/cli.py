@@ -21,7 +21,7 @@ of runs (:mod:`pykolm.sweep_commands`), ``fit`` is :mod:`pykolm.fit_command`;
 Exit status: 0 success; 2 bad input (configuration error, existing output
 directory, missing or unreadable file, invalid argument: one line
 ``pykolm: error: ...`` on stderr, no traceback); 1 a run that failed
-(unstable integration, out of memory); 130 interrupted (Ctrl-C or SIGTERM;
+(unstable integration, out of memory, a full disk or quota); 130 interrupted (Ctrl-C or SIGTERM;
 ``run --resume`` continues from the last checkpoint).
 """
 import argparse
@@ -31,11 +31,10 @@ import sys
 import threading
 from pathlib import Path
 
+from .atomic import DiskFullError
 from .cli_common import (PROG, CLIError, add_run_arguments, config_and_output, error, fmt, integer,
                          interrupted, keys_help)
 
-# the names pykolm.sweep_commands imports from here
-_error, _integer = error, integer
 
 def _version():
     from ._version import __version__
@@ -278,6 +277,9 @@ def _main(argv):
     except KeyboardInterrupt:   # `run` says how to resume (_cmd_run)
         error("interrupted")
         return 130
+    except DiskFullError as exc:  # the file system failed, not the input
+        error(_one_line(exc))
+        return 1
     except (CLIError, ValueError, OSError) as exc:
         # ConfigError and ValueError from the API, OutputExistsError (a FileExistsError),
         # missing or unreadable files

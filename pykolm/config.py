@@ -16,6 +16,7 @@ import tomllib
 from dataclasses import dataclass, field
 
 from . import _validate
+from .flows import check_wavelength
 
 
 class ConfigError(ValueError):
@@ -215,10 +216,10 @@ class KolmogorovConfig(RunConfig):
         checkpoints of runs outside these limits still load and resume)."""
         super().check_new_run()
         L = self.box_length
-        if not L / self.mode >= 2.0:
-            raise ConfigError(f"mode={self.mode}: the wavelength L/mode = {L / self.mode:.3g} d0 is "
-                              f"shorter than two disk diameters: expected mode <= {math.floor(L / 2)} "
-                              f"at N={self.N}")
+        try:
+            check_wavelength(self.mode, L)
+        except ValueError as exc:
+            raise ConfigError(f"{exc} at N={self.N}") from None
         if self.n_bins > self.N:
             width = (f"bin_width={self.bin_width}" if self.bin_width is not None
                      else f"N={self.N} (the default bin width, {L / self.n_bins:.4g} at mode={self.mode})")

@@ -17,7 +17,7 @@ continues).
 """
 from pathlib import Path
 
-from .cli import CLIError, _error, _integer
+from .cli_common import CLIError, error, integer
 
 
 def add_commands(subparsers):
@@ -31,9 +31,9 @@ def add_commands(subparsers):
     p.add_argument("sweep_file", metavar="SWEEP.toml", help="the sweep file")
     p.add_argument("--output", "-o", metavar="DIR",
                    help="sweep directory (default: the sweep file's path without .toml)")
-    p.add_argument("--workers", type=_integer, metavar="K",
+    p.add_argument("--workers", type=integer, metavar="K",
                    help="worker processes of the local cluster (default: cores / threads per worker)")
-    p.add_argument("--threads-per-worker", type=_integer, metavar="T",
+    p.add_argument("--threads-per-worker", type=integer, metavar="T",
                    help="OpenMP threads of each run (default: cores / workers, 1 if neither is given)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on the workers of this running dask scheduler (tcp://HOST:PORT) "
@@ -85,7 +85,7 @@ def run_sweep_command(args):
                                   threads_per_worker=args.threads_per_worker,
                                   scheduler=args.scheduler, progress=args.progress)
     except KeyboardInterrupt:
-        _error(f"interrupted: the runs' checkpoints are kept; run the same command again to "
+        error(f"interrupted: the runs' checkpoints are kept; run the same command again to "
                f"continue (pykolm status {directory} shows where it is)")
         return 130
     counts = outcome.counts

@@ -533,7 +533,7 @@ def test_show_takes_a_run_directory_and_refuses_damaged_results_in_one_line(copi
     _one_error_line(pykolm_cmd("show", out), "as a pykolm result")
     r = pykolm_cmd("fit", out / "result.h5", "--out", tmp_path / "fit")
     assert r.returncode == 2 and len(r.stderr.splitlines()) == 1 and "Traceback" not in r.stderr
-    assert "as profiles" in r.stderr
+    assert "profiles/y" in r.stderr
 
 
 def test_a_resumed_run_records_the_source_of_each_part(copied_run):

@@ -545,7 +545,7 @@ def test_forcing_sine_matches_numpy(mode):
     """The core's vectorised sine against numpy's, over a whole box of free disks
     (arguments up to 2 pi * 2000), to 1.5 ulp at amplitude 1."""
     rng = np.random.default_rng(mode)
-    N, L = 4000, 1000.0
+    N, L = 4000, 4000.0
     pos = np.column_stack([rng.uniform(0, L, N), rng.uniform(0, L, N)])
     sim = pykolm.Simulation(pykolm.State(pos, np.full(N, 0.01), L),
                             pykolm.KolmogorovFlow(1.0, mode), dt=1e-9)
