@@ -194,8 +194,8 @@ def plot_profiles(result, path, *, dpi=150, size=(9.0, 7.0)):
         raise ValueError("plot_profiles needs at least one result")
     fig = _figure(size)
     axes = fig.subplots(2, 2, sharex=True).ravel()
-    panels = [("v_x", r"$v_x/A$", True), ("shear_rate", r"$\dot\gamma/A$", True),
-              ("sigma_xy", r"$\sigma_{xy}/A$", True), ("phi", r"$\phi$", False)]
+    panels = [("v_x", r"$v_x/A$", True), ("shear_rate", r"$\dot\gamma/A$ ($d_0^{-1}$)", True),
+              ("sigma_xy", r"$\sigma_{xy}/A$ ($k\,t_0/d_0$)", True), ("phi", r"$\phi$", False)]
     many = len(results) > 1
     for k, res in enumerate(results):
         cfg = res.config

@@ -261,7 +261,7 @@ def test_new_runs_that_cannot_be_profiles_or_do_not_fit_are_refused_before_anyth
     out = tmp_path / "run"
     L256 = pykolm.KolmogorovConfig(N=256).box_length
     cases = [(dict(N=256, n_blocks=2), r"n_blocks=2: expected at least 4 \(the steady-state check fits a trend"),
-             (dict(N=256, mode=1000), rf"mode=1000: the wavelength L/mode = .* expected mode <= {int(L256 // 2)}"),
+             (dict(N=256, mode=1000), rf"mode=1000 is invalid for L=.*: the wavelength L/mode = .* expected mode <= {int(L256 // 2)}"),
              (dict(N=4096, bin_width=1e-9), r"bin_width=1e-09: \d+ bins for 4096 disks: expected at most one"),
              (dict(N=10 ** 14), r"N=100000000000000: a run needs about .* GiB, more than this machine's"),
              (dict(N=256, window=[0, 1e12]), r"window=\[0.0, 1000000000000.0\]: the run's time-series "
