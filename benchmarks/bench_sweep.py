@@ -2,10 +2,10 @@
 
 A sweep of --runs small Kolmogorov runs (N = --n, window [1, --end] at A = 0.02,
 a checkpoint every --checkpoint-every steps, seeds 0..runs-1) is run three ways, each into a fresh temporary directory:
-  1. --dry-run's estimate (pykolm.study.calibrate: two calibration runs now),
+  1. --dry-run's estimate (pykolm.study.runner.calibrate: two calibration runs now),
      wall = sum of the runs' estimated seconds / workers;
   2. serially in this process with pykolm.run_kolmogorov on one thread;
-  3. pykolm.study.run_sweep on a LocalCluster of --workers processes x 1 thread.
+  3. pykolm.study.runner.run_sweep on a LocalCluster of --workers processes x 1 thread.
 Printed: each wall time; the sweep's CPU utilisation (CPU seconds of this
 process and its children, the cluster's workers, over wall x workers) and the
 machine's busy fraction over the sweep (/proc/stat: other load shows there);
@@ -54,8 +54,8 @@ def main(argv=None) -> int:
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
     import pykolm
-    from pykolm import study
-    from pykolm.sweep import Sweep, config_of, resolve
+    from pykolm.study import runner
+    from pykolm.study.sweep import Sweep, config_of, resolve
 
     base = dict(kind="kolmogorov", N=args.n, phi=0.82, amplitude=0.02, mode=1, window=[1.0, args.end],
                 n_blocks=4)
@@ -66,7 +66,7 @@ def main(argv=None) -> int:
           f"({sweep.points[0].particle_steps:.3g} particle-steps each); {args.workers} workers x 1 thread; "
           f"{os.cpu_count()} cores; load average {os.getloadavg()[0]:.2f} at the start")
 
-    rate = study.calibrate(phi=0.82)
+    rate = runner.calibrate(phi=0.82)
     estimate = sum(rate.seconds(p) for p in sweep.points) / args.workers
     print(f"dry-run estimate: {estimate:.2f} s wall ({rate.per_particle_step * 1e9:.3g} ns per "
           f"particle-step, {rate.per_run:.2g} s per run)")
@@ -81,13 +81,13 @@ def main(argv=None) -> int:
               f"{(cpu_seconds() - cpu0) / serial:.0%} of a core)")
 
         t0 = time.perf_counter()
-        with study.connect(workers=args.workers):
+        with runner.connect(workers=args.workers):
             pass
         cluster = time.perf_counter() - t0
         print(f"an empty LocalCluster of {args.workers} workers: {cluster:.2f} s to start and close")
 
         cpu0, (busy0, total0), t0 = cpu_seconds(), machine_busy(), time.perf_counter()
-        outcome = study.run_sweep(sweep, Path(tmp) / "sweep", workers=args.workers,
+        outcome = runner.run_sweep(sweep, Path(tmp) / "sweep", workers=args.workers,
                                   threads_per_worker=1, progress=False)
         wall = time.perf_counter() - t0
         cpu, (busy, total) = cpu_seconds() - cpu0, machine_busy()

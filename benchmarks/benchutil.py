@@ -144,7 +144,7 @@ def state_arrays(state):
 
 def save_state(path: Path, state, **meta) -> None:
     pos, rad, L = state_arrays(state)
-    from pykolm.atomic import atomic_path
+    from pykolm.runs.atomic import atomic_path
     with atomic_path(path) as tmp, open(tmp, "wb") as f:
         pickle.dump({"state": state, "positions": pos, "radii": rad, "L": L, "meta": meta}, f,
                     protocol=pickle.HIGHEST_PROTOCOL)

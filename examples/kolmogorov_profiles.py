@@ -15,9 +15,9 @@ N = 16384, AMPLITUDE = 1e-3, WINDOW = (20.0, 50.0) (hours on one machine).
 from pathlib import Path
 
 import pykolm
-from pykolm.cli import format_summary
-from pykolm.config import KolmogorovConfig
-from pykolm.figures import plot_profiles, plot_snapshot
+from pykolm.cli.main import format_summary
+from pykolm.runs.config import KolmogorovConfig
+from pykolm.analysis.figures import plot_profiles, plot_snapshot
 
 # ---- parameters (units d0, t0 = eta/k) -------------------------------------------
 N = 2048              # disks, 50:50 mixture, dL/dS = 1.4

@@ -1,5 +1,5 @@
 """Standard errors of least-squares fits, shared by every fit in pykolm
-(the non-local fits here, pykolm.rheology's local law, pykolm.propagator's
+(the non-local fits here, pykolm.analysis.rheology's local law, pykolm.analysis.propagator's
 Eq. (6))."""
 import numpy as np
 

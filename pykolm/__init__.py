@@ -5,19 +5,19 @@ t0 = eta / k, k = eta = 1. Sign conventions: see `Contacts`.
 """
 from ._version import __version__
 from ._core import BoxTooSmallError, StepTooLargeError, get_num_threads, have_openmp, set_num_threads
-from .config import ConfigError, KolmogorovConfig
-from .contacts import Contacts, contact_forces
-from .flows import KolmogorovFlow, NoFlow, SimpleShear
-from .minimize import FireResult, fire_minimize
-from .packing import box_length, diameters, random_packing
-from .simulate import Simulation
-from .state import State
-from .results import KolmogorovResult, load_result
-from .kolmogorov import OutputExistsError, run_kolmogorov
-from .propagator import fit_propagator, local_stress, measure_propagator
-from .rheology import fit_local_law, run_shear
-from .shear import ShearConfig, ShearResult, load_shear_result, run_shear_job
-from .catalog import load_sweep
+from .runs.config import ConfigError, KolmogorovConfig
+from .engine.contacts import Contacts, contact_forces
+from .engine.flows import KolmogorovFlow, NoFlow, SimpleShear
+from .engine.minimize import FireResult, fire_minimize
+from .engine.packing import box_length, diameters, random_packing
+from .engine.simulate import Simulation
+from .engine.state import State
+from .runs.results import KolmogorovResult, load_result
+from .runs.kolmogorov import OutputExistsError, run_kolmogorov
+from .analysis.propagator import fit_propagator, local_stress, measure_propagator
+from .analysis.rheology import fit_local_law, run_shear
+from .runs.shear import ShearConfig, ShearResult, load_shear_result, run_shear_job
+from .study.catalog import load_sweep
 
 __all__ = [
     "BoxTooSmallError", "ConfigError", "Contacts", "KolmogorovConfig", "KolmogorovResult",

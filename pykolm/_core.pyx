@@ -179,7 +179,7 @@ cdef class Engine:
     def __init__(self, positions, radii, double L, double offset, double skin,
                  bint adaptive=False):
         """positions (n, 2) and radii (n,) in [0, L) x [0, L) with the
-        Lees-Edwards offset in [-L/2, L/2): a State's (pykolm.engine.make_engine);
+        Lees-Edwards offset in [-L/2, L/2): a State's (pykolm.engine.core.make_engine);
         values the core cannot use are refused by its first list build."""
         pos = np.asarray(positions, dtype=np.float64)
         if pos.ndim != 2 or pos.shape[1] != 2:
@@ -288,7 +288,7 @@ cdef class Engine:
     def offset(self, double value):
         """Set the Lees-Edwards offset, wrapped into [-L/2, L/2) (offsets L apart
         are the same images)."""
-        from .state import wrap_offset
+        from .engine.state import wrap_offset
         self.box.offset = wrap_offset(_validate.real("offset", value), self.box.L)
 
     @property

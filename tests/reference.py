@@ -85,7 +85,7 @@ def last_step_velocities(sim):
     """The velocities the engine's last step moved by (v = u + F of the
     positions before it, from the step's own neighbour list), in user order."""
     e = sim._engine
-    return np.column_stack(pykolm.engine.to_user_order(e, e.vx, e.vy))
+    return np.column_stack(pykolm.engine.core.to_user_order(e, e.vx, e.vy))
 
 
 def le_wrap_point(x, y, L, offset):

@@ -10,7 +10,7 @@ import pytest
 
 import pykolm
 from pykolm import _core
-from pykolm.engine import AUTO_SKIN_START
+from pykolm.engine.core import AUTO_SKIN_START
 from reference import last_step_velocities, rebuild_steps
 
 
@@ -103,11 +103,11 @@ def test_the_skin_changes_the_speed_never_the_trajectory(relaxed, flow):
 def test_fire_takes_its_own_fixed_skin_for_auto(monkeypatch):
     """FIRE's lists have FIRE_SKIN when asked for "auto" (its results do not
     depend on the skin, so the engine it used is looked at)."""
-    from pykolm import minimize
+    from pykolm.engine import minimize
     engines = []
 
     def recording(*args, **kwargs):
-        engines.append(pykolm.engine.make_engine(*args, **kwargs))
+        engines.append(pykolm.engine.core.make_engine(*args, **kwargs))
         return engines[-1]
 
     monkeypatch.setattr(minimize, "make_engine", recording)

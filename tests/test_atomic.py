@@ -8,8 +8,8 @@ import tempfile
 
 import pytest
 
-from pykolm import atomic
-from pykolm.atomic import DiskFullError, WriteError, atomic_path
+from pykolm.runs import atomic
+from pykolm.runs.atomic import DiskFullError, WriteError, atomic_path
 
 CAUSES = {errno.ENOSPC: "ENOSPC", errno.EDQUOT: "EDQUOT", errno.EROFS: "EROFS",
           errno.EACCES: "EACCES"}

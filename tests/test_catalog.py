@@ -1,7 +1,8 @@
-"""The catalogue of a sweep directory (pykolm.catalog) and the ``pykolm
+"""The catalogue of a sweep directory (pykolm.study.catalog) and the ``pykolm
 sweep`` / ``pykolm status`` commands: statuses, parameters and summary
 numbers read back from the run directories, checked against the results'
 own loaders; the commands' output and exit codes."""
+import importlib
 import json
 import math
 import os
@@ -15,10 +16,10 @@ import pandas as pd
 import pytest
 
 import pykolm
-from pykolm import catalog, cli, study
-from pykolm.shear import load_shear_result
-from pykolm.sweep import Sweep, load_sweep_file, resolve
-from pykolm.sweep_commands import add_commands
+from pykolm.study import catalog, runner
+from pykolm.runs.shear import load_shear_result
+from pykolm.study.sweep import Sweep, load_sweep_file, resolve
+from pykolm.cli.sweep_commands import add_commands
 
 TINY = dict(kind="kolmogorov", N=64, phi=0.8, mode=1, amplitude=0.05, window=[0.5, 1.0], n_blocks=4,
             sample_every=5)
@@ -33,14 +34,14 @@ def swept(tmp_path_factory):
     points = resolve({"part": [{"base": TINY, "grid": {"seed": [0, 1, 2, 3, 4]}},
                                {"base": SHEAR}]})
     sweep = Sweep(points=points)
-    study.prepare(sweep, directory, dict(workers=1, threads_per_worker=1))
+    runner.prepare(sweep, directory, dict(workers=1, threads_per_worker=1))
     done, failed, pending, running, shear = points[0], points[1], points[2], points[3], points[5]
     threads = pykolm.get_num_threads()
     try:
         for point in (done, points[4], shear):
-            assert study.run_point(directory, point, threads=1)["outcome"] == "done"
+            assert runner.run_point(directory, point, threads=1)["outcome"] == "done"
         (directory / catalog.RUNS / failed.key / "checkpoint.npz").write_bytes(b"damaged")
-        assert study.run_point(directory, failed, threads=1)["outcome"] == "failed"
+        assert runner.run_point(directory, failed, threads=1)["outcome"] == "failed"
     finally:
         pykolm.set_num_threads(threads)
     holder = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)"])
@@ -53,7 +54,7 @@ def swept(tmp_path_factory):
 
 def test_one_row_per_run_with_its_status_and_parameters(swept):
     directory, points = swept
-    frame = pykolm.catalog.load_sweep(directory).set_index("key")
+    frame = pykolm.study.catalog.load_sweep(directory).set_index("key")
     assert len(frame) == 6
     for status in ("done", "failed", "pending", "running"):
         assert frame.loc[points[status].key, "status"] == status
@@ -106,7 +107,8 @@ def test_the_catalogue_files_hold_the_frame(swept):
 
 
 def pykolm_main(argv):
-    """pykolm.cli.main with the sweep and status commands (added as cli.py adds them)."""
+    """pykolm.cli.main with the sweep and status commands (added as cli/main.py adds them)."""
+    cli = importlib.import_module("pykolm.cli.main")  # the module: pykolm.cli.main is its main()
     parser = cli.build_parser(with_fit=False)
     sub = parser._subparsers._group_actions[0]   # the sub-commands
     if "sweep" not in sub.choices:

@@ -14,8 +14,8 @@ import pytest
 
 import pykolm
 from pykolm import cli
-from pykolm.checkpoint import write_checkpoint
-from pykolm.config import KolmogorovConfig
+from pykolm.runs.checkpoint import write_checkpoint
+from pykolm.runs.config import KolmogorovConfig
 
 PNG = b"\x89PNG\r\n\x1a\n"
 TINY = """\
@@ -81,10 +81,10 @@ def test_run_help_lists_every_config_key(capsys):
 
 
 def test_docs_config_md_is_the_table_of_the_config_class():
-    """docs/config.md is generated (pykolm.config.config_reference): every key
+    """docs/config.md is generated (pykolm.runs.config.config_reference): every key
     with its default, unit and meaning, so the page cannot drift."""
     from pathlib import Path
-    from pykolm.config import config_reference
+    from pykolm.runs.config import config_reference
     page = Path(__file__).resolve().parent.parent / "docs" / "config.md"
     assert page.read_text(encoding="utf-8") == config_reference()
     for f in dataclasses.fields(KolmogorovConfig):
@@ -263,7 +263,7 @@ def test_older_configs_beyond_the_new_limits_still_load():
     checkpoints of runs with coarser bins still load and resume."""
     cfg = KolmogorovConfig(N=64, phi=0.5, mode=1, bin_width=3.3)
     assert KolmogorovConfig.from_dict(cfg.to_dict()) == cfg
-    with pytest.raises(pykolm.config.ConfigError, match="4 bins per wavelength"):
+    with pytest.raises(pykolm.runs.config.ConfigError, match="4 bins per wavelength"):
         cfg.check_new_run()
 
 
@@ -404,12 +404,12 @@ def test_output_files_get_the_umask_permissions(tiny_run):
 
 
 def test_keyboard_interrupt_and_failed_run(tmp_path, capsys, monkeypatch):
-    import pykolm.kolmogorov
+    import pykolm.runs.kolmogorov
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(pykolm.kolmogorov, "run_kolmogorov", interrupted)
+    monkeypatch.setattr(pykolm.runs.kolmogorov, "run_kolmogorov", interrupted)
     cfg = write_config(tmp_path / "c.toml", TINY)
     # before the first checkpoint (during FIRE) there is nothing to resume
     assert cli.main(["run", str(cfg), "--output", str(tmp_path / "o")]) == 130
@@ -424,7 +424,7 @@ def test_keyboard_interrupt_and_failed_run(tmp_path, capsys, monkeypatch):
     def unstable(*args, **kwargs):
         raise pykolm.StepTooLargeError("unstable integration at step 7: reduce dt")
 
-    monkeypatch.setattr(pykolm.kolmogorov, "run_kolmogorov", unstable)
+    monkeypatch.setattr(pykolm.runs.kolmogorov, "run_kolmogorov", unstable)
     assert cli.main(["run", str(cfg), "--output", str(tmp_path / "o")]) == 1
     err = capsys.readouterr().err
     assert err == "pykolm: error: unstable integration at step 7: reduce dt\n"
@@ -443,7 +443,7 @@ def test_a_forced_run_that_fails_leaves_no_old_figures(copied_run, tmp_path):
 
 
 def test_threads_option_reaches_the_config(tmp_path, monkeypatch):
-    import pykolm.kolmogorov
+    import pykolm.runs.kolmogorov
 
     seen = {}
 
@@ -451,7 +451,7 @@ def test_threads_option_reaches_the_config(tmp_path, monkeypatch):
         seen.update(config=config, **kwargs)
         raise ValueError("stop here")
 
-    monkeypatch.setattr(pykolm.kolmogorov, "run_kolmogorov", fake)
+    monkeypatch.setattr(pykolm.runs.kolmogorov, "run_kolmogorov", fake)
     assert cli.main(["run", "--threads", "3", "--output", str(tmp_path / "x"), "--no-progress"]) == 2
     assert seen["config"].threads == 3
     assert seen["config"] == dataclasses.replace(KolmogorovConfig(), threads=3)  # embedded default
@@ -578,7 +578,7 @@ def test_each_config_value_is_checked_once_from_the_command_line_to_the_run(tmp_
     the run records are new values, checked once each; the run reuses the
     checked config (KolmogorovConfig.replace checks only what it changes)."""
     import collections
-    from pykolm import config as config_module
+    from pykolm.runs import config as config_module
     counts = collections.Counter()
     check = config_module.check_value
 

@@ -1,4 +1,4 @@
-"""pykolm.figures: snapshot (Fig. 1a) and profiles (Fig. 2) on small synthetic inputs."""
+"""pykolm.analysis.figures: snapshot (Fig. 1a) and profiles (Fig. 2) on small synthetic inputs."""
 import os
 from types import SimpleNamespace
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import pykolm
-from pykolm import figures
+from pykolm.analysis import figures
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

@@ -1,4 +1,4 @@
-"""End-to-end tests of the `pykolm fit` command (pykolm.fit_command): inputs, outputs, errors."""
+"""End-to-end tests of the `pykolm fit` command (pykolm.cli.fit_command): inputs, outputs, errors."""
 
 import argparse
 import errno
@@ -10,7 +10,7 @@ import meshio
 import numpy as np
 import pytest
 
-from pykolm import fit_command
+from pykolm.cli import fit_command
 
 L = 20.0
 Y = (np.arange(80) + 0.5) * L / 80

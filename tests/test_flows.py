@@ -1,12 +1,12 @@
 """The imposed flows' rules where flow and box meet: a Kolmogorov wavelength
-L / n of at least two disk diameters (pykolm.flows.check_wavelength, the rule
+L / n of at least two disk diameters (pykolm.engine.flows.check_wavelength, the rule
 of the API and of the run config)."""
 import re
 
 import pytest
 
 import pykolm
-from pykolm.flows import MIN_WAVELENGTH, check_wavelength
+from pykolm.engine.flows import MIN_WAVELENGTH, check_wavelength
 
 
 def test_short_wavelength_is_refused_where_flow_meets_box():

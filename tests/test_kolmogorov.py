@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import pykolm
-from pykolm.kolmogorov import CHECKPOINT, OutputExistsError
+from pykolm.runs.kolmogorov import CHECKPOINT, OutputExistsError
 
 TINY = dict(N=256, phi=0.80, amplitude=0.02, mode=1, window=[1.0, 3.0], n_blocks=4, threads=1)
 
@@ -46,7 +46,7 @@ def test_result_file_holds_the_blocks_and_describes_its_datasets(tiny_result):
         assert b.shape == (n, len(result.profiles["y"]))
         assert np.allclose(b.mean(axis=0), result.profiles[name], rtol=1e-14, atol=0)
         assert np.allclose(b.std(axis=0, ddof=1) / np.sqrt(n), result.errors[name], rtol=1e-12, atol=0)
-    c1 = np.abs(pykolm.profiles.fourier_coefficients(loaded.blocks["sigma_xy"], result.metadata["L"],
+    c1 = np.abs(pykolm.runs.profiles.fourier_coefficients(loaded.blocks["sigma_xy"], result.metadata["L"],
                                                      TINY["mode"])[:, 0])
     assert np.isclose(c1.std(ddof=1) / np.sqrt(n), result.fourier_err["sigma_xy"][0], rtol=1e-12)
     with h5py.File(out / "result.h5") as f:
@@ -120,7 +120,7 @@ def test_gsd_snapshot_of_a_sheared_state_lies_in_its_tilted_box(tmp_path):
     edge takes the image step together with its x shift by the offset. The
     contacts by brute force over the file's box equal pykolm's."""
     import gsd.hoomd
-    from pykolm.snapshots import write_snapshot
+    from pykolm.runs.snapshots import write_snapshot
     from reference import all_pairs
     sim = pykolm.Simulation(pykolm.random_packing(512, 0.84, seed=3), pykolm.SimpleShear(0.01))
     sim.run(1234)
@@ -210,7 +210,7 @@ def _run_until_checkpoint(cfg, out, step):
     checkpoint at or past `step` (deterministic: a kill from outside can come too
     late on a fast machine, after the run has finished)."""
     code = ("import json, os, signal, sys\n"
-            "import pykolm, pykolm.kolmogorov as k\n"
+            "import pykolm, pykolm.runs.kolmogorov as k\n"
             "write = k.write_checkpoint\n"
             "def write_then_die(path, data):\n"
             "    write(path, data)\n"
@@ -272,7 +272,7 @@ def test_new_runs_that_cannot_be_profiles_or_do_not_fit_are_refused_before_anyth
             pykolm.run_kolmogorov(cfg, output=out, progress=False)
         assert not out.exists()
     memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    assert pykolm.config.RUN_BYTES_PER_DISK * 10 ** 14 > memory
+    assert pykolm.runs.config.RUN_BYTES_PER_DISK * 10 ** 14 > memory
 
 
 def test_config_output_expands_the_home_directory_and_refuses_nul(monkeypatch, tmp_path):
@@ -297,7 +297,7 @@ def test_config_skin_is_auto_or_a_number(tmp_path):
 def test_a_checkpoint_write_that_fails_keeps_the_previous_one(tiny_result, tmp_path, monkeypatch):
     """A write that dies half-way (here: np.savez raising after part of the
     file) leaves the last complete checkpoint in place and no temporary file."""
-    from pykolm import checkpoint
+    from pykolm.runs import checkpoint
     _, out = tiny_result
     path = tmp_path / CHECKPOINT
     data = checkpoint.read_checkpoint(out / CHECKPOINT)
@@ -340,7 +340,7 @@ def _entries(path):
 
 
 def test_a_checkpoint_carries_its_format_version_and_checksums(mid_run):
-    from pykolm import checkpoint
+    from pykolm.runs import checkpoint
     _, _, mid = mid_run
     raw = _entries(mid / CHECKPOINT)
     assert int(raw["format_version"]) == checkpoint.FORMAT_VERSION == 2
@@ -360,7 +360,7 @@ def test_a_damaged_checkpoint_is_refused_by_name(mid_copy, damage):
     matching checksum) is refused; so is a format this pykolm does not read.
     Each resumed with a NaN surfacing as 'a bin held no disk', or a changed
     profile, without them."""
-    from pykolm import checkpoint
+    from pykolm.runs import checkpoint
     cfg, _, out = mid_copy
     path = out / CHECKPOINT
     data = _entries(path)
@@ -435,7 +435,7 @@ def test_config_toml_round_trips_any_output_path():
 def test_an_interrupt_in_the_first_chunk_resumes_from_the_relaxed_packing(tmp_path, monkeypatch):
     """A checkpoint is written right after FIRE: an interrupt before the first
     interval's checkpoint (FIRE can outlast it) resumes, and equals the whole run."""
-    from pykolm.simulate import Simulation
+    from pykolm.engine.simulate import Simulation
     whole = pykolm.run_kolmogorov(TINY, output=tmp_path / "a", progress=False)
     real_advance = Simulation._advance
 
@@ -456,7 +456,7 @@ def test_an_interrupt_in_the_first_chunk_resumes_from_the_relaxed_packing(tmp_pa
 
 def test_the_summary_prints_the_window_as_run(tiny_result):
     """TINY asks for 1 <= A t/d0 <= 3; whole blocks make it steps 480 .. 1520."""
-    from pykolm.cli import format_summary
+    from pykolm.cli.main import format_summary
     result, _ = tiny_result
     assert list(result.metadata["window_steps"]) == [480, 1520]
     assert "window       0.96 <= A t/d0 <= 3.04 in 4 blocks" in format_summary(result)

@@ -54,7 +54,7 @@ def test_dense_contacts_match_brute_force(relaxed300, flow, skin, checked):
     sim = pykolm.Simulation(relaxed300, flow, dt=0.1, skin=skin)
     assert check_before_rebuilds(sim, 300) >= checked
     if skin == "auto":
-        assert sim._engine.list_skin != pykolm.engine.AUTO_SKIN_START
+        assert sim._engine.list_skin != pykolm.engine.core.AUTO_SKIN_START
 
 
 def test_affine_motion_does_not_age_the_list():
@@ -396,7 +396,7 @@ def test_coarse_grid_of_a_dilute_box_lists_every_contact(offset_frac):
     pos[::40, 1] = base.L - 0.2
     pos[1::40] = pos[::40] + [0.3, 0.5]
     st = pykolm.State(pos, base.radii, base.L, offset_frac * base.L)
-    e = pykolm.engine.make_engine(st, 0.3)
+    e = pykolm.engine.core.make_engine(st, 0.3)
     e.update_list()
     assert e.cells == 40 ** 2 < (np.floor(base.L / (2 * base.radii.max() + 0.3))) ** 2
     c = pykolm.contact_forces(st, skin=0.3)
@@ -409,6 +409,6 @@ def test_dense_grid_has_cells_of_the_cutoff():
     """A dense packing's grid is the cutoff's: floor(L / (2 Rmax + skin)) a side."""
     st = pykolm.random_packing(2000, 0.82, seed=1)
     for skin in (0.1, 0.3, 1.0):
-        e = pykolm.engine.make_engine(st, skin)
+        e = pykolm.engine.core.make_engine(st, skin)
         e.update_list()
         assert e.cells == int(st.L // (2 * st.radii.max() + skin)) ** 2

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import pykolm
-from pykolm import profiles
+from pykolm.runs import profiles
 
 
 def test_spectral_and_central_derivatives_of_a_sine():

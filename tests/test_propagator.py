@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 import pykolm
-from pykolm import profiles
+from pykolm.runs import profiles
 from pykolm.fem import LocalLaw
-from pykolm.propagator import fit_propagator, propagator_from_blocks
+from pykolm.analysis.propagator import fit_propagator, propagator_from_blocks
 
 LAW = LocalLaw(etabar=2.0, a=0.3, b=2.0, c=10.0, phi_J=0.842)   # shear thinning: sigma_L is non-linear
 

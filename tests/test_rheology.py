@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from pykolm.fem import LocalLaw
-from pykolm.rheology import fit_local_law, run_shear
+from pykolm.analysis.rheology import fit_local_law, run_shear
 
 TRUE = LocalLaw(etabar=0.8, a=0.45, b=2.2, c=30.0, phi_J=0.842)
 

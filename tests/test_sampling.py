@@ -4,7 +4,7 @@ import pytest
 
 import pykolm
 from pykolm import _core
-from pykolm.profiles import COL
+from pykolm.runs.profiles import COL
 
 from reference import all_pairs
 

@@ -1,4 +1,4 @@
-"""pykolm.shear and `pykolm shear`: the simple-shear run, its files, resume, the CLI.
+"""pykolm.runs.shear and `pykolm shear`: the simple-shear run, its files, resume, the CLI.
 
 One tiny run (N = 64, phi = 0.8, gdot = 0.05, strain window [0.5, 1.5], 40
 samples in 4 blocks, one thread) is shared by the module; the checks compare
@@ -13,11 +13,13 @@ import h5py
 import numpy as np
 import pytest
 
-from pykolm import SimpleShear, Simulation, cli, contact_forces, shear, shear_command
-from pykolm.config import ConfigError
-from pykolm.kolmogorov import OutputExistsError
-from pykolm.rheology import run_shear
-from pykolm.shear import RESULT, ShearConfig, load_shear_result, run_shear_job
+from pykolm import SimpleShear, Simulation, cli, contact_forces
+from pykolm.cli import shear_command
+from pykolm.runs import shear
+from pykolm.runs.config import ConfigError
+from pykolm.runs.kolmogorov import OutputExistsError
+from pykolm.analysis.rheology import run_shear
+from pykolm.runs.shear import RESULT, ShearConfig, load_shear_result, run_shear_job
 
 TINY = dict(N=64, phi=0.8, rate=0.05, window=[0.5, 1.5], samples=40, n_blocks=4, threads=1,
             checkpoint_every=25)
@@ -251,7 +253,7 @@ def test_help_lists_every_key(main, capsys):
 def test_docs_table_is_every_key_with_its_default_unit_and_meaning():
     from pathlib import Path
 
-    from pykolm.config import config_keys
+    from pykolm.runs.config import config_keys
     page = (Path(__file__).parent.parent / "docs" / "shear.md").read_text()
     for key, default, unit, meaning in config_keys(ShearConfig):
         assert f"| `{key}` | `{default}` | {unit} | {meaning} |" in page, key

@@ -418,7 +418,7 @@ def test_checkpoint_restart_bit_identical(flow, through_file, skin):
         data = roundtrip_npz(data)
     rebuilds_at_checkpoint = first.n_rebuilds
     if skin == "auto":
-        assert data["list_skin"] != pykolm.engine.AUTO_SKIN_START  # it had adapted
+        assert data["list_skin"] != pykolm.engine.core.AUTO_SKIN_START  # it had adapted
     resumed = pykolm.Simulation.from_checkpoint(data, flow)
     assert resumed.step == M and resumed.time == pytest.approx(first.time, rel=0)
     np.testing.assert_array_equal(resumed.velocities, first.velocities)
@@ -439,10 +439,10 @@ def test_checkpoint_restart_bit_identical(flow, through_file, skin):
 @pytest.mark.parametrize("skin", [0.3, "auto"])
 def test_checkpoints_of_format_1_without_the_lists_age_and_skin_resume(skin):
     """Format 1 checkpoints may lack list_time, list_skin, time0 and step0:
-    pykolm.checkpoint.upgrade gives the list the skin a new list gets and its
+    pykolm.runs.checkpoint.upgrade gives the list the skin a new list gets and its
     age from the restart, which moves the rebuilds but never the trajectory;
     Simulation.from_checkpoint itself takes complete checkpoints only."""
-    from pykolm import checkpoint
+    from pykolm.runs import checkpoint
     st = pykolm.random_packing(400, 0.84, seed=8)
     flow = pykolm.KolmogorovFlow(0.05, 1)
     full = pykolm.Simulation(st, flow, dt=0.1, skin=skin).run(600)
@@ -454,7 +454,7 @@ def test_checkpoints_of_format_1_without_the_lists_age_and_skin_resume(skin):
     upgraded = checkpoint.simulation_part(checkpoint.upgrade(roundtrip_npz(old)))
     resumed = pykolm.Simulation.from_checkpoint(upgraded, flow)
     assert resumed.time == pytest.approx(300 * 0.1, rel=1e-15)
-    new_list_skin = 0.3 if skin == 0.3 else pykolm.engine.AUTO_SKIN_START
+    new_list_skin = 0.3 if skin == 0.3 else pykolm.engine.core.AUTO_SKIN_START
     assert resumed._engine.list_skin == new_list_skin and resumed._engine.reference()[3] == 0.0
     resumed.run(300)
     assert np.array_equal(resumed.state.positions, full.state.positions)

@@ -1,4 +1,4 @@
-"""Sweeps on dask.distributed (pykolm.study), on a LocalCluster of 2 worker
+"""Sweeps on dask.distributed (pykolm.study.runner), on a LocalCluster of 2 worker
 processes listening on 127.0.0.1: results bit-identical to the same points
 run one by one, a killed worker's run resumed elsewhere, an interrupted sweep
 restarted without running a finished point again, failures recorded and
@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 import pykolm
-from pykolm import catalog, study
-from pykolm.shear import load_shear_result, run_shear_job
-from pykolm.sweep import Sweep, config_of, resolve
+from pykolm.study import catalog, runner
+from pykolm.runs.shear import load_shear_result, run_shear_job
+from pykolm.study.sweep import Sweep, config_of, resolve
 
 TINY = dict(kind="kolmogorov", N=64, phi=0.8, mode=1, amplitude=0.05, window=[0.5, 1.0], n_blocks=4,
             sample_every=5)
@@ -71,7 +71,7 @@ def test_two_workers_match_serial_runs_and_a_failure_does_not_stop_the_sweep(tmp
     # a damaged checkpoint: its run fails, is retried once, fails again
     run_dir(tmp_path / "sweep", broken).mkdir(parents=True)
     (run_dir(tmp_path / "sweep", broken) / "checkpoint.npz").write_bytes(b"not a checkpoint")
-    outcome = study.run_sweep(sweep, tmp_path / "sweep", workers=2, threads_per_worker=1,
+    outcome = runner.run_sweep(sweep, tmp_path / "sweep", workers=2, threads_per_worker=1,
                               progress=False)
     assert outcome.counts == {"done": 3, "failed": 1, "running": 0, "pending": 0}
     assert [key for key, _ in outcome.failures] == [broken.key]
@@ -105,7 +105,7 @@ def test_a_killed_worker_s_run_is_resumed_and_matches_the_serial_run(tmp_path):
 
     watcher = threading.Thread(target=kill_one_mid_run)
     watcher.start()
-    outcome = study.run_sweep(sweep, directory, workers=2, threads_per_worker=1, progress=False)
+    outcome = runner.run_sweep(sweep, directory, workers=2, threads_per_worker=1, progress=False)
     watcher.join()
     assert len(killed) == 1, "no run was caught mid-run"
     assert outcome.counts["done"] == 2
@@ -121,7 +121,7 @@ def test_an_interrupted_sweep_restarts_without_running_a_finished_point_again(tm
     directory = tmp_path / "sweep"
 
     def interrupt_after_the_first_result():
-        while not any(catalog.is_finished(run_dir(directory, p), pykolm.sweep.KINDS["kolmogorov"])
+        while not any(catalog.is_finished(run_dir(directory, p), pykolm.study.sweep.KINDS["kolmogorov"])
                       for p in sweep.points):
             time.sleep(0.02)
         _thread.interrupt_main()
@@ -129,12 +129,12 @@ def test_an_interrupted_sweep_restarts_without_running_a_finished_point_again(tm
     watcher = threading.Thread(target=interrupt_after_the_first_result)
     watcher.start()
     with pytest.raises(KeyboardInterrupt):
-        study.run_sweep(sweep, directory, workers=2, threads_per_worker=1, progress=False)
+        runner.run_sweep(sweep, directory, workers=2, threads_per_worker=1, progress=False)
     watcher.join()
     finished = {p.key: log_events(run_dir(directory, p)) for p in sweep.points
-                if catalog.run_status(run_dir(directory, p), pykolm.sweep.KINDS["kolmogorov"]) == "done"}
+                if catalog.run_status(run_dir(directory, p), pykolm.study.sweep.KINDS["kolmogorov"]) == "done"}
     assert 1 <= len(finished) < len(sweep.points)
-    outcome = study.run_sweep(sweep, directory, workers=2, threads_per_worker=1, progress=False)
+    outcome = runner.run_sweep(sweep, directory, workers=2, threads_per_worker=1, progress=False)
     assert outcome.counts["done"] == len(sweep.points)
     assert outcome.ran == len(sweep.points) - len(finished)
     for point in sweep.points:
@@ -147,9 +147,9 @@ def test_an_interrupted_sweep_restarts_without_running_a_finished_point_again(tm
 
 def test_a_finished_point_is_skipped_whatever_its_threads(tmp_path, restore_threads):
     (point,) = resolve({"base": TINY})
-    study.prepare(Sweep(points=(point,)), tmp_path, {})
-    assert study.run_point(tmp_path, point, threads=1)["outcome"] == "done"
-    assert study.run_point(tmp_path, point, threads=2)["outcome"] == "skipped"
+    runner.prepare(Sweep(points=(point,)), tmp_path, {})
+    assert runner.run_point(tmp_path, point, threads=1)["outcome"] == "done"
+    assert runner.run_point(tmp_path, point, threads=2)["outcome"] == "skipped"
     assert log_events(run_dir(tmp_path, point)) == ["start", "done"]
     assert_same_result(run_dir(tmp_path, point), serial(point, tmp_path / "serial"), "kolmogorov")
 
@@ -172,7 +172,7 @@ def test_a_live_lock_is_waited_for_and_a_dead_one_broken(tmp_path):
         acquired = threading.Event()
 
         def take():
-            with study.RunLock(lock, poll=0.05):
+            with runner.RunLock(lock, poll=0.05):
                 acquired.set()
 
         taker = threading.Thread(target=take)
@@ -199,14 +199,14 @@ def test_a_lock_of_a_reused_pid_or_a_silent_host_is_stale(tmp_path):
     old = time.time() - catalog.STALE_AFTER_S - 1
     os.utime(lock, (old, old))
     assert not catalog.holder_alive(catalog.read_lock(lock))
-    with study.RunLock(lock) as held:
+    with runner.RunLock(lock) as held:
         assert held.held() and json.loads(lock.read_text())["pid"] == os.getpid()
     assert not lock.exists()
 
 
 def test_plan_workers_fills_the_cores():
-    assert study.plan_workers(cores=8) == (8, 1)
-    assert study.plan_workers(workers=2, cores=8) == (2, 4)
-    assert study.plan_workers(threads_per_worker=4, cores=8) == (2, 4)
-    assert study.plan_workers(threads_per_worker=16, cores=8) == (1, 16)
-    assert study.plan_workers(3, 5, cores=8) == (3, 5)
+    assert runner.plan_workers(cores=8) == (8, 1)
+    assert runner.plan_workers(workers=2, cores=8) == (2, 4)
+    assert runner.plan_workers(threads_per_worker=4, cores=8) == (2, 4)
+    assert runner.plan_workers(threads_per_worker=16, cores=8) == (1, 16)
+    assert runner.plan_workers(3, 5, cores=8) == (3, 5)

@@ -1,4 +1,4 @@
-"""Sweep files -> points -> keys (pykolm.sweep): the points a file holds,
+"""Sweep files -> points -> keys (pykolm.study.sweep): the points a file holds,
 keys that depend on the resolved config only, and bad files refused with one
 line before anything runs."""
 import json
@@ -9,8 +9,8 @@ import textwrap
 
 import pytest
 
-from pykolm import sweep
-from pykolm.sweep import SweepError, load_sweep_file, resolve, run_key
+from pykolm.study import sweep
+from pykolm.study.sweep import SweepError, load_sweep_file, resolve, run_key
 
 BASE = dict(kind="kolmogorov", N=64, phi=0.8, mode=1, window=[0.5, 1.0], n_blocks=4, sample_every=5)
 
@@ -123,7 +123,7 @@ def test_canonical_form_and_a_pinned_key():
 
 def test_key_is_the_same_in_another_process():
     point = resolve({"base": dict(BASE, amplitude=0.05)})[0]
-    code = ("import json, sys; from pykolm.sweep import run_key; "
+    code = ("import json, sys; from pykolm.study.sweep import run_key; "
             "print(run_key('kolmogorov', json.loads(sys.argv[1])))")
     # another hash seed and the dict's keys in reverse order
     reversed_config = dict(reversed(list(point.config.items())))

@@ -1,21 +1,21 @@
 """``pykolm shear [CONFIG.toml] [-o DIR] [--force | --resume] [--threads N] [--no-progress]``.
 
 Random packing -> FIRE -> Lees-Edwards simple shear -> samples over the
-strain window (pykolm.shear.run_shear_job); writes config.toml,
+strain window (pykolm.runs.shear.run_shear_job); writes config.toml,
 checkpoint.npz and result.h5 into the output directory and prints the
-summary. The conventions are ``pykolm run``'s (pykolm.cli_common): the embedded
+summary. The conventions are ``pykolm run``'s (pykolm.cli.common): the embedded
 defaults without a config file, a run folder's own config.toml resumes that
 run, one-line errors, exit status 0 / 1 (a run that failed) / 2 (bad input)
 / 130 (interrupted, SIGTERM included: ``--resume`` continues).
 """
 import argparse
 
-from .cli_common import add_run_arguments, config_and_output, fmt, interrupted, keys_help
+from .common import add_run_arguments, config_and_output, fmt, interrupted, keys_help
 
 
 def add_command(subparsers):
     """Add the ``shear`` sub-command to `subparsers` (of pykolm's parser)."""
-    from .shear_config import ShearConfig
+    from ..runs.shear_config import ShearConfig
     p = subparsers.add_parser(
         "shear", help="run a simple shear (Lees-Edwards) and write its steady stresses",
         description="Random packing -> FIRE -> simple shear at rate gdot -> samples spread over "
@@ -34,8 +34,8 @@ def add_command(subparsers):
 
 def run(args):
     """The handler of ``pykolm shear``; returns the exit status."""
-    from .shear import CONFIG, RESULT, run_shear_job
-    from .shear_config import ShearConfig
+    from ..runs.shear import CONFIG, RESULT, run_shear_job
+    from ..runs.shear_config import ShearConfig
 
     cfg, out = config_and_output(args, ShearConfig, CONFIG)
     try:

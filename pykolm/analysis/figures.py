@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_path
+from ..runs.atomic import atomic_path
 
 #: Jamming area fraction drawn in the phi panel (Fig. 2d, red line).
 PHI_J = 0.842
@@ -260,7 +260,7 @@ def plot_fit(y, sigma_xy, comparison, L, path, *, sigma_xy_err=None, title=None,
     L, each model of ``comparison`` (a :class:`pykolm.fem.ModelComparison`):
     the local stress and the fitted 2nd / 4th order non-local profiles, with
     their xi and zeta in the legend. Returns the Figure."""
-    from .fem import model_profile  # scipy + scikit-fem: only when a fit is drawn
+    from ..fem import model_profile  # scipy + scikit-fem: only when a fit is drawn
 
     y = np.asarray(y, dtype=float)
     fine = np.linspace(0.0, L, 8 * y.size, endpoint=False)

@@ -4,7 +4,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _core, _validate
+from .. import _core, _validate
 
 # the shortest Kolmogorov wavelength L/n, in d0 (two disk diameters): below
 # it the forcing varies within a disk and the binned profiles cannot resolve it

@@ -1,5 +1,5 @@
 """Parameters of a run, from TOML or a dict, validated: RunConfig, what
-every run's config shares (pykolm.shear_config builds on it), and
+every run's config shares (pykolm.runs.shear_config builds on it), and
 KolmogorovConfig, a Kolmogorov-flow run's.
 
 Every error is a ConfigError whose message is one line naming the key and
@@ -15,8 +15,8 @@ import os
 import tomllib
 from dataclasses import dataclass, field
 
-from . import _validate
-from .flows import check_wavelength
+from .. import _validate
+from ..engine.flows import check_wavelength
 
 
 class ConfigError(ValueError):
@@ -115,21 +115,21 @@ class RunConfig:
 
     @functools.cached_property
     def box_length(self):
-        """L of the packing (pykolm.packing.box_length), computed once per config."""
-        from .packing import box_length
+        """L of the packing (pykolm.engine.packing.box_length), computed once per config."""
+        from ..engine.packing import box_length
         return box_length(self.N, self.phi, self.ratio)
 
     @functools.cached_property
     def largest_diameter(self):
         """dL, or dS for a single disk (the first N // 2 disks are large)."""
-        from .packing import diameters
+        from ..engine.packing import diameters
         large, small = diameters(self.ratio)
         return large if self.N >= 2 else small
 
     def smallest_N(self):
         """The fewest disks (at least 2) whose box at this phi and ratio exceeds
         twice the large diameter, as the neighbour list needs."""
-        from .packing import box_length, diameters
+        from ..engine.packing import box_length, diameters
         large, small = diameters(self.ratio)
         n = max(2, math.floor(32 * self.phi * large ** 2 / (math.pi * (large ** 2 + small ** 2))))
         while not box_length(n, self.phi, self.ratio) > 2 * large:
@@ -253,7 +253,7 @@ class KolmogorovConfig(RunConfig):
     def _check_series(self, memory):
         """The time series of the whole run is kept in memory (and written to
         result.h5): one row of SERIES_COLUMNS every sample_every steps."""
-        from ._core import SERIES_COLUMNS
+        from .._core import SERIES_COLUMNS
         end = self.window[1] * self.steps_per_strain
         rows = end / self.sample_every + 2
         need = 8.0 * len(SERIES_COLUMNS) * rows + RUN_BYTES_PER_DISK * self.N
@@ -408,7 +408,7 @@ def config_reference():
         "the key list of `pykolm run --help`; after changing a key, regenerate it with",
         "",
         "```text",
-        "python -c \"import pykolm.config as c; print(c.config_reference(), end='')\" > docs/config.md",
+        "python -c \"import pykolm.runs.config as c; print(c.config_reference(), end='')\" > docs/config.md",
         "```",
         "",
     ])

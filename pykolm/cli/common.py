@@ -15,10 +15,10 @@ class CLIError(Exception):
 
 def keys_help(cls, page, example, files):
     """A run command's --help epilog: every key of the run config class
-    `cls` with its default, unit and meaning (pykolm.config.config_keys; the
+    `cls` with its default, unit and meaning (pykolm.runs.config.config_keys; the
     docs `page` has the same table), the lines of an `example` config file
     and the `files` the run writes."""
-    from .config import config_keys
+    from ..runs.config import config_keys
     keys = config_keys(cls)
     width = max(len(k) for k, *_ in keys)
     lines = [f"configuration keys (TOML, all optional; {page} has the same table):"]
@@ -68,7 +68,7 @@ def config_and_output(args, cls, config_name):
     config.toml, `config_name`, continues that run in that folder), else the
     config.toml of DIR for --resume -o DIR, else the embedded defaults;
     --threads replaces the config's threads, --output its output."""
-    from .config import ConfigError, read_toml
+    from ..runs.config import ConfigError, read_toml
 
     out = None if args.output is None else Path(args.output)
     if args.config is not None:
@@ -96,7 +96,7 @@ def is_run_config(path, table, config_name):
     """Whether `path` is the config file (`config_name`) a run wrote into its
     folder: named so, without an output key (the folder is the output), next
     to the run's checkpoint."""
-    from .checkpoint import NAME as CHECKPOINT
+    from ..runs.checkpoint import NAME as CHECKPOINT
     return path.name == config_name and "output" not in table and (path.parent / CHECKPOINT).is_file()
 
 
@@ -105,7 +105,7 @@ def interrupted(command, out):
     COMMAND --resume -o OUT`), or that it cannot; returns the exit status 130."""
     import shlex
 
-    from .checkpoint import NAME as CHECKPOINT
+    from ..runs.checkpoint import NAME as CHECKPOINT
     if (Path(out) / CHECKPOINT).is_file():
         error(f"interrupted: continue from the last checkpoint with "
               f"`pykolm {command} --resume -o {shlex.quote(str(out))}`")

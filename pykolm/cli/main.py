@@ -14,8 +14,8 @@
 snapshot.gsd, checkpoint.npz, config.toml, snapshot.png (Fig. 1a) and
 profiles.png (Fig. 2) into the output directory and prints the summary that
 ``show`` prints for a result file. ``shear`` is a simple-shear run
-(:mod:`pykolm.shear_command`), ``sweep`` and ``status`` run and follow a sweep
-of runs (:mod:`pykolm.sweep_commands`), ``fit`` is :mod:`pykolm.fit_command`;
+(:mod:`pykolm.cli.shear_command`), ``sweep`` and ``status`` run and follow a sweep
+of runs (:mod:`pykolm.cli.sweep_commands`), ``fit`` is :mod:`pykolm.cli.fit_command`;
 ``show`` prints the summary of a Kolmogorov or a simple-shear result.
 
 Exit status: 0 success; 2 bad input (configuration error, existing output
@@ -31,13 +31,13 @@ import sys
 import threading
 from pathlib import Path
 
-from .atomic import DiskFullError
-from .cli_common import (PROG, CLIError, add_run_arguments, config_and_output, error, fmt, integer,
+from ..runs.atomic import DiskFullError
+from .common import (PROG, CLIError, add_run_arguments, config_and_output, error, fmt, integer,
                          interrupted, keys_help)
 
 
 def _version():
-    from ._version import __version__
+    from .._version import __version__
     return __version__
 
 
@@ -80,7 +80,7 @@ def build_parser(with_fit=True):
     fit_help = "fit local / 2nd / 4th-order non-local models to measured stress profiles"
     if with_fit:
         from . import fit_command  # scipy + scikit-fem: imported only for `pykolm fit`
-        p = sub.add_parser("fit", help=fit_help, description=fit_help + " (pykolm.fit_command)")
+        p = sub.add_parser("fit", help=fit_help, description=fit_help + " (pykolm.cli.fit_command)")
         fit_command.add_arguments(p)
         p.set_defaults(handler=fit_command.run)
     else:
@@ -98,7 +98,7 @@ def _command(argv):
 
 
 def _run_keys_help():
-    from .config import KolmogorovConfig
+    from ..runs.config import KolmogorovConfig
     return keys_help(KolmogorovConfig, "docs/config.md",
                      ["N = 2048", "phi = 0.82", "amplitude = 1e-3", "mode = 2", "window = [20.0, 50.0]",
                       'output = "kolmogorov-n2"'],
@@ -170,8 +170,8 @@ def format_summary(result, source=None):
 # --------------------------------------------------------------------------- commands
 
 def _cmd_run(args):
-    from .config import KolmogorovConfig
-    from .kolmogorov import CONFIG, FIGURES, run_kolmogorov
+    from ..runs.config import KolmogorovConfig
+    from ..runs.kolmogorov import CONFIG, FIGURES, run_kolmogorov
 
     cfg, out = config_and_output(args, KolmogorovConfig, CONFIG)
     try:
@@ -187,8 +187,8 @@ def _cmd_run(args):
 
 def write_figures(result, out):
     """snapshot.png (Fig. 1a) and profiles.png (Fig. 2) of `result` into `out`."""
-    from . import figures
-    from .kolmogorov import FIGURES
+    from ..analysis import figures
+    from ..runs.kolmogorov import FIGURES
 
     out = Path(out)
     snapshot, profiles = FIGURES
@@ -201,8 +201,8 @@ def write_figures(result, out):
 
 
 def _cmd_show(args):
-    from .kolmogorov import RESULT
-    from .results import load_result
+    from ..runs.kolmogorov import RESULT
+    from ..runs.results import load_result
 
     path = Path(args.result)
     if path.is_dir():  # a run's output directory
@@ -210,7 +210,7 @@ def _cmd_show(args):
     if not path.exists():
         raise FileNotFoundError(f"result file {str(path)!r} does not exist")
     try:
-        from .shear import KIND as SHEAR, load_shear_result
+        from ..runs.shear import KIND as SHEAR, load_shear_result
         if _result_kind(path) == SHEAR:
             from .shear_command import format_shear_summary
             print(format_shear_summary(load_shear_result(path), str(path)))

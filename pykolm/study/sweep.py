@@ -90,10 +90,10 @@ class Kind:
 
 
 KINDS = {
-    "kolmogorov": Kind("kolmogorov", "pykolm.kolmogorov", "KolmogorovConfig", "run_kolmogorov",
-                       "pykolm.catalog:kolmogorov_summary", finished=("result.h5", "snapshot.gsd")),
-    "shear": Kind("shear", "pykolm.shear", "ShearConfig", "run_shear_job",
-                  "pykolm.catalog:shear_summary"),
+    "kolmogorov": Kind("kolmogorov", "pykolm.runs.kolmogorov", "KolmogorovConfig", "run_kolmogorov",
+                       "pykolm.study.catalog:kolmogorov_summary", finished=("result.h5", "snapshot.gsd")),
+    "shear": Kind("shear", "pykolm.runs.shear", "ShearConfig", "run_shear_job",
+                  "pykolm.study.catalog:shear_summary"),
 }
 
 

@@ -25,11 +25,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _validate
-from .fem._checks import numeric
-from .fem._stats import standard_errors
-from .profiles import fourier_coefficients
-from .results import KolmogorovResult, load_result
+from .. import _validate
+from ..fem._checks import numeric
+from ..fem._stats import standard_errors
+from ..runs.profiles import fourier_coefficients
+from ..runs.results import KolmogorovResult, load_result
 
 
 @dataclass(frozen=True)

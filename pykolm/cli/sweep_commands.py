@@ -4,8 +4,8 @@
                  [--scheduler ADDRESS] [--dry-run] [--no-progress]
     pykolm status DIR
 
-``sweep`` runs every point of a sweep file (pykolm.sweep) on dask.distributed
-(pykolm.study) into DIR/runs/KEY/ and writes DIR/catalog.csv; run again, it
+``sweep`` runs every point of a sweep file (pykolm.study.sweep) on dask.distributed
+(pykolm.study.runner) into DIR/runs/KEY/ and writes DIR/catalog.csv; run again, it
 skips finished runs and resumes interrupted ones. ``--dry-run`` prints the
 points, the particle-steps of each and the estimated time, and runs nothing.
 ``status`` prints the counts by status, the failures and the time left.
@@ -17,7 +17,7 @@ continues).
 """
 from pathlib import Path
 
-from .cli_common import CLIError, error, integer
+from .common import CLIError, error, integer
 
 
 def add_commands(subparsers):
@@ -65,8 +65,8 @@ def sweep_directory(args):
 
 def run_sweep_command(args):
     """The handler of ``pykolm sweep``; returns the exit status."""
-    from . import catalog, study
-    from .sweep import load_sweep_file
+    from ..study import catalog, runner
+    from ..study.sweep import load_sweep_file
 
     _at_least_one("--workers", args.workers)
     _at_least_one("--threads-per-worker", args.threads_per_worker)
@@ -81,7 +81,7 @@ def run_sweep_command(args):
         print(dry_run_report(sweep, directory, args))
         return 0
     try:
-        outcome = study.run_sweep(sweep, directory, workers=args.workers,
+        outcome = runner.run_sweep(sweep, directory, workers=args.workers,
                                   threads_per_worker=args.threads_per_worker,
                                   scheduler=args.scheduler, progress=args.progress)
     except KeyboardInterrupt:
@@ -100,14 +100,14 @@ def run_sweep_command(args):
 def dry_run_report(sweep, directory, args):
     """The table ``--dry-run`` prints: each point with its kind, status in
     `directory`, particle-steps and estimated time, and the totals."""
-    from . import catalog, study
-    from .sweep import KINDS
+    from ..study import catalog, runner
+    from ..study.sweep import KINDS
 
     points = sweep.points
     heaviest = max(points, key=lambda p: p.particle_steps)
-    rate = study.calibrate(phi=heaviest.config.get("phi", 0.82))
+    rate = runner.calibrate(phi=heaviest.config.get("phi", 0.82))
     if args.scheduler is None:
-        workers, threads = study.plan_workers(args.workers, args.threads_per_worker)
+        workers, threads = runner.plan_workers(args.workers, args.threads_per_worker)
         slots = f"{workers} worker{'s' if workers != 1 else ''} x {threads} thread{'s' if threads != 1 else ''}"
     else:
         workers, threads = None, args.threads_per_worker or 1
@@ -134,7 +134,7 @@ def dry_run_report(sweep, directory, args):
 
 def status_command(args):
     """The handler of ``pykolm status``; returns the exit status."""
-    from . import catalog
+    from ..study import catalog
 
     directory = Path(args.directory)
     if not (directory / catalog.RUNS).is_dir():

@@ -1,7 +1,7 @@
 """``pykolm fit``: fit local / 2nd / 4th order non-local models to measured profiles.
 
 The command and its file handling; the models and fits are
-:func:`pykolm.fem.compare_models`, the figure :func:`pykolm.figures.plot_fit`.
+:func:`pykolm.fem.compare_models`, the figure :func:`pykolm.analysis.figures.plot_fit`.
 
 Input (one or more files):
   HDF5: datasets ``profiles/y`` (bin positions, d0), ``profiles/sigma_xy``,
@@ -38,10 +38,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ._version import __version__, source_revision
-from .fem import _checks, compare_models, profiles_mesh
-from .figures import plot_fit
-from .atomic import DiskFullError, atomic_path
+from .._version import __version__, source_revision
+from ..fem import _checks, compare_models, profiles_mesh
+from ..analysis.figures import plot_fit
+from ..runs.atomic import DiskFullError, atomic_path
 
 PROG = "pykolm fit"
 _ORDERS = {"2": (0, 2), "4": (0, 4), "both": (0, 2, 4)}

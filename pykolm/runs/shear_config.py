@@ -2,21 +2,21 @@
 
 The keys shared with a Kolmogorov run (N, phi, ratio, dt, seed, n_blocks,
 fire_ftol, threads, skin, checkpoint_every, output) are checked by
-:mod:`pykolm.config`'s rules, so both runs accept and refuse the same
+:mod:`pykolm.runs.config`'s rules, so both runs accept and refuse the same
 values with the same messages; every error is a one-line ConfigError.
 """
 import math
 import numbers
 from dataclasses import dataclass
 
-from . import _validate
+from .. import _validate
 from .config import ConfigError, RunConfig, check_value, config_key, run_key
 
 
 @dataclass(frozen=True)
 class ShearConfig(RunConfig):
     """A simple-shear run (units d0, t0 = eta/k). Each key's meaning, unit
-    and default: pykolm.config.config_keys(ShearConfig) (docs/shear.md).
+    and default: pykolm.runs.config.config_keys(ShearConfig) (docs/shear.md).
 
     The flow u = (rate y, 0) with Lees-Edwards images shears a FIRE-relaxed
     random packing; the strain window [start, end] of rate * t is sampled at
@@ -44,7 +44,7 @@ class ShearConfig(RunConfig):
     @staticmethod
     def check_value(key, value):
         """`value` of `key` checked: window, rate and samples by the rules of
-        a shear run, the other keys by pykolm.config.check_value."""
+        a shear run, the other keys by pykolm.runs.config.check_value."""
         if key == "window":
             ok = (isinstance(value, (list, tuple)) and len(value) == 2
                   and all(isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)

@@ -3,7 +3,7 @@ samples spread evenly over a strain window -> steady stresses with block
 errors, the power balance and a steady-state verdict, in files.
 
 The sampling protocol (sample_steps, measure, window_statistics) is the one
-of every simple-shear measurement in pykolm (pykolm.rheology.run_shear too).
+of every simple-shear measurement in pykolm (pykolm.analysis.rheology.run_shear too).
 The run advances in chunks that end on sample and checkpoint steps; a
 checkpoint holds the engine state and every sample so far, so a resumed run
 is bit-identical to an uninterrupted one.
@@ -15,18 +15,19 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _core, checkpoint
-from ._version import __version__, source_revision
-from .flows import SimpleShear
+from .. import _core
+from . import checkpoint
+from .._version import __version__, source_revision
+from ..engine.flows import SimpleShear
 from .atomic import atomic_path, remove_leftovers
 from .kolmogorov import OutputExistsError
-from .minimize import fire_minimize
-from .packing import random_packing
+from ..engine.minimize import fire_minimize
+from ..engine.packing import random_packing
 from .profiles import block_statistics, too_few_blocks, trend_test
 from .results import ResultReader, describe, open_result, write_attributes, write_state
 from .shear_config import ShearConfig
-from .simulate import Simulation
-from .state import State
+from ..engine.simulate import Simulation
+from ..engine.state import State
 
 __all__ = ["CHECKPOINT", "CONFIG", "RESULT", "SERIES", "ShearConfig", "ShearResult", "load_shear_result",
            "measure", "measure_shear", "run_shear_job", "sample_steps", "window_statistics"]
@@ -56,7 +57,7 @@ STEADY = {
     "pressure": ("k", "pressure (sigma_xx + sigma_yy) / 2"),
     "contact_number": ("1", "contacts per disk, 2 n_contacts / N (rattlers included)"),
 }
-#: every entry of a run's checkpoint (pykolm.checkpoint's format): the run's
+#: every entry of a run's checkpoint (pykolm.runs.checkpoint's format): the run's
 #: records, the samples so far as rows of SERIES, and the Simulation's
 CHECKPOINT_KEYS = ("pykolm_version", "config_json", "fire_json", "sources_json", "series", "wall",
                    "resumed") + checkpoint.SIMULATION_ENTRIES
@@ -108,7 +109,7 @@ def window_statistics(series, window_steps, *, rate, dt, L, N, n_blocks):
 
 def steady_state_check(blocks, n_sigma=3.0, tolerance=0.02):
     """The steady-state verdict of the window's block means (name ->
-    (n_blocks,)): each name's by pykolm.profiles.trend_test; fewer than 4
+    (n_blocks,)): each name's by pykolm.runs.profiles.trend_test; fewer than 4
     blocks leave it undetermined."""
     undetermined = too_few_blocks(len(next(iter(blocks.values()))))
     if undetermined:

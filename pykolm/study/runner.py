@@ -25,7 +25,7 @@ from pathlib import Path
 
 from . import catalog
 from .catalog import CHECKPOINT, ERROR, LOCK, LOG, POINT, RUNS, SWEEP_FILE, SWEEP_INFO
-from .atomic import atomic_path
+from ..runs.atomic import atomic_path
 from .sweep import KINDS
 
 # how often the driver looks at the futures and at the running runs' checkpoints
@@ -248,7 +248,7 @@ def connect(scheduler=None, workers=None, threads_per_worker=None):
 
 def run_sweep(sweep, directory, *, workers=None, threads_per_worker=None, scheduler=None,
               progress=True, retries=1):
-    """Run every point of `sweep` (a pykolm.sweep.Sweep) into `directory`
+    """Run every point of `sweep` (a pykolm.study.sweep.Sweep) into `directory`
     and write its catalogue; returns a SweepOutcome.
 
     Without `scheduler`, a LocalCluster of plan_workers(workers,
@@ -362,8 +362,8 @@ def calibrate(phi=0.82):
     """A Rate measured now on this machine, on one thread: a small and a
     larger Kolmogorov run at area fraction `phi` (about a second in all),
     after a warm-up run that is not timed."""
-    from .config import KolmogorovConfig
-    from .kolmogorov import run_kolmogorov
+    from ..runs.config import KolmogorovConfig
+    from ..runs.kolmogorov import run_kolmogorov
 
     shapes = {"warm-up": (64, 0.05, (0.5, 1.0)), "small": (64, 0.05, (0.5, 1.0)),
               "large": (2048, 0.05, (2.0, 12.0))}

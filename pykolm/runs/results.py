@@ -7,7 +7,7 @@ back after checking that the datasets a result needs are there, of the
 shapes they must have, and finite (one ValueError line naming the file and
 the dataset otherwise). The parts every pykolm result file shares (the
 run's attributes, described datasets, the final state, ResultReader's
-checks on load) are here for the simple-shear result too (pykolm.shear).
+checks on load) are here for the simple-shear result too (pykolm.runs.shear).
 """
 import json
 from dataclasses import dataclass, field
@@ -77,7 +77,7 @@ def write_attributes(f, result, parameters, **more):
     result.metadata (a key that repeats a config key is refused), the
     pykolm version, units, config_json (the config's to_dict), the steady
     verdict (steady, steady_details) and `more`."""
-    from ._version import __version__
+    from .._version import __version__
     clash = set(result.config.__dataclass_fields__) & set(result.metadata)
     if clash:  # a metadata key would overwrite a parameter in the file's attributes
         raise ValueError(f"result metadata repeats config keys {sorted(clash)}")
@@ -115,7 +115,7 @@ class KolmogorovResult:
     the lower bin edges. fourier: name -> complex coefficients c_m at m q_n,
     m = 1..3 (A sin(q y) gives c_1 = -i A). series: global time series
     ('step' integer). steady: {'steady': bool, 'details': str}.
-    momentum_residual(_mop): see pykolm.profiles.momentum_residual. metadata:
+    momentum_residual(_mop): see pykolm.runs.profiles.momentum_residual. metadata:
     version, seed, timings...
     """
 
@@ -270,7 +270,7 @@ class ResultReader:
 
     def state(self, f, group="snapshot"):
         """The State of write_state in `group`."""
-        from .state import State
+        from ..engine.state import State
         positions = self.dataset(f, group + "/positions", (None, 2))
         g = f[group]
         return State(positions, self.dataset(f, group + "/radii", (len(positions),)),

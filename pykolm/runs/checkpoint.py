@@ -2,7 +2,7 @@
 Simulation's state, entries "sim_*", and the run's accumulated sums), in one
 versioned format, sealed by checksums. The entries listed here are a
 Kolmogorov run's (KOLMOGOROV_KEYS); a simple-shear run's are its own
-(pykolm.shear.CHECKPOINT_KEYS) in the same format.
+(pykolm.runs.shear.CHECKPOINT_KEYS) in the same format.
 
 Entries of format 2 (FORMAT_VERSION):
   format_version   int, this format's number (separate from the package version)
@@ -16,7 +16,7 @@ Entries of format 2 (FORMAT_VERSION):
   current, current_samples   the block being filled
   series           (n_samples, 6) the sampled time series so far
   wall, resumed    seconds spent so far, times resumed so far
-  sim_*            Simulation.checkpoint() (pykolm.simulate.CHECKPOINT_KEYS)
+  sim_*            Simulation.checkpoint() (pykolm.engine.simulate.CHECKPOINT_KEYS)
 Format 1 (files without format_version) had no checksums, its package
 version as "version", and may lack sources_json and sim_ list_time,
 list_skin, time0, step0: upgrade() fills them in, the one place that knows
@@ -29,7 +29,7 @@ import zipfile
 import numpy as np
 
 from .atomic import atomic_path
-from .simulate import CHECKPOINT_KEYS as SIMULATION_KEYS, require_keys
+from ..engine.simulate import CHECKPOINT_KEYS as SIMULATION_KEYS, require_keys
 
 FORMAT_VERSION = 2
 READABLE = (1, 2)
@@ -55,7 +55,7 @@ def write_checkpoint(path, data):
     """Write `data` (entry -> array or scalar: the run's entries and the
     Simulation's as "sim_*") atomically as a format FORMAT_VERSION checkpoint,
     sealed with the checksums of its entries."""
-    from ._version import __version__
+    from .._version import __version__
     arrays = {k: np.asarray(v) for k, v in data.items() if k not in ("format_version", *_UNSEALED)}
     arrays.setdefault("pykolm_version", np.asarray(__version__))
     arrays["format_version"] = np.asarray(FORMAT_VERSION, dtype=np.int64)
@@ -104,7 +104,7 @@ def upgrade(data, version=None):
         # the source of the parts run before sources were recorded is unknown
         data.setdefault("sources_json", np.asarray('["unknown"]'))
         if "sim_skin" in data:
-            from .engine import AUTO_SKIN_START
+            from ..engine.core import AUTO_SKIN_START
             skin = data["sim_skin"].item()
             # the list then ages from the restart, with the skin a new one gets:
             # that moves rebuilds, never the trajectory
@@ -129,7 +129,7 @@ def run_config(data, what):
     KolmogorovConfig, once its parts are seen to fit together and the run
     (N, L, dt, bins, window) it claims: an inconsistent file is refused by
     name instead of failing deep inside the run."""
-    from . import _core
+    from .. import _core
     from .config import ConfigError, KolmogorovConfig
     try:
         saved, fire = json.loads(str(data["config_json"])), json.loads(str(data["fire_json"]))

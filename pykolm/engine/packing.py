@@ -3,7 +3,7 @@ import os
 
 import numpy as np
 
-from . import _validate
+from .. import _validate
 from .state import L_MAX, L_MIN, State
 
 # RNG streams are keyed by (seed, purpose) so each use has its own sequence.

@@ -1,8 +1,8 @@
 """FIRE 2.0 relaxation of a configuration to a force-balanced state."""
 from dataclasses import dataclass
 
-from . import _validate
-from .engine import DEFAULT_SKIN, engine_state, make_engine
+from .. import _validate
+from .core import DEFAULT_SKIN, engine_state, make_engine
 from .state import State
 
 # FIRE's skin for "auto": the adaptive rule assumes steps of a fixed dt, and

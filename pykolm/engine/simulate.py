@@ -5,13 +5,13 @@ inside the C core.
 """
 import numpy as np
 
-from . import _core, _validate
+from .. import _core, _validate
 from .contacts import contacts_from_engine
-from .engine import DEFAULT_SKIN, engine_state, make_engine, to_user_order
+from .core import DEFAULT_SKIN, engine_state, make_engine, to_user_order
 from .flows import KolmogorovFlow, NoFlow, SimpleShear
 
 FLOWS = (NoFlow, KolmogorovFlow, SimpleShear)
-# what checkpoint() writes and from_checkpoint needs (pykolm.checkpoint
+# what checkpoint() writes and from_checkpoint needs (pykolm.runs.checkpoint
 # upgrades the files of older formats, which lack some of them)
 CHECKPOINT_KEYS = ("x", "y", "radius", "tag", "vx", "vy", "xref", "yref", "offset_ref", "list_time",
                    "L", "offset", "step", "n_rebuilds", "dt", "skin", "list_skin", "max_step",
@@ -165,8 +165,8 @@ class Simulation:
     @classmethod
     def from_checkpoint(cls, data, flow):
         """A Simulation continuing exactly from `checkpoint()` output (for the
-        files of older formats: pykolm.checkpoint.read_checkpoint, then
-        pykolm.checkpoint.simulation_part)."""
+        files of older formats: pykolm.runs.checkpoint.read_checkpoint, then
+        pykolm.runs.checkpoint.simulation_part)."""
         from .state import State
         require_keys(data, CHECKPOINT_KEYS, "the Simulation checkpoint")
         n = len(data["x"])

@@ -3,22 +3,22 @@
 The paper calibrates its local law, Eq. (1), by simple shear over a grid of
 (phi, gdot) (DESIGN.md section 3, step 1). :func:`run_shear` measures the
 steady stresses of one such flow (a FIRE-relaxed random packing, Lees-Edwards
-boundaries: the protocol of pykolm.shear, in memory); :func:`fit_local_law`
+boundaries: the protocol of pykolm.runs.shear, in memory); :func:`fit_local_law`
 fits Eq. (1) below jamming,
 
     sigma = etabar gdot / (gdot^a + c (phi_J - phi)^b),
 
 to the measurements and returns a :class:`pykolm.fem.LocalLaw`, which gives
-the local stress of the Kolmogorov profiles (:mod:`pykolm.propagator`).
+the local stress of the Kolmogorov profiles (:mod:`pykolm.analysis.propagator`).
 """
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import _validate
-from .fem import LocalLaw
-from .fem._stats import standard_errors
-from .shear import ShearConfig, measure_shear
+from .. import _validate
+from ..fem import LocalLaw
+from ..fem._stats import standard_errors
+from ..runs.shear import ShearConfig, measure_shear
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """Bridge between user-ordered States and the core's storage order."""
 import numpy as np
 
-from . import _core, _validate
+from .. import _core, _validate
 from .state import State
 
 DEFAULT_SKIN = "auto"

@@ -257,7 +257,7 @@ def load_sweep(directory):
 def write_catalog(directory, frame=None):
     """DIR/catalog.csv, and DIR/catalog.parquet where pyarrow is importable,
     each written atomically; returns the paths written."""
-    from .atomic import atomic_path
+    from ..runs.atomic import atomic_path
 
     directory = Path(directory)
     frame = load_sweep(directory) if frame is None else frame

@@ -5,7 +5,7 @@ image of a point one box up is shifted in x by `shear_offset`.
 """
 import numpy as np
 
-from . import _validate
+from .. import _validate
 
 # Box lengths the engine honours, in d0. Below L_MIN no disk of pykolm's
 # sizes fits (the engine needs L > 2 (Ri + Rj)), and far below it the

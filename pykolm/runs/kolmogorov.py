@@ -11,22 +11,23 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _core, profiles
-from ._version import __version__, source_revision
+from .. import _core
+from . import profiles
+from .._version import __version__, source_revision
 from .config import KolmogorovConfig
-from .flows import KolmogorovFlow
+from ..engine.flows import KolmogorovFlow
 from .atomic import atomic_path, remove_leftovers
 from .checkpoint import NAME as CHECKPOINT, read_checkpoint, run_config, simulation_part, write_checkpoint
-from .minimize import fire_minimize
-from .packing import random_packing
+from ..engine.minimize import fire_minimize
+from ..engine.packing import random_packing
 from .results import KolmogorovResult, write_result
-from .simulate import Simulation
+from ..engine.simulate import Simulation
 from .snapshots import write_snapshot
 
 RESULT = "result.h5"
 SNAPSHOT = "snapshot.gsd"
 CONFIG = "config.toml"
-# written next to the results by the CLI (pykolm.cli.write_figures)
+# written next to the results by the CLI (pykolm.cli.main.write_figures)
 FIGURES = ("snapshot.png", "profiles.png")
 # what a run's config.toml says first: the folder it is in is the run's output
 CONFIG_HEADER = ("# the config of the run in this folder (its output: this folder);\n"

@@ -3,7 +3,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .engine import DEFAULT_SKIN, make_engine, to_user_order
+from .core import DEFAULT_SKIN, make_engine, to_user_order
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ d sigma_xy / dy = eta n(y) (v_x(y) - u(y)) with eta = 1.
 """
 import numpy as np
 
-from ._core import BIN_COLUMNS
+from .._core import BIN_COLUMNS
 
 COL = {name: k for k, name in enumerate(BIN_COLUMNS)}
 HARMONICS = 3
