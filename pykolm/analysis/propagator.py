@@ -14,6 +14,17 @@ local material. Over several runs (n, or L) they fit Eq. (6),
 
 whose lengths psi and xi they report against phi and A (Fig. 4b, c).
 
+The normal stress has its own ratio (beyond the paper): sigma_yy is even in
+the flow, so its leading harmonic is 2 q_n, and
+
+    alpha_yy(2 q_n) = Re sigma_hat_yy(2 q_n) / sigma_hat_yy,L(2 q_n)
+
+with sigma_yy,L = eta_c(phi, |gdot|) |gdot| of the normal-stress law. The
+y momentum balance makes the measured sigma_yy uniform in a steady state
+(Eq. 4), so alpha_yy ~ 0 says that the local normal-stress law, at the
+measured phi(y) and gdot(y), modulates a stress the disks keep uniform
+(docs/analysis.md).
+
 The local law is any object with ``stress(phi, gdot)`` (odd in gdot), such as
 :class:`pykolm.fem.LocalLaw` with parameters from simple shear. Errors are
 jackknife estimates over the run's blocks: sigma_L is non-linear in the
@@ -32,12 +43,18 @@ from ..runs.profiles import fourier_coefficients
 from ..runs.results import KolmogorovResult, load_result
 
 
+# component -> (measured profile, harmonic of q_n it responds at)
+COMPONENTS = {"xy": ("sigma_xy", 1), "yy": ("sigma_yy", 2)}
+
+
 @dataclass(frozen=True)
 class PropagatorPoint:
-    """alpha at q = q_n of one run. alpha is the real part of the ratio (the
-    transform of a symmetric propagator is real); phase is the ratio's
-    argument (radians), ~0 when sigma_xy follows sigma_L in phase. NaN where
-    a bin held no disk in some block (no shear rate there)."""
+    """alpha at q = harmonic * q_n of one run. alpha is the real part of the
+    ratio (the transform of a symmetric propagator is real); phase is the
+    ratio's argument (radians), ~0 when the measured stress follows the local
+    one in phase. harmonic is 1 for the shear stress and 2 for the normal
+    stress (even in the flow, its leading harmonic is 2 q_n). NaN where a bin
+    held no disk in some block (no shear rate there)."""
 
     q: float
     alpha: float
@@ -45,14 +62,25 @@ class PropagatorPoint:
     phase: float
     mode: int
     L: float
+    harmonic: int = 1
 
 
-def local_stress(profiles, law):
+def _component(component):
+    if component not in COMPONENTS:
+        raise ValueError(f"component={component!r} is invalid: expected 'xy' (shear stress) or "
+                         "'yy' (normal stress)")
+    return COMPONENTS[component]
+
+
+def local_stress(profiles, law, component="xy"):
     """sigma_L(y) = law.stress(phi(y), shear_rate(y)) of measured profiles (a
-    dict with 'phi' and 'shear_rate', e.g. result.profiles). NaN where phi or
-    the shear rate is (a bin that held no disk); a law that gives a stress of
-    another shape, or NaN or inf at finite phi and shear rate, is refused with
-    the bins and the values there."""
+    dict with 'phi' and 'shear_rate', e.g. result.profiles); component='yy'
+    gives the normal stress |law.stress(phi, shear_rate)| (even in the shear
+    rate) of the normal-stress law `law`. NaN where phi or the shear rate is
+    (a bin that held no disk); a law that gives a stress of another shape, or
+    NaN or inf at finite phi and shear rate, is refused with the bins and the
+    values there."""
+    _component(component)
     if not callable(getattr(law, "stress", None)):
         raise TypeError(f"law={law!r} is invalid: expected an object with stress(phi, gdot), "
                         "such as pykolm.fem.LocalLaw")
@@ -77,16 +105,11 @@ def local_stress(profiles, law):
             f"law.stress gave {values.pop() if len(values) == 1 else 'non-finite values'} at "
             f"{bad.sum()} of {bad.size} bins: {shown}{', ...' if bad.sum() > 3 else ''}; "
             "expected a finite stress at every measured phi and shear rate")
-    return sigma
+    return np.abs(sigma) if component == "yy" else sigma
 
 
-def propagator_from_blocks(blocks, L, mode, law):
-    """:class:`PropagatorPoint` from per-block profiles (name -> (n_blocks,
-    n_bins) arrays with 'sigma_xy', 'phi' and 'shear_rate') of a run with box
-    length L and flow mode n."""
-    L = _validate.real("L", L, low=0.0, low_open=True)
-    mode = _validate.positive_int("mode", mode)
-    names = ("sigma_xy", "phi", "shear_rate")
+def _block_stack(blocks, names):
+    """The (n_blocks, n_bins) arrays `names` of `blocks`, checked."""
     missing = [k for k in names if k not in blocks]
     if missing:
         raise ValueError(f"blocks lack {', '.join(missing)}: expected per-block profiles of "
@@ -98,35 +121,71 @@ def propagator_from_blocks(blocks, L, mode, law):
     if n < 2 or any(v.ndim != 2 or v.shape != stack["phi"].shape for v in stack.values()):
         raise ValueError(f"blocks have shapes {shapes}: expected (n_blocks, n_bins) arrays of one "
                          "shape with n_blocks >= 2")
+    return stack
 
+
+def _jackknife(estimate, n):
+    """estimate(keep) of all n blocks, and its jackknife standard error (of
+    the real part; estimate may return arrays)."""
+    full = estimate(np.ones(n, dtype=bool))
+    leave_one_out = np.array([estimate(np.arange(n) != i) for i in range(n)]).real
+    err = np.sqrt((n - 1) / n * np.sum((leave_one_out - leave_one_out.mean(axis=0)) ** 2, axis=0))
+    return full, err
+
+
+def local_stress_blocks(blocks, law, component="xy"):
+    """(sigma_L, sigma_L_err): the local stress (:func:`local_stress`) of the
+    mean profiles of `blocks` (name -> (n_blocks, n_bins) with 'phi' and
+    'shear_rate') and its jackknife standard error per bin."""
+    _component(component)
+    stack = _block_stack(blocks, ("phi", "shear_rate"))
+    return _jackknife(lambda keep: local_stress({k: v[keep].mean(axis=0) for k, v in stack.items()},
+                                                law, component), len(stack["phi"]))
+
+
+def propagator_from_blocks(blocks, L, mode, law, component="xy"):
+    """:class:`PropagatorPoint` from per-block profiles (name -> (n_blocks,
+    n_bins) arrays with 'phi', 'shear_rate' and the measured stress:
+    'sigma_xy' for component='xy', 'sigma_yy' for 'yy') of a run with box
+    length L and flow mode n. 'xy': alpha(q_n) = Re sigma_hat_xy(q_n) /
+    sigma_hat_L(q_n) with the shear law; 'yy': alpha_yy(2 q_n) = Re
+    sigma_hat_yy(2 q_n) / sigma_hat_yy,L(2 q_n) with the normal-stress law."""
+    measured, harmonic = _component(component)
+    L = _validate.real("L", L, low=0.0, low_open=True)
+    mode = _validate.positive_int("mode", mode)
+    stack = _block_stack(blocks, (measured, "phi", "shear_rate"))
+    n = len(stack["phi"])
     n_bins = stack["phi"].shape[1]
-    if 2 * mode >= n_bins:
-        raise ValueError(f"mode={mode} is not resolved by {n_bins} bins: the q_n coefficient "
-                         "needs mode < n_bins / 2")
+    wave = f"{harmonic} q_n" if harmonic > 1 else "q_n"
+    if 2 * harmonic * mode >= n_bins:
+        need = f"{harmonic} mode" if harmonic > 1 else "mode"
+        raise ValueError(f"mode={mode} is not resolved by {n_bins} bins: the {wave} coefficient "
+                         f"needs {need} < n_bins / 2")
 
     def ratio(keep):
         mean = {k: v[keep].mean(axis=0) for k, v in stack.items()}
-        local = local_stress(mean, law)
-        c_sigma, c_local = fourier_coefficients(np.array([mean["sigma_xy"], local]), L, mode)[:, 0]
+        local = local_stress(mean, law, component)
+        c_sigma, c_local = fourier_coefficients(np.array([mean[measured], local]), L, mode,
+                                                harmonics=harmonic)[:, harmonic - 1]
         if not np.isfinite(c_local):   # a bin that held no disk: no shear rate there
             return complex("nan")
         if abs(c_local) <= 1e-12 * np.abs(local).max():
-            raise ValueError(f"the local stress has no Fourier component at q_n (mode {mode}): "
-                             "alpha is undefined (does the law give a stress that varies with "
-                             "the shear rate?)")
+            raise ValueError(f"the local stress has no Fourier component at {wave} (mode "
+                             f"{mode}): alpha is undefined (does the law give a stress that "
+                             "varies with the shear rate?)")
         return c_sigma / c_local
 
-    full = ratio(np.ones(n, dtype=bool))
-    leave_one_out = np.array([ratio(np.arange(n) != i) for i in range(n)]).real
-    err = np.sqrt((n - 1) / n * np.sum((leave_one_out - leave_one_out.mean()) ** 2))
-    return PropagatorPoint(q=2 * np.pi * mode / L, alpha=float(full.real), alpha_err=float(err),
-                           phase=float(np.angle(full)), mode=mode, L=L)
+    full, err = _jackknife(ratio, n)
+    return PropagatorPoint(q=2 * np.pi * harmonic * mode / L, alpha=float(full.real),
+                           alpha_err=float(err), phase=float(np.angle(full)), mode=mode, L=L,
+                           harmonic=harmonic)
 
 
-def measure_propagator(result, law):
-    """:class:`PropagatorPoint` of a Kolmogorov run with the local law `law`;
-    `result` is a KolmogorovResult or the path of its result.h5 (read with
-    pykolm.load_result)."""
+def measure_propagator(result, law, component="xy"):
+    """:class:`PropagatorPoint` of a Kolmogorov run with the local law `law`
+    (the normal-stress law for component='yy', see
+    :func:`propagator_from_blocks`); `result` is a KolmogorovResult or the
+    path of its result.h5 (read with pykolm.load_result)."""
     if isinstance(result, (str, os.PathLike)):
         result = load_result(result)
     elif not isinstance(result, KolmogorovResult):
@@ -135,7 +194,8 @@ def measure_propagator(result, law):
     if getattr(result, "blocks", None) is None:
         raise ValueError("the result holds no per-block profiles (its writer did not record "
                          "them): rerun or resume it to measure the propagator")
-    return propagator_from_blocks(result.blocks, result.metadata["L"], result.config.mode, law)
+    return propagator_from_blocks(result.blocks, result.metadata["L"], result.config.mode, law,
+                                  component)
 
 
 @dataclass(frozen=True)

@@ -2,8 +2,9 @@
 time series and final snapshot of a Kolmogorov run (HDF5, h5py), with the
 units and meaning of every dataset as its attributes.
 
-write_result writes a KolmogorovResult atomically; load_result reads one
-back after checking that the datasets a result needs are there, of the
+write_result writes a KolmogorovResult atomically; add_profiles adds
+profiles (such as the local stress of the analysis) to an existing result,
+atomically too; load_result reads one back after checking that the datasets a result needs are there, of the
 shapes they must have, and finite (one ValueError line naming the file and
 the dataset otherwise). The parts every pykolm result file shares (the
 run's attributes, described datasets, the final state, ResultReader's
@@ -178,6 +179,49 @@ def write_result(path, result):
             ci, cj, ov = result.contacts
             write_state(f.create_group("snapshot"), result.final_state, velocities=result.final_velocities,
                         contact_i=ci, contact_j=cj, contact_overlap=ov)
+
+
+def add_profiles(path, profiles):
+    """Add the profiles `profiles` (name -> (values, units, description), one
+    value per bin) to the result file at `path`, replacing those of the same
+    names and keeping everything else; the file is rebuilt under a temporary
+    name and renamed into place, so an interrupted call leaves the old file,
+    and the same profiles added again give the same file. A name of the
+    profiles every result holds (PROFILES, with or without _err) is
+    refused, as is a profile of another length than profiles/y."""
+    import h5py
+
+    path = Path(path)
+    refusal = f"cannot add profiles to {str(path)!r}"
+    for name in profiles:
+        if not isinstance(name, str) or not name or "/" in name:
+            raise ValueError(f"{refusal}: profile name {name!r} is invalid: expected a dataset name")
+        if name.removesuffix("_err") in PROFILES:
+            raise ValueError(f"{refusal}: {name!r} is a measured profile of every result: expected "
+                             "the name of a profile to add")
+    with open_result(path, refusal) as src:
+        check = ResultReader(refusal)
+        n_bins = len(check.dataset(src, "profiles/y", (None,)))
+        arrays = {}
+        for name, (values, units, meaning) in profiles.items():
+            v = np.asarray(values, dtype=float)
+            if v.shape != (n_bins,):
+                raise ValueError(f"{refusal}: profile {name!r} has shape {v.shape}, expected "
+                                 f"({n_bins},) (one value per bin)")
+            arrays[name] = (v, units, meaning)
+        with atomic_path(path) as tmp, h5py.File(tmp, "w") as dst:
+            dst.attrs.update(src.attrs)
+            for key in src:
+                if key != "profiles":
+                    src.copy(src[key], dst, key)
+            g = dst.create_group("profiles")
+            g.attrs.update(src["profiles"].attrs)
+            for key in src["profiles"]:
+                if key not in arrays:
+                    src.copy(src["profiles"][key], g, key)
+            for name, (v, units, meaning) in arrays.items():
+                g[name] = v
+                describe(g[name], units, meaning)
 
 
 def load_result(path):
