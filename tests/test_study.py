@@ -117,7 +117,12 @@ def test_a_killed_worker_s_run_is_resumed_and_matches_the_serial_run(tmp_path):
 
 
 def test_an_interrupted_sweep_restarts_without_running_a_finished_point_again(tmp_path):
-    sweep = make_sweep({"base": TINY, "grid": {"seed": [0, 1, 2, 3, 4]}})
+    # one short point and four long ones, so that the interrupt lands while
+    # the long ones run, however loaded the machine is
+    long = [0.5, 20.0]
+    base = {k: v for k, v in TINY.items() if k != "window"}
+    sweep = make_sweep({"base": base, "zip": {"seed": [0, 1, 2, 3, 4],
+                                              "window": [TINY["window"], long, long, long, long]}})
     directory = tmp_path / "sweep"
 
     def interrupt_after_the_first_result():
