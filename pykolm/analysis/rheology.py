@@ -4,7 +4,8 @@ The paper calibrates its local law, Eq. (1), by simple shear over a grid of
 (phi, gdot) (DESIGN.md section 3, step 1). :func:`run_shear` measures the
 steady stresses of one such flow (a FIRE-relaxed random packing, Lees-Edwards
 boundaries: the protocol of pykolm.runs.shear, in memory); :func:`fit_local_law`
-fits Eq. (1) below jamming,
+fits Eq. (1) below jamming at a fixed phi_J (the special case of
+:mod:`pykolm.analysis.law`, which fits both branches and phi_J),
 
     sigma = etabar gdot / (gdot^a + c (phi_J - phi)^b),
 
@@ -17,8 +18,8 @@ import numpy as np
 
 from .. import _validate
 from ..fem import LocalLaw
-from ..fem._stats import standard_errors
 from ..runs.shear import ShearConfig, measure_shear
+from .law import fit_stress
 
 
 @dataclass(frozen=True)
@@ -69,7 +70,7 @@ class LocalLawFit:
     LocalLaw), the parameters with standard errors (from the Jacobian in
     log stress; scaled by the reduced chi2 without errors), chi2, dof."""
 
-    law: object
+    law: LocalLaw
     etabar: float
     etabar_err: float
     a: float
@@ -88,9 +89,9 @@ def fit_local_law(phi, rate, sigma, sigma_err=None, *, phi_J=0.842):
     stresses (> 0) at area fractions below phi_J (fixed) and rates > 0, by
     least squares in log sigma (weights sigma / sigma_err: relative
     errors). Use it for the shear stress (sigma_xy) or the normal one
-    (sigma_yy). Returns a :class:`LocalLawFit`."""
-    from scipy.optimize import least_squares
-
+    (sigma_yy). Returns a :class:`LocalLawFit`. It is the below-jamming case
+    of :func:`pykolm.analysis.law.fit_stress` (both branches, phi_J fitted
+    with both stresses: :func:`pykolm.analysis.law.calibrate`)."""
     phi = _validate.array("phi", phi, (None,))
     n = len(phi)
     rate = _validate.array("rate", rate, (n,))
@@ -105,27 +106,7 @@ def fit_local_law(phi, rate, sigma, sigma_err=None, *, phi_J=0.842):
         if len(np.unique(v)) < 2:
             raise ValueError(f"{name} has one value ({float(v[0])!r}): {what} cannot be determined; "
                              "expected at least two")
-    if sigma_err is None:
-        rel = np.ones(n)
-    else:
-        err = _validate.array("sigma_err", sigma_err, (n,))
-        _validate.elements("sigma_err", err, err > 0, "> 0 (an error)")
-        rel = err / sigma
-    log_sigma = np.log(sigma)
-
-    def law(p):  # p = log etabar, a, log c, b: etabar and c positive
-        return LocalLaw(etabar=np.exp(p[0]), a=p[1], b=p[3], c=np.exp(p[2]), phi_J=phi_J)
-
-    def residual(p):
-        return (np.log(law(p).stress(phi, rate)) - log_sigma) / rel
-
-    # start: a plateau viscosity ~ sigma / rate at the smallest rates
-    p0 = [float(np.median(log_sigma - np.log(rate))), 0.5, 0.0, 2.0]
-    sol = least_squares(residual, p0, bounds=([-np.inf, 0.0, -np.inf, 1e-9], np.inf),
-                        xtol=1e-12, ftol=1e-12, gtol=1e-12)
-    chi2, dof = float(np.sum(sol.fun ** 2)), n - 4
-    err = standard_errors(sol.jac, chi2, dof, sigma_err is not None)
-    fitted = law(sol.x)
-    return LocalLawFit(law=fitted, etabar=fitted.etabar, etabar_err=fitted.etabar * err[0],
-                       a=fitted.a, a_err=err[1], b=fitted.b, b_err=err[3], c=fitted.c,
-                       c_err=fitted.c * err[2], phi_J=phi_J, chi2=chi2, dof=dof)
+    fit = fit_stress(phi, rate, sigma, sigma_err, phi_J=phi_J)
+    p, e = fit.parameters, fit.errors
+    return LocalLawFit(law=fit.law(phi_J), etabar=p["etabar"], etabar_err=e["etabar"], a=p["a"], a_err=e["a"],
+                       b=p["b"], b_err=e["b"], c=p["c"], c_err=e["c"], phi_J=phi_J, chi2=fit.chi2, dof=fit.dof)
