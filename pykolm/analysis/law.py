@@ -36,14 +36,13 @@ write and read law.json (format FORMAT, version FORMAT_VERSION; docs/calibration
 import json
 import math
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from .. import _validate
 from ..fem import LocalLaw
-from ..fem._stats import standard_errors
 
 FORMAT, FORMAT_VERSION = "pykolm-law", 1
 STRESSES = ("sigma_xy", "sigma_yy")
@@ -58,7 +57,10 @@ GRID = 41
 # internal parameter vector: log etabar, a, log c, b, log sigma0, beta (the
 # logarithms keep etabar, c, sigma0 positive); FREE_* index it per branch
 _COMMON, _BELOW, _ABOVE = (0, 1), (2, 3), (4, 5)
-_LOWER = np.array([-np.inf, 0.0, -np.inf, 1e-9, -np.inf, 1e-9])
+# bounds of the internal parameters: a >= 0, 0 < b, beta <= 10, c, sigma0 in e^-40..e^40,
+# so that a degenerate fit (b -> infinity, c -> 0) stays a valid law
+_LOWER = np.array([-np.inf, 0.0, -40.0, 1e-9, -40.0, 1e-9])
+_UPPER = np.array([np.inf, np.inf, 40.0, 10.0, 40.0, 10.0])
 
 
 # --------------------------------------------------------------------------- the model
@@ -140,8 +142,8 @@ def _fit_fixed(data, phi_J, starts):
             q[free] = x
             return _log_model(q, phi_J, data.phi, data.rate)[1][:, free] / data.rel[:, None]
 
-        x0 = np.maximum(q[free], _LOWER[free] + 1e-6)
-        sol = least_squares(residual, x0, jac=jacobian, bounds=(_LOWER[free], np.inf),
+        x0 = np.clip(q[free], _LOWER[free] + 1e-6, _UPPER[free] - 1e-6)
+        sol = least_squares(residual, x0, jac=jacobian, bounds=(_LOWER[free], _UPPER[free]),
                             xtol=1e-12, ftol=1e-12, gtol=1e-12)
         chi2 = float(np.sum(sol.fun ** 2))
         if best is None or chi2 < best[1]:
@@ -186,19 +188,22 @@ class StressFit:
                         rate_range=box.get("rate"))
 
 
-def _stress_fit(q, free, J, chi2, n, phi_J_fitted, weighted):
-    """The StressFit of internal parameters q (fitted: free) with Jacobian J of the
-    weighted residuals over q[free] (+ phi_J as the last column when fitted)."""
+def _covariance(J, scale=1.0):
+    """(J^T J)^-1 scale for the Jacobian J of weighted residuals; inf where singular."""
+    try:
+        return np.linalg.inv(J.T @ J) * scale
+    except np.linalg.LinAlgError:
+        return np.full((J.shape[1],) * 2, np.inf)
+
+
+def _stress_fit(q, free, cov, chi2, n, phi_J_fitted, weighted):
+    """The StressFit of internal parameters q (fitted: free) with the covariance
+    `cov` of q[free] (+ phi_J last when fitted)."""
     from scipy.stats import chi2 as chi2_dist
 
-    k = len(free) + phi_J_fitted
-    dof = n - k
-    scale = 1.0 if weighted else (chi2 / dof if dof > 0 else float("nan"))
-    errors_int = standard_errors(J, chi2, dof, weighted)
-    try:
-        cov = np.linalg.inv(J.T @ J) * scale
-    except np.linalg.LinAlgError:
-        cov = np.full((k, k), np.inf)
+    dof = n - len(free) - phi_J_fitted
+    var = np.diag(cov)
+    errors_int = [float("nan") if np.isnan(v) else float(np.sqrt(v)) if v >= 0 else float("inf") for v in var]
     names = ["etabar", "a", "c", "b", "sigma0", "beta"]   # internal order
     logs = {0: q[0], 2: q[2], 4: q[4]}                      # log etabar, log c, log sigma0
     params = {name: None for name in NAMES}
@@ -211,7 +216,8 @@ def _stress_fit(q, free, J, chi2, n, phi_J_fitted, weighted):
         jac.append(value if i in logs else 1.0)
     order = [names[i] for i in free] + (["phi_J"] if phi_J_fitted else [])
     jac = np.array(jac + [1.0] * phi_J_fitted)
-    cov = cov * np.outer(jac, jac)
+    with np.errstate(invalid="ignore"):   # inf * 0: an undetermined direction
+        cov = cov * np.outer(jac, jac)
     perm = [order.index(name) for name in [*NAMES, "phi_J"] if name in order]
     order = [order[i] for i in perm]
     cov = cov[np.ix_(perm, perm)]
@@ -235,7 +241,9 @@ def fit_stress(phi, rate, sigma, sigma_err=None, *, phi_J, start=None):
     phi_J = _validate.real("phi_J", phi_J, low=0.0, high=1.0, low_open=True, high_open=True)
     q, chi2, free = _fit_fixed(data, phi_J, [data.start(phi_J) if start is None else start])
     J = _log_model(q, phi_J, data.phi, data.rate)[1][:, free] / data.rel[:, None]
-    return _stress_fit(q, free, J, chi2, len(data.phi), False, sigma_err is not None)
+    n, weighted = len(data.phi), sigma_err is not None
+    scale = 1.0 if weighted else (chi2 / (n - len(free)) if n > len(free) else float("nan"))
+    return _stress_fit(q, free, _covariance(J, scale), chi2, n, False, weighted)
 
 
 def _data(name, phi, rate, sigma, sigma_err):
@@ -394,28 +402,25 @@ def calibrate(phi, rate, sigma_xy, sigma_xy_err, sigma_yy, sigma_yy_err, *, phi_
             raise ValueError(f"phi_J={best:.6g} lies below every point: the below-jamming branch of {name} "
                              "(b, c) is not determined; fix phi_J (--phi-J) or scan higher")
 
-    fits, total, dof_total = {}, 0.0, -1 + fixed
-    for name, data in datas.items():
-        q, chi2, free = cache[best][name]
-        Jq = _log_model(q, best, data.phi, data.rate)[1]
-        cols = free + ([6] if not fixed else [])
-        fits[name] = _stress_fit(q, free, Jq[:, cols] / data.rel[:, None], chi2, n, not fixed, True)
+    # the joint Jacobian: each stress's parameters, then the shared phi_J when fitted
+    blocks = [(name, *cache[best][name]) for name in datas]
+    width = sum(len(free) for *_, free in blocks) + (not fixed)
+    J = np.zeros((2 * n, width))
+    columns, col, total, dof_total = {}, 0, 0.0, -1 + fixed
+    for r, (name, q, chi2, free) in enumerate(blocks):
+        data = datas[name]
+        Jq = _log_model(q, best, data.phi, data.rate)[1] / data.rel[:, None]
+        J[r * n:(r + 1) * n, col:col + len(free)] = Jq[:, free]
+        if not fixed:
+            J[r * n:(r + 1) * n, -1] = Jq[:, 6]
+        columns[name] = list(range(col, col + len(free))) + ([width - 1] if not fixed else [])
+        col += len(free)
         total += chi2
         dof_total += n - len(free)
-    phi_J_error = None
-    if not fixed:   # the joint Jacobian: both stresses' parameters and the shared phi_J
-        blocks = []
-        for name, data in datas.items():
-            q, _, free = cache[best][name]
-            blocks.append((_log_model(q, best, data.phi, data.rate)[1] / data.rel[:, None], free))
-        width = sum(len(f) for _, f in blocks) + 1
-        J = np.zeros((2 * n, width))
-        col = 0
-        for r, (Jq, free) in enumerate(blocks):
-            J[r * n:(r + 1) * n, col:col + len(free)] = Jq[:, free]
-            J[r * n:(r + 1) * n, -1] = Jq[:, 6]
-            col += len(free)
-        phi_J_error = float(standard_errors(J, total, dof_total, True)[-1])
+    cov = _covariance(J)
+    fits = {name: _stress_fit(q, free, cov[np.ix_(columns[name], columns[name])], chi2, n, not fixed, True)
+            for name, q, chi2, free in blocks}
+    phi_J_error = None if fixed else float(np.sqrt(cov[-1, -1])) if cov[-1, -1] >= 0 else float("inf")
     box = {"phi": [float(phi.min()), float(phi.max())],
            "rate": [float(datas["sigma_xy"].rate.min()), float(datas["sigma_xy"].rate.max())]}
     joint = dict(chi2=float(total), dof=int(dof_total),
@@ -524,17 +529,21 @@ def write_law(path, law):
 
     path = Path(path)
     with atomic_path(path) as tmp:
-        tmp.write_text(json.dumps(_plain(law.to_dict()), indent=1, allow_nan=True) + "\n", encoding="utf-8")
+        tmp.write_text(json.dumps(_plain(law.to_dict()), indent=1, allow_nan=False) + "\n", encoding="utf-8")
     return path
 
 
 def _plain(value):
+    """JSON values: numpy scalars as Python numbers, non-finite numbers (an
+    undetermined error, a p-value without dof) as null."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
     if isinstance(value, dict):
         return {k: _plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [_plain(v) for v in value]
     if isinstance(value, np.generic):
-        return value.item()
+        return _plain(value.item())
     return value
 
 
@@ -563,6 +572,8 @@ def load_law(path):
                          f"{FORMAT_VERSION}")
     try:
         fits = {name: StressFit(**{k: d[name][k] for k in StressFit.__dataclass_fields__}) for name in STRESSES}
+        fits = {name: replace(f, p_value=float("nan") if f.p_value is None else float(f.p_value))
+                for name, f in fits.items()}
         law = CalibratedLaw(phi_J=float(d["phi_J"]), phi_J_interval=tuple(float(v) for v in d["phi_J_interval"]),
                             phi_J_interval_2sigma=tuple(float(v) for v in d["phi_J_interval_2sigma"]),
                             phi_J_error=d["phi_J_error"], phi_J_fixed=bool(d["phi_J_fixed"]),
