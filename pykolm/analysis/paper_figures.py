@@ -240,7 +240,8 @@ def plot_lengths(lengths, stem):
                             lw=0.7, ms=4, color=color, mfc=color if filled else "none",
                             label=f"{label}, {'A' if series == 'amplitude' else 'phi'}={v:g}")
         ax.set_ylabel(r"length ($d_0$)")
-        ax.legend(fontsize=5.5, frameon=False)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=5.5, frameon=False)
     ax_phi.set_xlabel(r"$\phi$")
     ax_a.set_xlabel(r"$A$ ($d_0/t_0$)")
     ax_a.set_xscale("log")

@@ -7,7 +7,10 @@ Input (one or more files):
   HDF5: datasets ``profiles/y`` (bin positions, d0), ``profiles/sigma_xy``,
         ``profiles/sigma_local`` and optionally ``profiles/sigma_xy_err``; the
         box length from the file attribute ``L`` (else ``--L``, else inferred
-        from the uniform bin grid).
+        from the uniform bin grid). With ``--law LAW.json`` a pykolm result
+        without ``profiles/sigma_local`` gets it computed from its measured
+        phi(y) and shear_rate(y) (pykolm.analysis.propagator.local_stress;
+        the file is not changed: ``pykolm analyze`` writes it).
   CSV:  a header line with columns ``y, sigma_xy, sigma_local`` and optionally
         ``sigma_xy_err`` (a leading ``#`` allowed), then at least
         ``fem._checks.MIN_SAMPLES`` rows of numbers; text after ``#`` and
@@ -67,6 +70,9 @@ def add_arguments(parser):
                              "from the bin grid)")
     parser.add_argument("--n-elements", type=int, default=None, dest="n_elements",
                         help="FEM elements (default max(256, 2 * number of bins))")
+    parser.add_argument("--law", default=None, metavar="LAW.json",
+                        help="calibrated law (pykolm calibrate): computes sigma_local of a "
+                             "result.h5 that has none")
     return parser
 
 
@@ -80,9 +86,10 @@ def run(args):
             raise FitCommandError(f"--out {str(out)!r} is a file: expected a directory for the fits")
         out.mkdir(parents=True, exist_ok=True)
         paths = [Path(p) for p in args.profiles]
+        law = _law(getattr(args, "law", None))
         for path, stem in zip(paths, output_stems(paths)):
             try:
-                _fit_one(path, stem, orders, out, args.L, args.n_elements)
+                _fit_one(path, stem, orders, out, args.L, args.n_elements, law)
             except (TypeError, KeyError) as exc:  # an HDF5 file whose parts are not ours
                 raise FitCommandError(f"cannot read {str(path)!r} as profiles: {_one_line(exc)}") from None
     except DiskFullError as exc:   # the file system failed, not the input
@@ -137,8 +144,23 @@ def _one_line(exc):
     return " ".join(str(exc).split())
 
 
-def _fit_one(path, stem, orders, out, L_arg, n_elements):
-    data = read_profiles(path, L_arg)
+def _law(path):
+    """The CalibratedLaw of --law (None without it)."""
+    if path is None:
+        return None
+    import warnings
+
+    from ..analysis.law import load_law
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")   # a rejected fit is said by pykolm calibrate
+            return load_law(path)
+    except FileNotFoundError as exc:
+        raise FitCommandError(str(exc)) from None
+
+
+def _fit_one(path, stem, orders, out, L_arg, n_elements, law=None):
+    data = read_profiles(path, L_arg, law)
     try:
         cmp = compare_models(data["y"], data["sigma_xy"], data["sigma_local"], data["L"],
                              orders=orders, sigma_err=data["sigma_xy_err"], n_elements=n_elements)
@@ -160,8 +182,10 @@ def _fit_one(path, stem, orders, out, L_arg, n_elements):
         profiles_mesh(data["y"], fields).write(tmp, file_format="vtu")
 
 
-def read_profiles(path, L=None):
-    """Read y, sigma_xy, sigma_local, sigma_xy_err (or None) and L from an HDF5 or CSV file.
+def read_profiles(path, L=None, law=None):
+    """Read y, sigma_xy, sigma_local, sigma_xy_err (or None) and L from an HDF5 or CSV file;
+    an HDF5 pykolm result without sigma_local gets it from `law` (a
+    CalibratedLaw) where given.
 
     Returns a dict; raises :class:`FitCommandError` for a missing file, dataset
     or column, or when L can be neither read nor inferred.
@@ -170,7 +194,7 @@ def read_profiles(path, L=None):
     if not path.is_file():
         raise FitCommandError(f"{path}: no such file")
     if path.suffix.lower() in (".h5", ".hdf5", ".hdf"):
-        data, L_file = _read_hdf5(path)
+        data, L_file = _read_hdf5(path, law)
     else:
         data, L_file = _read_csv(path), None
     for key, column in data.items():
@@ -207,7 +231,14 @@ def infer_length(y, path="y"):
                        "cannot infer L; give --L")
 
 
-def _read_hdf5(path):
+def _local_stress_of(path, law):
+    """sigma_local of the pykolm result at `path` with the shear law of `law`."""
+    from ..analysis.propagator import local_stress
+    from ..runs.results import load_result
+    return local_stress(load_result(path).profiles, law.sigma_xy)
+
+
+def _read_hdf5(path, law=None):
     import h5py
 
     names = {"y": "profiles/y", "sigma_xy": "profiles/sigma_xy",
@@ -223,15 +254,21 @@ def _read_hdf5(path):
                 if key == "sigma_xy_err":
                     data[key] = None
                     continue
+                if key == "sigma_local" and law is not None:
+                    data[key] = None   # computed below, once the file is closed
+                    continue
                 hint = ("; a pykolm run's result.h5 holds the measured profiles only: add the "
                         "local law's prediction from a simple-shear calibration as "
-                        "profiles/sigma_local" if key == "sigma_local" else "")
+                        "profiles/sigma_local (pykolm analyze), or give --law"
+                        if key == "sigma_local" else "")
                 raise FitCommandError(f"{path}: missing dataset {name}{hint}")
             try:
                 data[key] = np.asarray(f[name][()], dtype=float).ravel()
             except (TypeError, ValueError, AttributeError):   # text, compound, a group
                 raise FitCommandError(f"{path}: dataset {name} is not numeric") from None
         L = f.attrs.get("L", f["profiles"].attrs.get("L"))
+    if data["sigma_local"] is None:
+        data["sigma_local"] = _local_stress_of(path, law)
     return data, (None if L is None else float(np.asarray(L)))
 
 
