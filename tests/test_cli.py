@@ -592,3 +592,31 @@ def test_each_config_value_is_checked_once_from_the_command_line_to_the_run(tmp_
     expected = {f.name: 1 for f in dataclasses.fields(KolmogorovConfig)}
     expected.update(output=2, threads=2)
     assert counts == expected
+
+
+def test_a_run_says_its_work_before_it_starts(tmp_path, capsys, monkeypatch):
+    """The first line of a run is its disks, steps and particle-steps: steps =
+    window end / (A dt) = 1.0 / (0.05 * 0.1) = 200 for TINY; a run above
+    ESTIMATE_FROM particle-steps also gets a time from a rate measured now."""
+    from pykolm.cli import common
+    config = write_config(tmp_path / "tiny.toml", TINY)
+    assert cli.main(["run", str(config), "-o", str(tmp_path / "a"), "--no-progress"]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first == "pykolm: 64 disks x 200 steps = 1.28e+04 particle-steps"
+    monkeypatch.setattr(common, "ESTIMATE_FROM", 1.0)
+    assert cli.main(["run", str(config), "-o", str(tmp_path / "b"), "--no-progress"]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first.startswith("pykolm: 64 disks x 200 steps = 1.28e+04 particle-steps; about ")
+    assert "on 1 thread (" in first and "ns per particle-step" in first
+
+
+def test_a_refused_run_says_one_line_and_measures_nothing(tmp_path, monkeypatch):
+    """Limits are checked before the announcement: a window whose series
+    would not fit in memory is one error line, with no calibration run."""
+    from pykolm.cli import common
+    from pykolm.study import runner
+    monkeypatch.setattr(common, "ESTIMATE_FROM", 1.0)
+    monkeypatch.setattr(runner, "calibrate", lambda *a: pytest.fail("calibrated a refused run"))
+    config = write_config(tmp_path / "c.toml", TINY.replace("window = [0.5, 1.0]", "window = [0, 1e12]"))
+    assert cli.main(["run", str(config), "-o", str(tmp_path / "r"), "--no-progress"]) == 2
+    assert not (tmp_path / "r").exists()

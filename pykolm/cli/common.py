@@ -92,6 +92,34 @@ def config_and_output(args, cls, config_name):
     return cfg, Path(cfg.output) if out is None else out
 
 
+#: particle-steps from which a run's announcement measures the machine's rate
+#: (about a second) to estimate its time: a few minutes of work or more
+ESTIMATE_FROM = 1e10
+
+
+def announce_run(cfg, resume):
+    """Say, before a run starts, how much work it is: disks, steps and
+    particle-steps, and for a long run (ESTIMATE_FROM) its estimated time
+    from a rate measured now on this machine (pykolm.study.runner.calibrate).
+    A new run's limits are checked first, so that a run they refuse costs
+    nothing and says one line."""
+    from .._core import available_cores
+    if not resume:
+        cfg.check_new_run()
+    steps = cfg.window_steps[1]
+    work = cfg.N * steps
+    line = f"{cfg.N} disks x {steps} steps = {work:.3g} particle-steps"
+    if work >= ESTIMATE_FROM:
+        from ..study.catalog import format_seconds
+        from ..study.runner import calibrate
+        rate = calibrate(cfg.phi)
+        threads = cfg.threads or available_cores()
+        seconds = rate.per_run + rate.per_particle_step * work / threads
+        line += (f"; about {format_seconds(seconds)} on {threads} thread{'s' if threads != 1 else ''} "
+                 f"({rate.per_particle_step * 1e9:.3g} ns per particle-step on one thread, {rate.how})")
+    print(f"{PROG}: {line}", flush=True)
+
+
 def is_run_config(path, table, config_name):
     """Whether `path` is the config file (`config_name`) a run wrote into its
     folder: named so, without an output key (the folder is the output), next

@@ -32,8 +32,8 @@ import threading
 from pathlib import Path
 
 from ..runs.atomic import DiskFullError
-from .common import (PROG, CLIError, add_run_arguments, config_and_output, error, fmt, integer,
-                         interrupted, keys_help)
+from .common import (PROG, CLIError, add_run_arguments, announce_run, config_and_output, error, fmt,
+                     integer, interrupted, keys_help)
 
 
 def _version():
@@ -174,6 +174,7 @@ def _cmd_run(args):
     from ..runs.kolmogorov import CONFIG, FIGURES, run_kolmogorov
 
     cfg, out = config_and_output(args, KolmogorovConfig, CONFIG)
+    announce_run(cfg, args.resume)
     try:
         result = run_kolmogorov(cfg, output=out, resume=args.resume, force=args.force,
                                 progress=args.progress)

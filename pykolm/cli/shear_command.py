@@ -10,7 +10,7 @@ run, one-line errors, exit status 0 / 1 (a run that failed) / 2 (bad input)
 """
 import argparse
 
-from .common import add_run_arguments, config_and_output, fmt, interrupted, keys_help
+from .common import add_run_arguments, announce_run, config_and_output, fmt, interrupted, keys_help
 
 
 def add_command(subparsers):
@@ -38,6 +38,7 @@ def run(args):
     from ..runs.shear_config import ShearConfig
 
     cfg, out = config_and_output(args, ShearConfig, CONFIG)
+    announce_run(cfg, args.resume)
     try:
         result = run_shear_job(cfg, output=out, resume=args.resume, force=args.force,
                                progress=args.progress)

@@ -25,20 +25,13 @@ from pathlib import Path
 
 from . import catalog
 from .catalog import CHECKPOINT, ERROR, LOCK, LOG, POINT, RUNS, SWEEP_FILE, SWEEP_INFO
+from .._core import available_cores
 from ..runs.atomic import atomic_path
 from .sweep import KINDS
 
 # how often the driver looks at the futures and at the running runs' checkpoints
 POLL_S = 0.1
 PROGRESS_S = 2.0
-
-
-def available_cores():
-    """The cores this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:
-        return os.cpu_count() or 1
 
 
 def plan_workers(workers=None, threads_per_worker=None, cores=None):
