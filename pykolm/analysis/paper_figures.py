@@ -110,7 +110,7 @@ def plot_stress_profiles(analyses, law, stem, *, with_local_balance=True):
     why the local balance is missing ('' when drawn)."""
     runs = _by_mode(analyses)
     A = float(runs[0].config.amplitude)
-    fig = _figure((6.0, 4.2))
+    fig = _figure((8.0, 4.2))
     ax = fig.subplots()
     for a, color in zip(runs, _colors(len(runs))):
         p, e = a.result.profiles, a.result.errors
@@ -135,9 +135,9 @@ def plot_stress_profiles(analyses, law, stem, *, with_local_balance=True):
         ax.text(0.01, 0.01, note[:110], transform=ax.transAxes, fontsize=6, color="0.3", va="bottom")
     ax.set_xlabel(r"$y/\lambda_n$")
     ax.set_ylabel(_STRESS_A)
-    ax.set_xlim(0.0, max(a.config.mode for a in runs))
+    ax.set_xlim(0.0, 1.0)   # one wavelength of each run
     ax.set_title(rf"$\phi={runs[0].config.phi:g}$, $A={A:g}$, $N={runs[0].config.N}$", fontsize=9)
-    ax.legend(fontsize=5.5, frameon=False, ncol=2)
+    ax.legend(fontsize=5.5, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     save(fig, stem)
     return fig, note
@@ -177,7 +177,7 @@ def plot_propagator(alpha, eq6, stem):
     amplitudes = sorted(alpha["amplitude"].unique())
     fig = _figure((5.5, 4.0))
     ax = fig.subplots()
-    inset = ax.inset_axes([0.12, 0.12, 0.36, 0.36])
+    inset = ax.inset_axes([0.2, 0.14, 0.32, 0.32])
     q_all = alpha["q_n"].to_numpy()
     grid = np.geomspace(q_all.min() / 1.5, q_all.max() * 1.2, 200)
     shown = []   # (alpha/alpha0 - 1) / q of the inset's points
@@ -205,6 +205,9 @@ def plot_propagator(alpha, eq6, stem):
     inset.set_ylabel(r"$\hat\alpha/\hat\alpha(0)-1$", fontsize=6)
     inset.tick_params(labelsize=5)
     ax.set_xscale("log")
+    from matplotlib.ticker import NullFormatter
+    for axis in (ax.xaxis, inset.xaxis, inset.yaxis):   # minor labels of a short decade overlap
+        axis.set_minor_formatter(NullFormatter())
     ax.set_xlabel(r"$q_n$ ($1/d_0$)")
     ax.set_ylabel(r"$\hat\alpha(q_n)$")
     row = alpha.iloc[0]
