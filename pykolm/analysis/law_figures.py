@@ -40,6 +40,16 @@ def _colours(n):
     return colormaps["viridis"](np.linspace(0.0, 0.9, max(n, 1)))
 
 
+def _log_axes(ax, y=True):
+    """Log axes labelled at the decades only (minor labels crowd short ranges)."""
+    from matplotlib.ticker import NullFormatter
+    ax.set_xscale("log")
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    if y:
+        ax.set_yscale("log")
+        ax.yaxis.set_minor_formatter(NullFormatter())
+
+
 def _save(fig, paths, dpi):
     for path in paths:
         save_figure(fig, path, dpi=dpi)
@@ -47,7 +57,8 @@ def _save(fig, paths, dpi):
 
 
 def _two_panels(law, title):
-    fig = _figure((10.0, 4.2))
+    fig = _figure((10.0, 4.6))
+    fig.set_layout_engine("constrained")
     axes = fig.subplots(1, 2)
     fig.suptitle(title + f" ($\\phi_J$ = {law.phi_J:.4f})")
     return fig, axes
@@ -66,8 +77,7 @@ def plot_flow_curves(law, paths, *, dpi=150):
                         color=colour, label=f"$\\phi$ = {phi:.3g}")
             line = np.geomspace(g.min(), g.max(), 50)
             ax.plot(line, model.stress(np.full_like(line, phi), line) / line, "-", color=colour)
-        ax.set_xscale("log")
-        ax.set_yscale("log")
+        _log_axes(ax)
         ax.set_xlabel(r"$\dot\gamma$ ($1/t_0$)")
         ax.set_ylabel(LABELS[name] + r"$/\dot\gamma$ ($k\,t_0$)")
         ax.legend(fontsize=7, title="points; lines: law", title_fontsize=7)
@@ -100,10 +110,9 @@ def plot_collapse(law, paths, *, dpi=150):
         ax.plot(line, line / (1 + line), "k-", label=r"$x/(1+x)$, $\phi<\phi_J$")
         if above.any():
             ax.plot(line, 1 + 1 / line, "k--", label=r"$1+1/x$, $\phi>\phi_J$")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel(r"$x$ = $\dot\gamma^{a}/(c\,|\Delta\phi|^{b})$ below, "
-                      r"$\bar\eta\dot\gamma^{1-a}/(\sigma_0\,\Delta\phi^{\beta})$ above (1)")
+        _log_axes(ax)
+        ax.set_xlabel(r"$x$ (1): $\dot\gamma^{a}/(c\,|\Delta\phi|^{b})$ below, "
+                      r"$\bar\eta\dot\gamma^{1-a}/(\sigma_0\,\Delta\phi^{\beta})$ above", fontsize=8)
         ax.set_ylabel(LABELS[name] + r"$/(\bar\eta\,\dot\gamma^{1-a})$ (1)")
         ax.legend(fontsize=7)
     return _save(fig, paths, dpi)
@@ -122,7 +131,7 @@ def plot_residuals(law, paths, *, dpi=150):
                         yerr=data[name + "_err"][on] / model[on], fmt="o", ms=4, color=colour,
                         label=f"$\\phi$ = {phi:.3g}")
         ax.axhline(0.0, color="k", lw=0.8)
-        ax.set_xscale("log")
+        _log_axes(ax, y=False)
         ax.set_xlabel(r"$\dot\gamma$ ($1/t_0$)")
         ax.set_ylabel(LABELS[name] + r"$/\sigma^{\rm law} - 1$ (1)")
         fit = law.fits[name]
@@ -135,6 +144,7 @@ def plot_residuals(law, paths, *, dpi=150):
 def plot_profile(law, paths, *, dpi=150):
     """The profile likelihood of phi_J: chi2 - min (1) vs phi_J (1), both stresses together."""
     fig = _figure((5.5, 4.2))
+    fig.set_layout_engine("constrained")
     ax = fig.subplots()
     x, chi = np.array(law.profile["phi_J"]), np.array(law.profile["chi2"])
     best = law.joint["chi2"]
