@@ -6,6 +6,8 @@
     pykolm sweep SWEEP.toml [-o DIR] [--workers K] [--threads-per-worker T] [--scheduler ADDRESS]
                  [--dry-run] [--no-progress]
     pykolm status DIR
+    pykolm analyze STUDY_DIR --law LAW.json [-o DIR] [--no-figures] [--no-local-balance]
+                   [--accept-rejected-law]
     pykolm show RESULT.h5
     pykolm fit PROFILES... [--order {2,4,both}] [--out DIR] [--L L] [--n-elements M]
 
@@ -15,7 +17,8 @@ snapshot.gsd, checkpoint.npz, config.toml, snapshot.png (Fig. 1a) and
 profiles.png (Fig. 2) into the output directory and prints the summary that
 ``show`` prints for a result file. ``shear`` is a simple-shear run
 (:mod:`pykolm.cli.shear_command`), ``sweep`` and ``status`` run and follow a sweep
-of runs (:mod:`pykolm.cli.sweep_commands`), ``fit`` is :mod:`pykolm.cli.fit_command`;
+of runs (:mod:`pykolm.cli.sweep_commands`), ``analyze`` the Kolmogorov runs of a study
+(:mod:`pykolm.cli.analyze_command`), ``fit`` is :mod:`pykolm.cli.fit_command`;
 ``show`` prints the summary of a Kolmogorov or a simple-shear result.
 
 Exit status: 0 success; 2 bad input (configuration error, existing output
@@ -68,6 +71,8 @@ def build_parser(with_fit=True):
     shear_command.add_command(sub)
     from . import sweep_commands   # dask is imported only when a sweep runs
     sweep_commands.add_commands(sub)
+    from . import analyze_command   # pandas, h5py and scipy load only when it runs
+    analyze_command.add_command(sub)
 
     p = sub.add_parser("show", help="print the summary of a result file",
                        description="Parameters, steady-state verdict, balance residuals, Fourier "
