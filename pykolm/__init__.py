@@ -16,6 +16,8 @@ from .runs.results import KolmogorovResult, load_result
 from .runs.kolmogorov import OutputExistsError, run_kolmogorov
 from .analysis.propagator import fit_propagator, local_stress, measure_propagator
 from .analysis.rheology import fit_local_law, run_shear
+from .analysis.law import CalibratedLaw, load_law
+from .analysis.study_analysis import analyze_runs, read_analysis
 from .runs.shear import ShearConfig, ShearResult, load_shear_result, run_shear_job
 from .study.catalog import load_sweep
 
@@ -26,4 +28,5 @@ __all__ = [
     "fire_minimize", "get_num_threads", "have_openmp", "random_packing", "set_num_threads",
     "fit_propagator", "local_stress", "measure_propagator", "fit_local_law", "run_shear",
     "ShearConfig", "ShearResult", "load_shear_result", "run_shear_job", "load_sweep",
+    "CalibratedLaw", "load_law", "analyze_runs", "read_analysis",
 ]

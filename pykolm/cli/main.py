@@ -6,6 +6,7 @@
     pykolm sweep SWEEP.toml [-o DIR] [--workers K] [--threads-per-worker T] [--scheduler ADDRESS]
                  [--dry-run] [--no-progress]
     pykolm status DIR
+    pykolm calibrate SHEAR_SWEEP_DIR [-o LAW.json] [--phi-J PHI] [--strict]
     pykolm analyze STUDY_DIR --law LAW.json [-o DIR] [--no-figures] [--no-local-balance]
                    [--accept-rejected-law]
     pykolm show RESULT.h5
@@ -17,7 +18,8 @@ snapshot.gsd, checkpoint.npz, config.toml, snapshot.png (Fig. 1a) and
 profiles.png (Fig. 2) into the output directory and prints the summary that
 ``show`` prints for a result file. ``shear`` is a simple-shear run
 (:mod:`pykolm.cli.shear_command`), ``sweep`` and ``status`` run and follow a sweep
-of runs (:mod:`pykolm.cli.sweep_commands`), ``analyze`` the Kolmogorov runs of a study
+of runs (:mod:`pykolm.cli.sweep_commands`), ``calibrate`` fits the local law to a shear sweep
+(:mod:`pykolm.cli.calibrate_command`), ``analyze`` the Kolmogorov runs of a study
 (:mod:`pykolm.cli.analyze_command`), ``fit`` is :mod:`pykolm.cli.fit_command`;
 ``show`` prints the summary of a Kolmogorov or a simple-shear result.
 
@@ -71,6 +73,8 @@ def build_parser(with_fit=True):
     shear_command.add_command(sub)
     from . import sweep_commands   # dask is imported only when a sweep runs
     sweep_commands.add_commands(sub)
+    from . import calibrate_command   # scipy loads only when it runs
+    calibrate_command.add_command(sub)
     from . import analyze_command   # pandas, h5py and scipy load only when it runs
     analyze_command.add_command(sub)
 
