@@ -173,11 +173,21 @@ def _groups(frame):
     return sorted(frame.groupby(list(GROUP), sort=True), key=lambda g: g[0]) if len(frame) else []
 
 
+def _fitted_status(xi_squared):
+    """`status` of a fitted Eq. (6) row: xi is real only where xi_squared >= 0."""
+    if xi_squared >= 0:
+        return "fitted"
+    return (f"fitted; xi = NaN: xi_squared = {xi_squared:.3g} < 0 (alpha rises with q^2 instead "
+            "of falling)")
+
+
 def eq6_table(alpha):
     """Eq. (6) fitted per (phi, A, N) to the alpha_xy(q_n) of `alpha`
     (alpha_table), with and without the |q| term: one row per group and
     model, parameters with errors, chi2, dof, AIC = chi2 + 2 k, delta_aic to
-    the group's better model and `preferred` (the lower AIC). A group with
+    the group's better model and `preferred` (the lower AIC). The fitted
+    coefficient of -q^2 is `xi_squared` (any sign); xi = sqrt(xi_squared) is
+    NaN where it is negative, `status` saying so. A group with
     too few distinct q for a model gets NaNs and `status` saying so; points
     with a NaN alpha or a zero error are left out."""
     import pandas as pd
@@ -197,9 +207,9 @@ def eq6_table(alpha):
             fit = fit_propagator(ok["q_n"].to_numpy(), ok["alpha_xy"].to_numpy(),
                                  ok["alpha_xy_err"].to_numpy(), linear_term=linear)
             row.update(alpha0=fit.alpha0, alpha0_err=fit.alpha0_err, psi=fit.psi,
-                       psi_err=fit.psi_err if linear else 0.0, xi2=fit.xi2, xi2_err=fit.xi2_err,
-                       xi=fit.xi, xi_err=fit.xi_err, chi2=fit.chi2, dof=fit.dof,
-                       aic=fit.chi2 + 2 * k, status="fitted")
+                       psi_err=fit.psi_err if linear else 0.0, xi_squared=fit.xi2,
+                       xi_squared_err=fit.xi2_err, xi=fit.xi, xi_err=fit.xi_err, chi2=fit.chi2,
+                       dof=fit.dof, aic=fit.chi2 + 2 * k, status=_fitted_status(fit.xi2))
             fitted[model] = row["aic"]
             rows.append(row)
         best = min(fitted, key=fitted.get) if fitted else None
@@ -316,13 +326,16 @@ COLUMNS = {
             "alpha0": ("1", "alpha at q = 0"), "alpha0_err": ("1", "standard error of: alpha0"),
             "psi": ("d0", "coefficient of |q| (0 without it)"),
             "psi_err": ("d0", "standard error of: psi (0 without the term)"),
-            "xi2": ("d0^2", "xi^2, coefficient of -q^2"), "xi2_err": ("d0^2", "standard error of: xi2"),
-            "xi": ("d0", "sqrt(xi2) (NaN where xi2 < 0)"), "xi_err": ("d0", "xi2_err / (2 xi)"),
+            "xi_squared": ("d0^2", "fitted coefficient of -q^2 (xi^2; negative where alpha "
+                                   "rises with q^2)"),
+            "xi_squared_err": ("d0^2", "standard error of: xi_squared"),
+            "xi": ("d0", "sqrt(xi_squared) (NaN where xi_squared < 0, status saying so)"),
+            "xi_err": ("d0", "xi_squared_err / (2 xi)"),
             "chi2": ("1", "sum of ((fit - alpha_xy) / alpha_xy_err)^2"), "dof": ("1", "n_points - k"),
             "aic": ("1", "chi2 + 2 k, k = 3 with |q|, 2 without"),
             "delta_aic": ("1", "aic minus the group's lower aic"),
             "preferred": ("1", "the model of the group's lower aic"),
-            "status": ("", "fitted, or why not")},
+            "status": ("", "fitted (with why xi is NaN where xi_squared < 0), or why not")},
     "nonlocal_fits": {**_RUN_ID, **_GROUP_ID, "mode": ("1", "flow mode n"),
                  "best": ("", "the model of the lowest AIC (local, 2nd, 4th)"),
                  **{f"{c}_{o}": u for o in NONLOCAL_ORDERS for c, u in (

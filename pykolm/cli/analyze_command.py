@@ -151,12 +151,14 @@ def _analyze(args):
 def _summary(frames, out, written):
     lines = [f"pykolm analyze: {len(frames['runs'])} runs -> {out}"]
     for r in frames["eq6"].itertuples():
-        if r.status != "fitted":
-            lines.append(f"  phi={r.phi:g} A={r.amplitude:g} N={r.N} {r.model}: {r.status}")
+        head = f"  phi={r.phi:g} A={r.amplitude:g} N={r.N} {r.model}:"
+        if not r.status.startswith("fitted"):
+            lines.append(f"{head} {r.status}")
             continue
-        lines.append(f"  phi={r.phi:g} A={r.amplitude:g} N={r.N} {r.model}: alpha0={r.alpha0:.4g}"
-                     f"+-{r.alpha0_err:.2g} psi={r.psi:.3g}+-{r.psi_err:.2g} xi={r.xi:.3g}"
-                     f"+-{r.xi_err:.2g} chi2/dof={r.chi2:.3g}/{r.dof} AIC={r.aic:.4g}"
+        xi = f" xi={r.xi:.3g}+-{r.xi_err:.2g}" if r.xi_squared >= 0 else " xi=nan (xi^2 < 0)"
+        lines.append(f"{head} alpha0={r.alpha0:.4g}+-{r.alpha0_err:.2g} psi={r.psi:.3g}"
+                     f"+-{r.psi_err:.2g} xi^2={r.xi_squared:.3g}+-{r.xi_squared_err:.2g}{xi}"
+                     f" chi2/dof={r.chi2:.3g}/{r.dof} AIC={r.aic:.4g}"
                      + ("  <- preferred" if r.preferred else ""))
     lines.append("  files: " + ", ".join(p.name for p in written) + ", figures/, " + LOG)
     return "\n".join(lines)
