@@ -11,7 +11,7 @@
 
     python examples/local_law_and_propagator.py [--out DIR]
 
-The defaults take 10-15 s (one thread: the systems are small), with large
+The defaults take about 20 s on 2 cores (the systems are small), with large
 amplitudes and short windows. The paper's runs are N = 131072 at A = 1e-3 over
 20 <= A t/d0 <= 50 (hours each).
 """
@@ -31,7 +31,7 @@ def main(argv=None):
     parser.add_argument("--out", default="local-law-and-propagator", help="output directory")
     out = Path(parser.parse_args(argv).out)
 
-    points = [pykolm.run_shear(N_SHEAR, phi, rate, window=(0.5, 2.0)) for phi in PHIS for rate in RATES]
+    points = [pykolm.run_shear(N_SHEAR, phi, rate) for phi in PHIS for rate in RATES]
     for p in points:
         print(f"shear  phi={p.phi:.2f} gdot={p.rate:.0e}: sigma_xy = {p.sigma_xy:.4g} +- "
               f"{p.sigma_xy_err:.2g}, power balance residual {p.power_residual:.1%}")

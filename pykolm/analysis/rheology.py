@@ -48,15 +48,17 @@ class ShearPoint:
     pykolm_source: str
 
 
-def run_shear(N, phi, rate, *, window=(1.0, 3.0), dt=0.1, seed=0, ratio=1.4, samples=200,
+def run_shear(N, phi, rate, *, window=None, dt=0.1, seed=0, ratio=1.4, samples=200,
               n_blocks=10, fire_ftol=1e-12):
     """Shear a relaxed packing of N disks at area fraction phi with rate
     gdot (1/t0); average over the strain window gdot t in [window[0],
-    window[1]] (the transient before it discarded) from `samples` samples
+    window[1]] (the transient before it discarded; default ShearConfig's,
+    [3, 6], past the transient measured at phi = 0.80-0.84, docs/shear.md) from `samples` samples
     spread evenly over it, in n_blocks blocks of equal size. Returns a
     :class:`ShearPoint`."""
-    r = measure_shear(ShearConfig(N=N, phi=phi, rate=rate, window=tuple(window), dt=dt, seed=seed, ratio=ratio,
-                                  samples=samples, n_blocks=n_blocks, fire_ftol=fire_ftol))
+    window = {} if window is None else dict(window=tuple(window))   # default: past the transient
+    r = measure_shear(ShearConfig(N=N, phi=phi, rate=rate, dt=dt, seed=seed, ratio=ratio, samples=samples,
+                                  n_blocks=n_blocks, fire_ftol=fire_ftol, **window))
     return ShearPoint(phi=r.config.phi, rate=r.config.rate, sigma_xy=r.mean["sigma_xy"],
                       sigma_xy_err=r.err["sigma_xy"], sigma_yy=r.mean["sigma_yy"], sigma_yy_err=r.err["sigma_yy"],
                       energy_drift=r.energy_drift, power_residual=r.power_residual, N=r.config.N,
