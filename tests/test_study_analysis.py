@@ -121,6 +121,17 @@ def test_without_a_linear_term_the_aic_prefers_the_quadratic_model(tmp_path):
     assert 0 < eq6.loc["with_abs_q", "delta_aic"] < 3   # one parameter more, chi2 about 1 lower
 
 
+def test_a_propagator_rising_with_q_gives_a_negative_xi_squared_and_says_so(tmp_path):
+    """alpha = 1 + (0.8 q)^2: the q^2 coefficient is kept (xi_squared ~ -0.64)
+    with its error, xi is NaN and status says why."""
+    runs = synthetic_study(tmp_path, propagator=lambda q: 1.0 + (0.8 * q) ** 2)
+    quad = sa.tables(sa.analyze_runs(runs, LAW))["eq6"].set_index("model").loc["without_abs_q"]
+    assert abs(quad["xi_squared"] + 0.64) < 3 * quad["xi_squared_err"] < 0.3
+    assert np.isnan(quad["xi"]) and np.isnan(quad["xi_err"])
+    assert quad["status"] == (f"fitted; xi = NaN: xi_squared = {quad['xi_squared']:.3g} < 0 "
+                              "(alpha rises with q^2 instead of falling)")
+
+
 def test_the_nonlocal_fits_recover_xi_of_a_second_order_material(tmp_path):
     """sigma_xy filtered by the 2nd-order symbol 1 / (1 + xi^2 q^2): the
     2nd-order fit gives xi back within its error at every mode."""
