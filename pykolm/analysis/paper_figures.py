@@ -169,17 +169,20 @@ def _length(fits, name):
 
 def lengths_text(runs):
     """One line per non-local order of the lengths fitted to `runs` (the seeds
-    of one point), such as '4th: xi = 1.20 +- 0.05, zeta = 0.00 +- 0.01 d0 (on a bound)'."""
+    of one point), such as '2nd: xi = 1.20 +- 0.05 d0', or without errors
+    where every fit sits on a bound: '4th: xi = 0.97, zeta = 0.00 d0 (2 of 2 on a bound)'."""
     lines = []
     for name in FITS:
         fits = [a.nonlocal_fits.fits.get(name) for a in runs if a.nonlocal_fits is not None]
         fits = [f for f in fits if f is not None]
         if not fits:
             continue
-        parts = [rf"$\xi$ = {v:.2f} $\pm$ {e:.2g}" for v, e in [_length(fits, "xi")]]
-        if fits[0].zeta is not None:
-            parts += [rf"$\zeta$ = {v:.2f} $\pm$ {e:.2g}" for v, e in [_length(fits, "zeta")]]
         bound = sum(bool(f.at_bound) for f in fits)
+        lengths = ["xi"] + (["zeta"] if fits[0].zeta is not None else [])
+        parts = []
+        for length in lengths:   # errors of fits on a bound mean nothing: left out
+            v, e = _length(fits, length)
+            parts.append(rf"$\{length}$ = {v:.2f}" + (rf" $\pm$ {e:.2g}" if bound < len(fits) else ""))
         lines.append(f"{name}: " + ", ".join(parts) + r" $d_0$"
                      + (f" ({bound} of {len(fits)} on a bound)" if bound else ""))
     return "\n".join(lines)
