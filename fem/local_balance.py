@@ -183,6 +183,28 @@ def solve_local_balance(eta_s, eta_c, *, amplitude, mode, L, phi_mean, migration
     n_per_phi = number_density(1.0, ratio)
 
     prob = _Problem(eta_s, eta_c, A, q, L, phi_mean, bool(migration), n_elements, (lo, hi), n_per_phi)
+    # the bracketing and the Newton steps evaluate the laws far outside any
+    # calibrated box (phi = 0 at the bracket's end): only the solution is
+    # checked against the boxes, once, below
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="LocalLaw evaluated outside its calibrated box")
+        fields, path, change, iters = _solve(prob, A, q, eps, tol, max_newton, lo, hi)
+    solution = LocalSolution(
+        y=prob.line.nodes.copy(), v_x=fields["v_x"], shear_rate=fields["shear_rate"],
+        phi=fields["phi"], sigma_xy=fields["sigma_xy"], sigma_yy=fields["sigma_yy"],
+        amplitude=A, mode=mode, L=L, phi_mean=phi_mean, migration=bool(migration),
+        ratio=float(ratio), eps=eps,
+        n_elements=n_elements, eps_path=tuple(path), eps_change=change, newton_iterations=iters)
+    for law in (eta_s, eta_c):
+        if hasattr(law, "warn_outside"):
+            law.warn_outside(solution.phi, solution.shear_rate, stacklevel=2)
+    return solution
+
+
+def _solve(prob, A, q, eps, tol, max_newton, lo, hi):
+    """The continuation in eps from A q down to eps, Newton at each level:
+    the final nodal fields, the eps path, the last step's relative change of
+    sigma_xy and the Newton iterations."""
     eps_start = max(eps, A * q)
     z, P = prob.initial_guess(eps_start)
     path, iters, change = [], 0, 0.0
@@ -215,12 +237,7 @@ def solve_local_balance(eta_s, eta_c, *, amplitude, mode, L, phi_mean, migration
     # the loop ends at level == eps: fields are the final ones
     if fields["clipped"]:
         raise RuntimeError(_pinned_message(fields["clipped"], (lo, hi), P, eps))
-    return LocalSolution(
-        y=prob.line.nodes.copy(), v_x=fields["v_x"], shear_rate=fields["shear_rate"],
-        phi=fields["phi"], sigma_xy=fields["sigma_xy"], sigma_yy=fields["sigma_yy"],
-        amplitude=A, mode=mode, L=L, phi_mean=phi_mean, migration=bool(migration),
-        ratio=float(ratio), eps=eps,
-        n_elements=n_elements, eps_path=tuple(path), eps_change=change, newton_iterations=iters)
+    return fields, path, change, iters
 
 
 class _NoConvergence(Exception):

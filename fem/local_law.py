@@ -103,7 +103,7 @@ class LocalLaw:
     def viscosity(self, phi, gdot):
         """eta_o(phi, |gdot|) of Eq. (1); broadcasts; +inf above phi_J at gdot = 0 with a yield stress."""
         phi, g = np.broadcast_arrays(_checks.numeric("phi", phi), np.abs(_checks.numeric("gdot", gdot)))
-        self._warn_outside(phi, g)
+        self.warn_outside(phi, g)
         return self._viscosity(phi, g)
 
     __call__ = viscosity
@@ -112,7 +112,7 @@ class LocalLaw:
         """Local stress eta_o(phi, |gdot|) gdot (odd in gdot; 0 at gdot = 0, also in the yield branch)."""
         phi, g = np.broadcast_arrays(_checks.numeric("phi", phi), _checks.numeric("gdot", gdot))
         m = np.abs(g)
-        self._warn_outside(phi, m)
+        self.warn_outside(phi, m)
         with np.errstate(invalid="ignore"):  # inf * 0 at m = 0, replaced by 0
             return np.sign(g) * np.where(m > 0, self._viscosity(phi, m) * m, 0.0)
 
@@ -172,8 +172,10 @@ class LocalLaw:
                 f"= {s.ravel()[k]:.6g}, expected >= 0 (a negative one would oppose the shear rate)")
         return np.where(used, s, 0.0)
 
-    def _warn_outside(self, phi, rate):
-        """One RuntimeWarning for the points outside the calibrated box, saying how far."""
+    def warn_outside(self, phi, rate, stacklevel=3):
+        """One RuntimeWarning for the points (phi, |rate|) outside the calibrated
+        box, saying how far; nothing without a box or inside it."""
+        phi, rate = np.broadcast_arrays(np.asarray(phi, dtype=float), np.abs(np.asarray(rate, dtype=float)))
         parts = []
         n = phi.size
         for name, values, box, spec in (("phi", phi, self.phi_range, ".3g"),
@@ -192,7 +194,7 @@ class LocalLaw:
                              f"(up to {' and '.join(far)} the box {box[0]:{spec}}-{box[1]:{spec}})")
         if parts:
             warnings.warn("LocalLaw evaluated outside its calibrated box: " + "; ".join(parts),
-                          RuntimeWarning, stacklevel=3)
+                          RuntimeWarning, stacklevel=stacklevel)
 
 
 def _pair(value):

@@ -229,3 +229,25 @@ def test_migration_on_a_fine_mesh_keeps_the_symmetries_of_the_flow():
     np.testing.assert_allclose(sol.phi[(i + n // 2) % n], sol.phi, rtol=0, atol=1e-6)
     np.testing.assert_allclose(sol.phi[(-i) % n], sol.phi, rtol=0, atol=1e-6)
     assert sol.phi.max() > PHI_J > sol.phi.min()  # plugs and flowing regions both present
+
+
+def test_only_the_solution_is_checked_against_the_laws_boxes():
+    """The solver evaluates the laws far outside any box (phi = 0 at its
+    bracket's end); what warns is the solution alone, once per law: nothing
+    when the solution lies inside both boxes, one warning each when it does not."""
+    import warnings
+    args = dict(amplitude=1e-3, mode=1, L=20.0, phi_mean=0.83)
+
+    def solve(phi_range):
+        laws = [LocalLaw(phi_J=PHI_J, yield_stress=lambda p, k=k: k * (p - PHI_J), phi_range=phi_range,
+                         rate_range=(1e-300, 1.0), **law) for k, law in ((0.5, SHEAR), (1.0, NORMAL))]
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            sol = solve_local_balance(*laws, **args)
+        return sol, [str(w.message) for w in seen if "calibrated box" in str(w.message)]
+
+    sol, seen = solve((0.5, 0.95))
+    assert 0.5 < sol.phi.min() and sol.phi.max() < 0.95 and seen == []
+    sol, seen = solve((0.5, 0.84))   # the plugs jam above 0.84
+    assert sol.phi.max() > 0.84 and len(seen) == 2
+    assert all(f"of {sol.phi.size} points" in s for s in seen)
