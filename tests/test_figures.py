@@ -172,3 +172,29 @@ def test_fit_figure_draws_each_model_over_the_period(tmp_path):
              + 0.5 * np.cos(3 * q * fine) / (1 + (3 * xi * q) ** 2 + (xi**4 - zeta**4) * (3 * q) ** 4))
     np.testing.assert_allclose(fourth.get_ydata(), exact, atol=1e-4)
     assert "$d_0$" in ax.get_xlabel() and "$k$" in ax.get_ylabel()
+
+
+def test_new_figure_is_a_sized_figure_on_its_own_canvas(tmp_path):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = figures.new_figure((4.0, 3.0))
+    assert tuple(fig.get_size_inches()) == (4.0, 3.0)
+    assert isinstance(fig.canvas, FigureCanvasAgg)
+    fig.add_subplot().plot([0, 1], [1, 0])
+    assert figures.save_figure(fig, tmp_path / "f.png").read_bytes().startswith(PNG)
+
+
+def test_the_analysis_modules_import_no_private_name_of_another():
+    """A name with a leading underscore stays inside its module: what one
+    module of pykolm.analysis imports from another (`from .X import name`)
+    is public."""
+    import ast
+
+    folder = Path(figures.__file__).parent
+    private = []
+    for source in sorted(folder.glob("*.py")):
+        for node in ast.walk(ast.parse(source.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.level == 1 and node.module:
+                private += [f"{source.name}: {node.module}.{a.name}" for a in node.names
+                            if a.name.startswith("_")]
+    assert private == []

@@ -25,7 +25,10 @@ PHI_J = 0.842
 CMAP = "RdBu_r"
 
 
-def _figure(figsize):
+def new_figure(figsize):
+    """A matplotlib Figure of `figsize` (inches) on its own Agg canvas: no
+    pyplot, so no global figure state and no display needed; save it with
+    :func:`save_figure`."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -132,7 +135,7 @@ def plot_snapshot(state, velocities, contacts, amplitude, path, *, cmap=CMAP, si
     if vel.shape != pos.shape:
         raise ValueError(f"velocities have shape {vel.shape}: expected {pos.shape}")
 
-    fig = _figure((size * 1.2, size))
+    fig = new_figure((size * 1.2, size))
     ax = fig.add_axes([0.06, 0.06, 0.76, 0.88])
     cax = fig.add_axes([0.85, 0.15, 0.03, 0.7])
     ax.set_xlim(0.0, L)
@@ -192,7 +195,7 @@ def plot_profiles(result, path, *, dpi=150, size=(9.0, 7.0)):
     results = _as_list(result)
     if not results:
         raise ValueError("plot_profiles needs at least one result")
-    fig = _figure(size)
+    fig = new_figure(size)
     axes = fig.subplots(2, 2, sharex=True).ravel()
     panels = [("v_x", r"$v_x/A$", True), ("shear_rate", r"$\dot\gamma/A$ ($d_0^{-1}$)", True),
               ("sigma_xy", r"$\sigma_{xy}/A$ ($k\,t_0/d_0$)", True), ("phi", r"$\phi$", False)]
@@ -264,7 +267,7 @@ def plot_fit(y, sigma_xy, comparison, L, path, *, sigma_xy_err=None, title=None,
 
     y = np.asarray(y, dtype=float)
     fine = np.linspace(0.0, L, 8 * y.size, endpoint=False)
-    fig = _figure(size)
+    fig = new_figure(size)
     ax = fig.subplots()
     ax.errorbar(y, sigma_xy, yerr=sigma_xy_err, fmt="o", mfc="none", ms=4, color="k", lw=0.8,
                 label="measured")

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .figures import _figure, save_figure
+from .figures import new_figure, save_figure
 from .law import STRESSES
 
 LABELS = {"sigma_xy": r"$\sigma_{xy}$", "sigma_yy": r"$\sigma_{yy}$"}
@@ -57,7 +57,7 @@ def _save(fig, paths, dpi):
 
 
 def _two_panels(law, title):
-    fig = _figure((10.0, 4.6))
+    fig = new_figure((10.0, 4.6))
     fig.set_layout_engine("constrained")
     axes = fig.subplots(1, 2)
     fig.suptitle(title + f" ($\\phi_J$ = {law.phi_J:.4f})")
@@ -143,7 +143,7 @@ def plot_residuals(law, paths, *, dpi=150):
 
 def plot_profile(law, paths, *, dpi=150):
     """The profile likelihood of phi_J: chi2 - min (1) vs phi_J (1), both stresses together."""
-    fig = _figure((5.5, 4.2))
+    fig = new_figure((5.5, 4.2))
     fig.set_layout_engine("constrained")
     ax = fig.subplots()
     x, chi = np.array(law.profile["phi_J"]), np.array(law.profile["chi2"])

@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from .figures import _figure
+from .figures import new_figure
 from ..runs.atomic import atomic_path
 
 FORMATS = ("png", "pdf")
@@ -105,7 +105,7 @@ def plot_flow_curves(analyses, law, stem):
     groups = seed_groups(analyses, lambda a: a.config.mode)
     first = groups[0][0].config
     A = float(first.amplitude)
-    fig = _figure((5.0, 3.8))
+    fig = new_figure((5.0, 3.8))
     ax = fig.subplots()
     gmax = 0.0
     for runs, color in zip(groups, _colors(len(groups))):
@@ -225,7 +225,7 @@ def plot_stress_profiles(analyses, law, stem, *, with_local_balance=True):
     A = float(first.amplitude)
     ncols = min(len(groups), 2 if len(groups) <= 4 else 3)
     nrows = -(-len(groups) // ncols)
-    fig = _figure((3.9 * ncols, 2.9 * nrows + 0.9))
+    fig = new_figure((3.9 * ncols, 2.9 * nrows + 0.9))
     axes = np.atleast_1d(fig.subplots(nrows, ncols, sharex=True, squeeze=False)).ravel()
     failed = {}
     for ax, runs in zip(axes, groups):
@@ -270,7 +270,7 @@ def plot_stress_profiles_by_phi(analyses, stem):
     groups = seed_groups(analyses, lambda a: a.config.phi)
     first = groups[0][0].config
     A = float(first.amplitude)
-    fig = _figure((5.5, 4.2))
+    fig = new_figure((5.5, 4.2))
     ax = fig.subplots()
     for i, (runs, color) in enumerate(zip(groups, _colors(len(groups)))):
         p = runs[0].result.profiles
@@ -338,7 +338,7 @@ def plot_propagator(alpha, eq6, stem):
     smallest A (slow flows). The top of the axes is kept free for the inset
     and the legend."""
     amplitudes = sorted(alpha["amplitude"].unique())
-    fig = _figure((5.5, 4.2))
+    fig = new_figure((5.5, 4.2))
     ax = fig.subplots()
     inset = ax.inset_axes([0.1, 0.6, 0.34, 0.34])
     q_all = alpha["q_n"].to_numpy()
@@ -411,7 +411,7 @@ def plot_lengths(lengths, stem):
     from matplotlib.lines import Line2D
     from matplotlib.transforms import offset_copy
 
-    fig = _figure((9.0, 4.0))
+    fig = new_figure((9.0, 4.0))
     ax_phi, ax_a = fig.subplots(1, 2)
     shown = [c for c in LENGTHS if np.isfinite(lengths[c[0]].to_numpy(dtype=float)).any()]
     for ax, x, series, name in ((ax_phi, "phi", "amplitude", "A"), (ax_a, "amplitude", "phi", r"\phi")):
