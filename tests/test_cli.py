@@ -5,6 +5,7 @@ thread) is shared by the module; exit statuses are checked in a subprocess
 (``python -m pykolm``), the rest in-process through ``cli.main``.
 """
 import dataclasses
+import errno
 import os
 import subprocess
 import sys
@@ -620,3 +621,19 @@ def test_a_refused_run_says_one_line_and_measures_nothing(tmp_path, monkeypatch)
     config = write_config(tmp_path / "c.toml", TINY.replace("window = [0.5, 1.0]", "window = [0, 1e12]"))
     assert cli.main(["run", str(config), "-o", str(tmp_path / "r"), "--no-progress"]) == 2
     assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize("code, status", [(errno.ENOSPC, 1), (errno.EIO, 1), (errno.EROFS, 2)])
+def test_a_run_that_cannot_write_exits_by_the_cause(tmp_path, capsys, monkeypatch, code, status):
+    """The file system failing (a full disk, an I/O error) is a failed run,
+    exit 1; a read-only place the user named is bad input, exit 2; the one
+    line names the file."""
+    config = write_config(tmp_path / "tiny.toml", TINY)
+
+    def fail(fd):
+        raise OSError(code, os.strerror(code))
+
+    monkeypatch.setattr(os, "fsync", fail)
+    assert cli.main(["run", str(config), "-o", str(tmp_path / "r"), "--no-progress"]) == status
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith(f"pykolm: error: cannot write '{tmp_path / 'r'}") and errno.errorcode[code] in line

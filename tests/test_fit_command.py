@@ -263,11 +263,12 @@ def test_hdf5_dataset_of_text_is_refused_by_name(tmp_path, capsys):
     assert f"{src}: dataset profiles/sigma_xy is not numeric" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("code, status", [(errno.ENOSPC, 1), (errno.EDQUOT, 1), (errno.EROFS, 2),
-                                          (errno.EACCES, 2)])
+@pytest.mark.parametrize("code, status", [(errno.ENOSPC, 1), (errno.EDQUOT, 1), (errno.EIO, 1),
+                                          (errno.EROFS, 2), (errno.EACCES, 2)])
 def test_a_failed_write_names_the_output_file(tmp_path, capsys, monkeypatch, code, status):
-    """A full disk or quota is a failed run (1), an output place that cannot
-    be written bad input (2); either way the one line names the file."""
+    """A full disk or quota or an I/O error is a failed run (1), an output
+    place that cannot be written bad input (2); either way the one line names
+    the file."""
     from pykolm.cli import main
 
     src = write_csv(tmp_path / "x.csv")
@@ -281,3 +282,12 @@ def test_a_failed_write_names_the_output_file(tmp_path, capsys, monkeypatch, cod
     assert lines == [f"pykolm fit: error: cannot write {str(tmp_path / 'o' / 'x_fit.json')!r}: "
                      f"{os.strerror(code)} ({errno.errorcode[code]})"]
     assert list((tmp_path / "o").iterdir()) == []
+
+
+def test_a_path_that_is_not_a_file_is_named_as_such(tmp_path, capsys):
+    from pykolm.cli import main
+    assert main(["fit", str(tmp_path), "--out", str(tmp_path / "o")]) == 2
+    assert capsys.readouterr().err.strip() == (f"pykolm fit: error: {tmp_path}: not a regular file "
+                                               "(expected a CSV or HDF5 file of profiles)")
+    assert main(["fit", str(tmp_path / "absent.csv"), "--out", str(tmp_path / "o")]) == 2
+    assert capsys.readouterr().err.strip() == f"pykolm fit: error: {tmp_path / 'absent.csv'}: no such file"

@@ -106,7 +106,8 @@ def test_steady_state_check_flags_significant_drifts_of_stress_and_migration():
     assert coarse["details"].startswith(
         "Each amplitude is tested for a drift by a straight line through its 10 block values; "
         "steady means that no change over the window exceeds both 3 sigma (Student's t) and 2% "
-        "of the amplitude. |sigma_xy(q_n)|: ")
+        "of the amplitude, and an undetermined amplitude (no value in some block) counts as not "
+        "steady. |sigma_xy(q_n)|: ")
     assert not profiles.steady_state_check(blocks(stress_rise=0.25, noise=0.0), L, 1)["steady"]
 
 

@@ -120,6 +120,15 @@ def announce_run(cfg, resume):
     print(f"{PROG}: {line}", flush=True)
 
 
+def write_failure_status(exc):
+    """The exit status of a file that could not be written (a WriteError of
+    pykolm.runs.atomic): 2 when the place the user named refuses it (a
+    read-only file system, no permission), else 1: the file system failed
+    (a full disk or quota, an I/O error), not the input."""
+    import errno
+    return 2 if exc.errno in (errno.EROFS, errno.EACCES, errno.EPERM) else 1
+
+
 def is_run_config(path, table, config_name):
     """Whether `path` is the config file (`config_name`) a run wrote into its
     folder: named so, without an output key (the folder is the output), next

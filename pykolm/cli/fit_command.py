@@ -44,7 +44,8 @@ import numpy as np
 from .._version import __version__, source_revision
 from ..fem import _checks, compare_models, profiles_mesh
 from ..analysis.figures import plot_fit
-from ..runs.atomic import DiskFullError, atomic_path
+from ..runs.atomic import WriteError, atomic_path
+from .common import write_failure_status
 
 PROG = "pykolm fit"
 _ORDERS = {"2": (0, 2), "4": (0, 4), "both": (0, 2, 4)}
@@ -92,9 +93,9 @@ def run(args):
                 _fit_one(path, stem, orders, out, args.L, args.n_elements, law)
             except (TypeError, KeyError) as exc:  # an HDF5 file whose parts are not ours
                 raise FitCommandError(f"cannot read {str(path)!r} as profiles: {_one_line(exc)}") from None
-    except DiskFullError as exc:   # the file system failed, not the input
+    except WriteError as exc:   # a file that could not be written
         print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
-        return 1
+        return write_failure_status(exc)
     except (FitCommandError, ValueError, OSError, argparse.ArgumentTypeError) as exc:
         print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
@@ -191,8 +192,10 @@ def read_profiles(path, L=None, law=None):
     or column, or when L can be neither read nor inferred.
     """
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise FitCommandError(f"{path}: no such file")
+    if not path.is_file():
+        raise FitCommandError(f"{path}: not a regular file (expected a CSV or HDF5 file of profiles)")
     if path.suffix.lower() in (".h5", ".hdf5", ".hdf"):
         data, L_file = _read_hdf5(path, law)
     else:

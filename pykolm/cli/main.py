@@ -26,7 +26,8 @@ of runs (:mod:`pykolm.cli.sweep_commands`), ``calibrate`` fits the local law to 
 Exit status: 0 success; 2 bad input (configuration error, existing output
 directory, missing or unreadable file, invalid argument: one line
 ``pykolm: error: ...`` on stderr, no traceback); 1 a run that failed
-(unstable integration, out of memory, a full disk or quota); 130 interrupted (Ctrl-C or SIGTERM;
+(unstable integration, out of memory, a full disk or quota, an I/O error; a
+read-only or forbidden output place is 2); 130 interrupted (Ctrl-C or SIGTERM;
 ``run --resume`` continues from the last checkpoint).
 """
 import argparse
@@ -36,9 +37,9 @@ import sys
 import threading
 from pathlib import Path
 
-from ..runs.atomic import DiskFullError
+from ..runs.atomic import WriteError
 from .common import (PROG, CLIError, add_run_arguments, announce_run, config_and_output, error, fmt,
-                     integer, interrupted, keys_help)
+                     integer, interrupted, keys_help, write_failure_status)
 
 
 def _version():
@@ -287,9 +288,9 @@ def _main(argv):
     except KeyboardInterrupt:   # `run` says how to resume (_cmd_run)
         error("interrupted")
         return 130
-    except DiskFullError as exc:  # the file system failed, not the input
+    except WriteError as exc:  # a file that could not be written
         error(_one_line(exc))
-        return 1
+        return write_failure_status(exc)
     except (CLIError, ValueError, OSError) as exc:
         # ConfigError and ValueError from the API, OutputExistsError (a FileExistsError),
         # missing or unreadable files

@@ -181,5 +181,6 @@ def steady_state_check(blocks, L, mode, n_sigma=3.0, tolerance=0.02):
         details.append(line)
     tested = (f"Each amplitude is tested for a drift by a straight line through its {n} block values; "
               f"steady means that no change over the window exceeds both {n_sigma:g} sigma "
-              f"(Student's t) and {tolerance:.0%} of the amplitude. ")
+              f"(Student's t) and {tolerance:.0%} of the amplitude, and an undetermined amplitude "
+              f"(no value in some block) counts as not steady. ")
     return dict(steady=all(verdicts), details=tested + "; ".join(details))
