@@ -137,6 +137,24 @@ def test_a_failing_local_balance_is_said_in_the_figure(analysed, tmp_path, monke
     assert not any(pf.BALANCE[0] in panel_labels(ax) for ax in fig.axes)
 
 
+def test_the_local_balance_is_of_the_runs_diameter_ratio(analysed, monkeypatch):
+    """The migration balance converts phi to the number density with the run's
+    dL/dS, so a run of another ratio than the paper's gets its own."""
+    import dataclasses
+
+    import pykolm.fem
+
+    analyses, _, _ = analysed
+    run = group(analyses)[0]
+    seen = {}
+    monkeypatch.setattr(pykolm.fem, "solve_local_balance", lambda *a, **kw: seen.update(kw))
+    for ratio in (1.4, 2.0):
+        other = dataclasses.replace(run, result=dataclasses.replace(
+            run.result, config=run.config.replace(ratio=ratio)))
+        pf.local_balance(other, LAW)
+        assert seen["ratio"] == ratio and seen["phi_mean"] == run.mean_phi
+
+
 def test_stress_profiles_by_phi_one_series_per_phi(analysed, tmp_path):
     analyses, _, _ = analysed
     runs = [a for a in analyses if a.config.mode == 2 and a.config.amplitude == 1e-2]

@@ -129,12 +129,14 @@ def plot_flow_curves(analyses, law, stem):
 
 def local_balance(a, law):
     """The local FEM balance with migration (fem.solve_local_balance) of run
-    `a`'s flow at its mean phi, or the one-line reason it failed."""
+    `a`'s flow at its mean phi and diameter ratio, or the one-line reason it
+    failed."""
     from ..fem import solve_local_balance
     cfg = a.config
     try:
         return solve_local_balance(law.sigma_xy, law.sigma_yy, amplitude=float(cfg.amplitude),
-                                   mode=int(cfg.mode), L=a.L, phi_mean=a.mean_phi), ""
+                                   mode=int(cfg.mode), L=a.L, phi_mean=a.mean_phi,
+                                   ratio=float(cfg.ratio)), ""
     except (RuntimeError, ValueError, FloatingPointError) as exc:
         return None, " ".join(str(exc).split())
 
