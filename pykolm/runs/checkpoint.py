@@ -17,10 +17,16 @@ Entries of format 2 (FORMAT_VERSION):
   series           (n_samples, 6) the sampled time series so far
   wall, resumed    seconds spent so far, times resumed so far
   sim_*            Simulation.checkpoint() (pykolm.engine.simulate.CHECKPOINT_KEYS)
-Format 1 (files without format_version) had no checksums, its package
-version as "version", and may lack sources_json and sim_ list_time,
-list_skin, time0, step0: upgrade() fills them in, the one place that knows
-older layouts. Any other format_version is refused by name.
+Format 1 had neither format_version nor checksums nor pykolm_version: its
+package version was "version", and it may lack sources_json and sim_
+list_time, list_skin, time0, step0: upgrade() fills them in, the one place
+that knows older layouts. A file without format_version that is not such a
+file (no "version", or one of format 2's entries) is refused, as is any
+other format_version, by name.
+
+The checksums detect damage (a truncated write, a flipped bit, an entry
+changed or added by a tool), not deliberate edits: whoever edits a
+checkpoint can recompute them, or rewrite it as format 1.
 """
 import hashlib
 import json
@@ -41,6 +47,9 @@ SIMULATION_ENTRIES = tuple("sim_" + k for k in SIMULATION_KEYS)
 # every entry of a Kolmogorov run's checkpoint
 KOLMOGOROV_KEYS = RUN_KEYS + SIMULATION_ENTRIES
 _UNSEALED = ("checksums",)
+# what a format-1 file holds (FORMAT_1_MARK) and none of (FORMAT_2_ONLY)
+FORMAT_1_MARK = "version"
+FORMAT_2_ONLY = ("format_version", "pykolm_version") + _UNSEALED
 
 
 def checksum(value):
@@ -96,11 +105,16 @@ def read_checkpoint(path, what=None, keys=None):
 
 def upgrade(data, version=None):
     """`data` (a checkpoint's entries) in format FORMAT_VERSION, from format
-    `version` (default: its format_version, 1 where it has none)."""
+    `version` (default: its format_version, 1 where it has none: telling a
+    format-1 file from a damaged one is read_checkpoint's). Entries it holds
+    are kept: a format-1 "version" becomes pykolm_version only where that is
+    missing."""
     data = dict(data)
-    version = _format_version(data, "the checkpoint") if version is None else version
+    if version is None:
+        version = _format_version(data, "the checkpoint") if "format_version" in data else 1
     if version == 1:
-        data["pykolm_version"] = data.pop("version", np.asarray("unknown"))
+        written_by = data.pop(FORMAT_1_MARK, np.asarray("unknown"))
+        data.setdefault("pykolm_version", written_by)
         # the source of the parts run before sources were recorded is unknown
         data.setdefault("sources_json", np.asarray('["unknown"]'))
         if "sim_skin" in data:
@@ -169,7 +183,13 @@ def run_config(data, what):
 
 def _format_version(data, what):
     if "format_version" not in data:
-        return 1   # written before checkpoints carried a format version
+        if FORMAT_1_MARK in data and not any(k in data for k in FORMAT_2_ONLY):
+            return 1   # written before checkpoints carried a format version
+        found = [k for k in (FORMAT_1_MARK,) + FORMAT_2_ONLY if k in data]
+        raise ValueError(f"{what} lacks format_version and is not a format-1 checkpoint (which "
+                         f"holds '{FORMAT_1_MARK}' and none of {', '.join(FORMAT_2_ONLY)}; it "
+                         f"holds {', '.join(found) if found else 'none of them'}): a damaged "
+                         "checkpoint")
     v = data["format_version"]
     version = int(v) if v.shape == () and v.dtype.kind in "iu" else None
     if version not in READABLE:
