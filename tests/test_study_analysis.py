@@ -219,3 +219,25 @@ def test_an_interrupted_write_leaves_no_half_written_file(tmp_path, monkeypatch)
     after = {p.name: p.read_bytes() for p in out.iterdir()}
     assert set(after) == set(before)   # no temporary file left
     assert after["analysis.h5"] == before["analysis.h5"]
+
+
+@pytest.mark.parametrize("flags", [[True, False, np.nan], [1.0, 0.0, np.nan]],
+                         ids=["as analysed", "as read back from analysis.h5"])
+def test_lengths_are_the_means_of_the_runs_off_their_bounds(flags):
+    """Of a group's three runs, the first fit sits on a bound and the third has
+    none: the lengths are those of the second run (the only one left)."""
+    import pandas as pd
+
+    group = dict(phi=0.8, amplitude=1e-2, N=100)
+    fits = pd.DataFrame([dict(key=str(i), **group, mode=i + 1,
+                              **{f"{c}_{o}": v for o in ("2nd", "4th")
+                                 for c, v in (("xi", xi), ("xi_err", 0.1), ("at_bound", flag))},
+                              zeta_4th=xi / 2, zeta_low_4th=xi / 2 - 0.2, zeta_high_4th=xi / 2 + 0.2)
+                         for i, (xi, flag) in enumerate(zip([9.0, 2.0, np.nan], flags))],
+                        columns=list(sa.COLUMNS["nonlocal_fits"]))
+    eq6 = pd.DataFrame(columns=list(sa.COLUMNS["eq6"]))
+    row = sa.lengths_table(eq6, fits).iloc[0]
+    assert row["n_runs"] == 3
+    assert (row["xi_2nd"], row["xi_2nd_err"], row["xi_4th"]) == (2.0, 0.1, 2.0)
+    assert (row["zeta_4th"], row["zeta_4th_err"]) == pytest.approx((1.0, 0.2))
+    assert np.isnan(row["eq6_xi"])

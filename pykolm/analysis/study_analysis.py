@@ -262,6 +262,12 @@ def _weighted_mean(values, errors):
     return float(np.sum(w * v[ok]) / w.sum()), float(1.0 / math.sqrt(w.sum()))
 
 
+def _off_bound(fits, order):
+    """The rows of `fits` (nonlocal_table) whose `order` fit is not on a
+    bound: at_bound_ORDER is False, or NaN (no fit; its xi is NaN too)."""
+    return fits[~fits[f"at_bound_{order}"].eq(True)]
+
+
 def lengths_table(eq6, nonlocal_fits):
     """Per (phi, A, N): psi, xi (with errors) of Eq. (6) with the |q| term and
     xi of the model without it, and the non-local xi (2nd, 4th order) and
@@ -280,10 +286,10 @@ def lengths_table(eq6, nonlocal_fits):
                 for col in (name, f"{name}_err"):
                     row[f"{prefix}_{col}"] = float(m[col].iloc[0]) if len(m) else float("nan")
         for name in ("2nd", "4th"):
-            free = g[g.get(f"at_bound_{name}", False) != True]  # noqa: E712 (NaN is not a bound)
+            free = _off_bound(g, name)
             row[f"xi_{name}"], row[f"xi_{name}_err"] = _weighted_mean(free[f"xi_{name}"],
                                                                       free[f"xi_err_{name}"])
-        free = g[g.get("at_bound_4th", False) != True]  # noqa: E712
+        free = _off_bound(g, "4th")
         row["zeta_4th"], row["zeta_4th_err"] = _weighted_mean(
             free["zeta_4th"], (free["zeta_high_4th"] - free["zeta_low_4th"]) / 2)
         rows.append(row)
