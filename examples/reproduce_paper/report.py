@@ -218,6 +218,12 @@ def cost_of(sweep_file, seconds_per_particle_step):
     return steps, steps * seconds_per_particle_step / 3600
 
 
+def shown_path(path):
+    """`path` relative to the repository where it lies inside it."""
+    path = Path(path).resolve()
+    return path.relative_to(REPO) if path.is_relative_to(REPO) else path
+
+
 def commands_section(inputs, page):
     sweep_file = inputs.sweep_info.get("sweep_file", "SWEEP.toml")
     analysis = inputs.analysis
@@ -225,7 +231,7 @@ def commands_section(inputs, page):
              f"pykolm calibrate {inputs.shear_dir} -o {inputs.law_path}",
              f"pykolm analyze {inputs.study} --law {inputs.law_path} -o {analysis} --accept-rejected-law",
              f"python examples/reproduce_paper/report.py {inputs.study} --law {inputs.law_path} "
-             f"--analysis {analysis} -o {page}"]
+             f"--analysis {analysis} -o {shown_path(page)}"]
     return "\n".join(lines)
 
 
@@ -406,10 +412,27 @@ def eq6_claim(inputs):
             fitted += 1
             within += abs(float(r["alpha0"]) - 1) <= 0.1
     return {
+        "abs_q_summary": abs_q_summary(eq6),
         "eq6_table": table(["group", "model", "alpha0", "psi (d0)", "xi (d0)", "chi2/dof", "AIC",
                             "preferred", "status"], rows),
         "alpha0_within": f"{within} of {fitted}",
     }
+
+
+def abs_q_summary(eq6):
+    """One line per (phi, N): which model AIC prefers at each A, with the AIC difference."""
+    lines = []
+    for (phi, N), g in eq6.groupby(["phi", "N"]):
+        parts = []
+        for A, m in g.groupby("amplitude"):
+            pref = m[m["preferred"].astype(bool)]
+            if len(pref):
+                other = m[~m["preferred"].astype(bool)]["aic"].astype(float)
+                gap = float(other.iloc[0] - pref["aic"].iloc[0]) if len(other) else float("nan")
+                parts.append(f"A = {num(A)}: {pref['model'].iloc[0]} (Delta AIC {num(gap, 2)})")
+        if parts:
+            lines.append(f"- phi = {num(phi)}, N = {int(N)}: " + "; ".join(parts))
+    return "\n".join(lines) or "- no group has a preferred model"
 
 
 def lengths_claim(inputs):
@@ -508,7 +531,8 @@ def clear_figures(directory):
 
 
 def copy_figures(inputs, directory):
-    """Copy the PNGs of `pykolm analyze` and `pykolm calibrate` into `directory`."""
+    """Copy the PNGs of `pykolm analyze` and `pykolm calibrate` into `directory`; returns
+    name -> copy."""
     copied = {}
     sources = list((inputs.analysis / "figures").glob("*.png")) + list(inputs.law_path.parent.glob("law_*.png"))
     for src in sorted(sources):
@@ -533,7 +557,7 @@ def draw_run_figures(results, directory):
     cfg = snap.config
     figures.plot_snapshot(snap.final_state, snap.final_velocities, snap.contacts, cfg.amplitude, fig1a,
                           title=rf"$n={cfg.mode}$, $\phi={cfg.phi:g}$, $A={cfg.amplitude:g}$, $N={cfg.N}$",
-                          size=4.5, dpi=80)
+                          size=5.5, dpi=80)
     plt.close("all")
     fig2 = directory / "fig2_profiles.png"
     figures.plot_profiles([runs[0] for _, runs in sorted(results.items())], fig2, dpi=110)
@@ -547,14 +571,23 @@ def image(path, page, alt):
     return f"![{alt}]({os.path.relpath(path, page.parent)})"
 
 
+def tags(name):
+    """{'phi': 0.82, 'A': 0.001, 'N': 16384.0, 'n': 7.0} of a figure's file name."""
+    return {k: float(v) for k, v in re.findall(r"(phi|A|N|n)(\d[\d.e+-]*?)(?=_|\.png$)", name)}
+
+
 def find_figure(copied, prefix, group=None):
-    """The copied figure whose name starts with `prefix` (for `group`, its phi, A, N tags)."""
-    names = sorted(n for n in copied if n.startswith(prefix))
+    """The copied figure `prefix*.png` nearest `group` (phi, A, N): each tag it has must
+    match where some figure matches it; of the rest the highest mode n (the paper's
+    Fig. 3b is its largest n)."""
+    names = [n for n in copied if n.startswith(prefix)]
     if group is not None:
-        phi, A, N = group
-        tagged = [n for n in names if f"phi{phi:g}_" in n and f"A{A:g}_" in n and f"N{N}" in n]
-        names = tagged or [n for n in names if f"N{N}" in n] or names
-    return copied[names[0]] if names else None
+        for tag, value in zip(("phi", "A", "N"), group):
+            matching = [n for n in names if tag in tags(n) and math.isclose(tags(n)[tag], value)]
+            names = matching or names
+    if not names:
+        return None
+    return copied[max(names, key=lambda n: (tags(n).get("n", 0), n))]
 
 
 # --- the page -----------------------------------------------------------------------------
@@ -703,8 +736,10 @@ at small A a peak that needs the |q| term (the inset's slope 1). Ours:
 
 {eq6_table}
 
-The preferred model's alpha0 is within 1 +- 0.1 in {alpha0_within} groups. A difference of
-AIC below about 2 is no real preference.
+The preferred model's alpha0 is within 1 +- 0.1 in {alpha0_within} groups. The model AIC
+prefers, by amplitude (a difference below about 2 is no real preference):
+
+{abs_q_summary}
 
 ## Fig. 4b-c: psi, xi, zeta of a few d0
 
@@ -814,11 +849,15 @@ def write_report(study, *, law=None, analysis=None, page=None, figures=None):
         "fig1a": (fig1a, "Fig. 1a, ours"), "fig2": (fig2, "Fig. 2a-d, ours"),
         "fig1b": (find_figure(copied, "fig1b_", group) if group else None, "Fig. 1b, ours"),
         "fig3a": (find_figure(copied, "fig3a_", group) if group else None, "Fig. 3a, ours"),
-        "fig3b": (find_figure(copied, "fig3b_"), "Fig. 3b, ours"),
-        "fig4a": (find_figure(copied, "fig4a_"), "Fig. 4a, ours"),
+        "fig3b": (find_figure(copied, "fig3b_", group), "Fig. 3b, ours"),
+        "fig4a": (find_figure(copied, "fig4a_", group), "Fig. 4a, ours"),
         "fig4bc": (find_figure(copied, "fig4bc"), "Fig. 4b-c, ours"),
     }
     values.update({name: image(path, page, alt) for name, (path, alt) in fig.items()})
+    shown = {Path(path).name for path, _ in fig.values() if path is not None}
+    for name, path in copied.items():   # the page's folder holds what the page shows
+        if name not in shown:
+            path.unlink()
     values["beyond_normal"] = normal_stress_section(inputs, group) if group else not_run("")
     values["beyond_above"] = above_jamming_section(inputs) or not_run(
         "Kolmogorov runs at phi = 0.85 and 0.86 (A = 1e-3, n = 1..7), where the law has a yield "
