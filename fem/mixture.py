@@ -7,8 +7,10 @@ mean disk area pi (dL^2 + dS^2) / 8, so an area fraction phi holds
 
 disk centres per unit area (3.892 phi / (pi d0^2) at dL/dS = 1.4, not the
 4 phi / (pi d0^2) of equal disks of diameter d0). Every conversion between
-phi and n (or the box of N disks, L^2 = N mean_disk_area / phi) goes through
-:func:`mean_disk_area`.
+phi and n of the mixture goes through :func:`mean_disk_area`: n here, and the
+packings' box of an even number N of disks, L^2 = N mean_disk_area / phi (an
+odd N holds one small disk more than large ones, so its box is of those
+disks' own area, pi (N//2 dL^2 + (N - N//2) dS^2) / (4 phi)).
 """
 import numpy as np
 

@@ -149,3 +149,28 @@ def test_packing_beyond_memory_is_refused_before_allocating():
 def test_packing_outside_the_box_range_is_refused():
     with pytest.raises(ValueError, match=r"N=1 and phi=1e-20 are invalid together: they give L=7\.[0-9]+e\+09"):
         pykolm.random_packing(1, 1e-20)
+
+
+def test_the_mixture_geometry_is_the_fem_layers_one():
+    """packing places the disks of pykolm.fem.mixture's mixture: its diameters
+    and default diameter ratio are that module's, not copies of them."""
+    import inspect
+
+    from pykolm.engine import packing
+    from pykolm.fem import mixture
+
+    assert packing.diameters is mixture.diameters and pykolm.diameters is mixture.diameters
+    for function in (packing.box_length, packing.random_packing):
+        assert inspect.signature(function).parameters["ratio"].default is mixture.RATIO
+
+
+@pytest.mark.parametrize("ratio", [1.0, 1.4, 2.0])
+def test_box_length_of_odd_n_holds_one_small_disk_more(ratio):
+    """Odd N: N//2 large and N//2 + 1 small disks fill phi exactly (to the bit
+    of the formula), and the box lies between those of N - 1 and N + 1."""
+    dl, ds = pykolm.diameters(ratio)
+    for N in (1, 3, 7, 1001):
+        L = pykolm.box_length(N, 0.84, ratio)
+        assert L == np.sqrt(np.pi * (N // 2 * dl ** 2 + (N // 2 + 1) * ds ** 2) / (4 * 0.84))
+        if N > 1:
+            assert pykolm.box_length(N - 1, 0.84, ratio) < L < pykolm.box_length(N + 1, 0.84, ratio)

@@ -1,9 +1,13 @@
-"""Random bidisperse packings (the paper's initial condition)."""
+"""Random bidisperse packings (the paper's initial condition).
+
+The mixture's geometry (diameters, mean disk area, the default diameter
+ratio RATIO) is pykolm.fem.mixture's; this module places the disks."""
 import os
 
 import numpy as np
 
 from .. import _validate
+from ..fem.mixture import RATIO, diameters, mean_disk_area
 from .state import L_MAX, L_MIN, State
 
 # RNG streams are keyed by (seed, purpose) so each use has its own sequence.
@@ -13,26 +17,20 @@ PURPOSE_PACKING = 1
 PACKING_BYTES_PER_DISK = 80
 
 
-def diameters(ratio=1.4):
-    """(d_large, d_small) with mean diameter d0 = (dL + dS)/2 = 1."""
-    ratio = _validate.real("ratio", ratio, low=1.0)
-    small = 2.0 / (1.0 + ratio)
-    return ratio * small, small
-
-
-def box_length(N, phi, ratio=1.4):
+def box_length(N, phi, ratio=RATIO):
     """L at which N//2 large and N - N//2 small disks (random_packing's) fill
-    area fraction phi: phi = pi (dL^2 + dS^2) N / (8 L^2) for even N,
-    pi (N//2 dL^2 + (N - N//2) dS^2) / (4 L^2) for odd N."""
+    area fraction phi: L^2 = N mean_disk_area(ratio) / phi for even N (the
+    50:50 mixture), pi (N//2 dL^2 + (N - N//2) dS^2) / (4 phi) for odd N."""
     N = _validate.positive_int("N", N)
     phi = _validate.real("phi", phi, low=0.0, high=1.0, low_open=True, high_open=True)
-    return _box_length(N, phi, *diameters(ratio))
+    return _box_length(N, phi, ratio)
 
 
-def _box_length(N, phi, dl, ds):
-    """box_length of checked values and the diameters."""
+def _box_length(N, phi, ratio):
+    """box_length of a checked N and phi."""
     if N % 2 == 0:
-        return float(np.sqrt(np.pi * (dl ** 2 + ds ** 2) * N / (8.0 * phi)))
+        return float(np.sqrt(mean_disk_area(ratio) * N / phi))
+    dl, ds = diameters(ratio)
     return float(np.sqrt(np.pi * (N // 2 * dl ** 2 + (N - N // 2) * ds ** 2) / (4.0 * phi)))
 
 
@@ -44,7 +42,7 @@ def physical_memory():
         return None
 
 
-def random_packing(N, phi, *, ratio=1.4, seed=0):
+def random_packing(N, phi, *, ratio=RATIO, seed=0):
     """A 50:50 mixture of N disks (diameter ratio `ratio`, mean diameter 1) at
     area fraction phi, uniformly random positions in an L x L periodic box.
 
@@ -64,7 +62,7 @@ def random_packing(N, phi, *, ratio=1.4, seed=0):
         raise MemoryError(f"N={N} is too large for this machine: a packing of it needs about "
                           f"{needed / 2 ** 30:.3g} GiB ({PACKING_BYTES_PER_DISK} bytes a disk), "
                           f"more than its {memory / 2 ** 30:.3g} GiB")
-    L = _box_length(N, phi, dl, ds)
+    L = _box_length(N, phi, ratio)
     if not L_MIN <= L <= L_MAX:
         raise ValueError(f"N={N} and phi={phi!r} are invalid together: they give L={L:.6g}, "
                          f"outside the box lengths [{L_MIN:g}, {L_MAX:g}] d0 a State accepts")
