@@ -3,7 +3,10 @@
 For o = s (shear) and o = c (normal stress),
     eta_o(phi, gdot) = etabar_o / (gdot^a_o + c_o (phi_J - phi)^b_o)      phi <= phi_J
     eta_o(phi, gdot) = sigma_o(phi) / gdot + etabar_o gdot^(-a_o)           phi >  phi_J
-with the local stresses sigma_xy^L = eta_s gdot and sigma_yy^L = eta_c |gdot|.
+with the local stresses sigma_xy^L = eta_s gdot (odd in gdot) and
+sigma_yy^L = eta_c |gdot| (even in gdot). :meth:`LocalLaw.stress` is
+eta_o(phi, |gdot|) gdot for either component, odd in gdot: sigma_yy^L is the
+absolute value of the normal law's stress.
 The yield stress is sigma_o(phi) = sigma0_o (phi - phi_J)^beta_o (parameters
 sigma0, beta), or any callable sigma_o(phi), or none. With the power form the
 stress is continuous across phi_J: both branches give etabar_o |gdot|^(1 - a_o)
@@ -109,7 +112,10 @@ class LocalLaw:
     __call__ = viscosity
 
     def stress(self, phi, gdot):
-        """Local stress eta_o(phi, |gdot|) gdot (odd in gdot; 0 at gdot = 0, also in the yield branch)."""
+        """Local stress eta_o(phi, |gdot|) gdot (k), odd in gdot for either
+        component (0 at gdot = 0, also in the yield branch): sigma_xy^L of the
+        shear law; the normal stress sigma_yy^L = eta_c |gdot|, even in gdot,
+        is ``abs(normal_law.stress(phi, gdot))``."""
         phi, g = np.broadcast_arrays(_checks.numeric("phi", phi), _checks.numeric("gdot", gdot))
         m = np.abs(g)
         self.warn_outside(phi, m)

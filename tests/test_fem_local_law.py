@@ -68,3 +68,22 @@ def test_to_dict_from_dict_round_trip_and_refusals():
         LocalLaw(0.8, 0.45, 2.2, 30.0, PHI_J, sigma0=0.9, beta=0)
     with pytest.raises(ValueError, match=r"phi_range=\(0.9, 0.8\) is not accepted"):
         LocalLaw(0.8, 0.45, 2.2, 30.0, PHI_J, phi_range=(0.9, 0.8))
+
+
+def test_stress_is_odd_for_either_component_and_the_normal_stress_is_its_absolute_value():
+    """stress() is eta(phi, |gdot|) gdot whichever component the law is of; the
+    normal stress eta_c |gdot| (even) is its absolute value, as the docstring
+    says and the analysis's local normal stress takes it."""
+    import pykolm
+
+    phi = np.array([0.80, 0.80, 0.86, 0.86])
+    g = np.array([2e-3, -2e-3, 2e-3, -2e-3])
+    s = LAW.stress(phi, g)
+    assert s[1] == -s[0] and s[3] == -s[2] and s[0] > 0 and s[2] > 0
+    normal = LAW.viscosity(phi, np.abs(g)) * np.abs(g)
+    np.testing.assert_allclose(np.abs(s), normal, rtol=1e-14)
+    profiles = {"phi": phi, "shear_rate": g}
+    np.testing.assert_allclose(pykolm.local_stress(profiles, LAW, "yy"), normal, rtol=1e-14)
+    np.testing.assert_allclose(pykolm.local_stress(profiles, LAW, "xy"), s, rtol=1e-14)
+    assert "odd in gdot for either" in LocalLaw.stress.__doc__
+    assert "abs(normal_law.stress(phi, gdot))" in LocalLaw.stress.__doc__
