@@ -10,6 +10,7 @@ import signal
 import socket
 import subprocess
 import sys
+import textwrap
 import threading
 import time
 
@@ -215,3 +216,117 @@ def test_plan_workers_fills_the_cores():
     assert runner.plan_workers(threads_per_worker=4, cores=8) == (2, 4)
     assert runner.plan_workers(threads_per_worker=16, cores=8) == (1, 16)
     assert runner.plan_workers(3, 5, cores=8) == (3, 5)
+
+
+def dead_pid():
+    """The pid of a process that has exited."""
+    proc = subprocess.Popen([sys.executable, "-c", "pass"])
+    proc.wait()
+    return proc.pid
+
+
+def test_a_live_holder_is_waited_for_with_a_log_line_every_few_minutes(tmp_path, monkeypatch, caplog):
+    """The holder is a real process holding a RunLock; the waiter logs its wait
+    once, then every WAIT_LOG_S (here 0.4 s) however often it looks (every
+    0.02 s), and takes the lock once the holder is killed."""
+    lock = tmp_path / "run" / catalog.LOCK
+    holder = subprocess.Popen([sys.executable, "-c", textwrap.dedent(f"""
+        import sys, time
+        from pykolm.study import runner
+        with runner.RunLock({str(lock)!r}):
+            print("held", flush=True)
+            time.sleep(60)
+        """)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline() == "held\n"
+        record = json.loads(lock.read_text())
+        monkeypatch.setattr(runner, "WAIT_LOG_S", 0.4)
+        acquired = threading.Event()
+
+        def take():
+            with runner.RunLock(lock, poll=0.02):
+                acquired.set()
+
+        with caplog.at_level("WARNING", logger="pykolm.study.runner"):
+            taker = threading.Thread(target=take)
+            taker.start()
+            assert not acquired.wait(1.0)
+            holder.kill()
+            holder.wait()
+            assert acquired.wait(10)
+            taker.join()
+        since = time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(record["time"]))
+        expected = f"waiting for the lock of {lock.parent} held by {socket.gethostname()}/{holder.pid} since {since}"
+        waits = [r.getMessage() for r in caplog.records]
+        assert 2 <= len(waits) <= 4 and set(waits) == {expected}
+        assert not lock.exists() and not lock.with_name(lock.name + runner.BREAKER).exists()
+    finally:
+        holder.kill()
+        holder.wait()
+
+
+RACER = """
+import json, os, sys, time
+from pathlib import Path
+from pykolm.study import runner
+lock, inside, dead, rounds = Path(sys.argv[1]), Path(sys.argv[2]), sys.argv[3], int(sys.argv[4])
+clashes = 0
+while not Path(sys.argv[5]).exists():   # start together
+    time.sleep(0.001)
+for _ in range(rounds):
+    with runner.RunLock(lock, poll=0.001):
+        try:
+            fd = os.open(inside, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            clashes += 1
+        else:
+            time.sleep(0.001)
+            os.close(fd)
+            os.unlink(inside)
+        lock.write_text(dead)   # the holder dies: its lock stays behind, stale
+print(clashes)
+"""
+
+
+def test_breakers_racing_for_stale_locks_never_let_two_processes_hold_one(tmp_path):
+    """Three processes take a lock whose holder is dead, each leaving it stale
+    again (as a killed holder does), 150 times: every take breaks a stale lock
+    while the others race to break it too. One process at a time holds it."""
+    lock, inside, go = tmp_path / catalog.LOCK, tmp_path / "inside", tmp_path / "go"
+    dead = json.dumps(dict(host=socket.gethostname(), pid=dead_pid(), start=None, token="dead"))
+    lock.write_text(dead)
+    racers = [subprocess.Popen([sys.executable, "-c", RACER, str(lock), str(inside), dead, "150", str(go)],
+                               stdout=subprocess.PIPE, text=True) for _ in range(3)]
+    time.sleep(1.5)   # their imports
+    go.touch()
+    clashes = [int(r.communicate(timeout=120)[0]) for r in racers]
+    assert all(r.returncode == 0 for r in racers)
+    assert clashes == [0, 0, 0]
+    assert lock.read_text() == dead and not inside.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([catalog.LOCK, "go"])
+
+
+def test_a_breaker_whose_holder_died_is_broken_and_a_live_one_waited_for(tmp_path):
+    lock = tmp_path / catalog.LOCK
+    breaker = lock.with_name(lock.name + runner.BREAKER)
+    write_lock(lock, dead_pid(), None)
+    proc = sleeper()
+    try:
+        write_lock(breaker, proc.pid, catalog.process_start(proc.pid))
+        acquired = threading.Event()
+
+        def take():
+            with runner.RunLock(lock, poll=0.02):
+                acquired.set()
+
+        taker = threading.Thread(target=take)
+        taker.start()
+        assert not acquired.wait(0.5)    # a live process is breaking it
+        proc.kill()
+        proc.wait()
+        assert acquired.wait(10)         # the breaker died: its file is removed, the lock broken
+        taker.join()
+        assert not lock.exists() and not breaker.exists()
+    finally:
+        proc.kill()
+        proc.wait()

@@ -58,6 +58,12 @@ def read_lock(path):
         mtime = os.stat(path).st_mtime
     except FileNotFoundError:
         return None
+    return parse_lock(text, mtime)
+
+
+def parse_lock(text, mtime):
+    """The holder a lock file's `text` records (a dict, empty where it is
+    being written), with its "text" and the file's "mtime"."""
     try:
         holder = json.loads(text)
     except ValueError:

@@ -50,16 +50,23 @@ def plan_workers(workers=None, threads_per_worker=None, cores=None):
 
 # --------------------------------------------------------------------------- locks
 
-class LockHeld(Exception):
-    """Another live process holds a run's lock."""
+# a stale lock is broken under this second lock file (PATH + BREAKER), held
+# only while its holder checks and removes the stale one
+BREAKER = ".break"
+# a process waiting for a live holder says so once, then at most this often
+WAIT_LOG_S = 300.0
+log = logging.getLogger(__name__)
 
 
 class RunLock:
-    """An exclusive lock on a run directory: a file created with O_EXCL that
-    records host, pid, process start time and a token. A lock whose holder
-    is gone (catalog.holder_alive) is broken; a live one is waited for. While
-    held, a thread touches the file every catalog.HEARTBEAT_S seconds, so
-    that other hosts can tell a live holder from a dead one."""
+    """An exclusive lock on a run directory: a file created with O_EXCL (which
+    network file systems honour, unlike flock) that records host, pid,
+    process start time, a token and the time it was taken. A lock whose
+    holder is gone (catalog.holder_alive) is broken (_break_stale); a live
+    one is waited for, logging 'waiting for the lock of RUN held by
+    HOST/PID since TIME' once and then every WAIT_LOG_S seconds. While held,
+    a thread touches the file every catalog.HEARTBEAT_S seconds, so that
+    other hosts can tell a live holder from a dead one."""
 
     def __init__(self, path, poll=1.0):
         self.path, self.poll = Path(path), poll
@@ -72,19 +79,19 @@ class RunLock:
         record = json.dumps(dict(host=socket.gethostname(), pid=os.getpid(),
                                  start=catalog.process_start(os.getpid()), token=self.token,
                                  time=time.time()))
-        while True:
-            try:
-                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-            except FileExistsError:
-                holder = catalog.read_lock(self.path)
-                if holder is not None and not catalog.holder_alive(holder):
-                    _break_stale(self.path, holder["text"])
-                elif holder is not None:
-                    time.sleep(self.poll)
-                continue
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                fh.write(record)
-            break
+        logged = None   # (holder's text, when it was logged)
+        while _create(self.path, record) is None:
+            holder = catalog.read_lock(self.path)
+            if holder is None:
+                continue   # released in between: try again
+            if catalog.holder_alive(holder):
+                if logged is None or logged[0] != holder["text"] or time.monotonic() - logged[1] >= WAIT_LOG_S:
+                    log.warning("waiting for the lock of %s held by %s", self.path.parent,
+                                describe_holder(holder))
+                    logged = (holder["text"], time.monotonic())
+                time.sleep(self.poll)
+            elif not _break_stale(self.path, record):
+                time.sleep(min(self.poll, 0.01))   # another process is breaking it
         self._beat = threading.Thread(target=self._heartbeat, daemon=True)
         self._beat.start()
         return self
@@ -106,18 +113,68 @@ class RunLock:
             self.path.unlink(missing_ok=True)
 
 
-def _break_stale(path, seen):
-    """Remove the stale lock `path` whose text is `seen`: renamed aside first,
-    so that a lock another process took in between is put back, not lost."""
-    aside = path.with_name(f"{path.name}.stale-{uuid.uuid4().hex}")
+def describe_holder(holder):
+    """'HOST/PID since TIME' of a lock's holder (TIME: when it took the lock,
+    else when the file last changed)."""
+    taken = holder.get("time")
+    taken = taken if isinstance(taken, (int, float)) else holder["mtime"]
+    return (f"{holder.get('host', 'an unknown host')}/{holder.get('pid', '?')} since "
+            f"{time.strftime('%Y-%m-%dT%H:%M:%S', time.localtime(taken))}")
+
+
+def _create(path, text):
+    """Create `path` with O_EXCL and write `text` into it; its inode, or None
+    if it exists."""
     try:
-        os.rename(path, aside)
+        fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+    except FileExistsError:
+        return None
+    with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        fh.write(text)
+        fh.flush()
+        return os.fstat(fh.fileno()).st_ino
+
+
+def _read_with_inode(path):
+    """(inode, lock record as catalog.read_lock gives it) of the file at
+    `path` as one opened file, or None if there is none."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            st = os.fstat(fh.fileno())
+            text = fh.read()
     except FileNotFoundError:
-        return  # another process broke it first
-    if aside.read_text(encoding="utf-8") != seen:
-        with contextlib.suppress(FileExistsError):
-            os.link(aside, path)
-    aside.unlink()
+        return None
+    return st.st_ino, catalog.parse_lock(text, st.st_mtime)
+
+
+def _unlink_if(path, inode):
+    """Remove `path` if it is still the file `inode`."""
+    with contextlib.suppress(FileNotFoundError):
+        if os.stat(path).st_ino == inode:
+            os.unlink(path)
+
+
+def _break_stale(path, record):
+    """Remove the lock `path` if its holder is gone, holding the breaker lock
+    PATH + BREAKER (recording `record`) while checking: within it, no other
+    process removes `path`, so the file found dead is the one removed (its
+    inode compared before unlinking); a lock is never moved or put back.
+    Returns False if another process holds the breaker (a breaker whose
+    holder is gone is removed the same way, for the next try)."""
+    breaker = path.with_name(path.name + BREAKER)
+    mine = _create(breaker, record)
+    if mine is None:
+        found = _read_with_inode(breaker)
+        if found is not None and not catalog.holder_alive(found[1]):
+            _unlink_if(breaker, found[0])
+        return False
+    try:
+        found = _read_with_inode(path)
+        if found is not None and not catalog.holder_alive(found[1]):
+            _unlink_if(path, found[0])
+    finally:
+        _unlink_if(breaker, mine)
+    return True
 
 
 # --------------------------------------------------------------------------- one point
