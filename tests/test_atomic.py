@@ -95,3 +95,18 @@ def test_a_successful_write_is_unchanged(tmp_path):
         tmp.write_text("hello")
     assert (tmp_path / "a" / "b.txt").read_text() == "hello"
     assert [p.name for p in (tmp_path / "a").iterdir()] == ["b.txt"]
+
+
+def test_both_runs_refuse_a_used_output_directory_with_one_error(tmp_path):
+    """OutputExistsError is the runs' shared refusal of a directory that holds files."""
+    import pykolm
+    from pykolm.runs.kolmogorov import run_kolmogorov
+    from pykolm.runs.shear import run_shear_job
+
+    (tmp_path / "notes.txt").write_text("mine")
+    for run in (run_kolmogorov, run_shear_job):
+        with pytest.raises(atomic.OutputExistsError, match="exists: use --force"):
+            run({}, output=tmp_path, progress=False)
+    assert issubclass(atomic.OutputExistsError, FileExistsError)
+    assert pykolm.OutputExistsError is atomic.OutputExistsError
+    assert [p.name for p in tmp_path.iterdir()] == ["notes.txt"]

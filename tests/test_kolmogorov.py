@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import pykolm
-from pykolm.runs.kolmogorov import CHECKPOINT, OutputExistsError
+from pykolm.runs.atomic import OutputExistsError
+from pykolm.runs.kolmogorov import CHECKPOINT
 
 TINY = dict(N=256, phi=0.80, amplitude=0.02, mode=1, window=[1.0, 3.0], n_blocks=4, threads=1)
 

@@ -17,7 +17,7 @@ from pykolm import SimpleShear, Simulation, cli, contact_forces
 from pykolm.cli import shear_command
 from pykolm.runs import shear
 from pykolm.runs.config import ConfigError
-from pykolm.runs.kolmogorov import OutputExistsError
+from pykolm.runs.atomic import OutputExistsError
 from pykolm.analysis.rheology import run_shear
 from pykolm.runs.shear import RESULT, ShearConfig, load_shear_result, run_shear_job
 

@@ -2,7 +2,9 @@
 directory, flushed to disk and renamed into place, so that neither a crash
 nor a power loss leaves a truncated file behind. A write that fails raises
 :class:`WriteError` naming the file (not its temporary name) and the cause;
-:class:`DiskFullError` where the file system ran out of space or quota."""
+:class:`DiskFullError` where the file system ran out of space or quota.
+A run refuses to write into an output directory that holds files with
+:class:`OutputExistsError`."""
 import contextlib
 import errno
 import os
@@ -28,6 +30,10 @@ class WriteError(OSError):
 
 class DiskFullError(WriteError):
     """No space left on the device (ENOSPC) or the disk quota spent (EDQUOT)."""
+
+
+class OutputExistsError(FileExistsError):
+    """A run's output directory exists and neither force nor resume was given."""
 
 
 @contextlib.contextmanager

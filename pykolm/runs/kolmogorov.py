@@ -16,7 +16,7 @@ from . import profiles
 from .._version import __version__, source_revision
 from .config import KolmogorovConfig
 from ..engine.flows import KolmogorovFlow
-from .atomic import atomic_path, remove_leftovers
+from .atomic import OutputExistsError, atomic_path, remove_leftovers
 from .checkpoint import NAME as CHECKPOINT, read_checkpoint, run_config, simulation_part, write_checkpoint
 from ..engine.minimize import fire_minimize
 from ..engine.packing import random_packing
@@ -32,10 +32,6 @@ FIGURES = ("snapshot.png", "profiles.png")
 # what a run's config.toml says first: the folder it is in is the run's output
 CONFIG_HEADER = ("# the config of the run in this folder (its output: this folder);\n"
                  "# continue it with `pykolm run --resume -o FOLDER`\n")
-
-
-class OutputExistsError(FileExistsError):
-    """The output directory exists and neither force nor resume was given."""
 
 
 def _resumable_keys(d):

@@ -19,8 +19,7 @@ from .. import _core
 from . import checkpoint
 from .._version import __version__, source_revision
 from ..engine.flows import SimpleShear
-from .atomic import atomic_path, remove_leftovers
-from .kolmogorov import OutputExistsError
+from .atomic import OutputExistsError, atomic_path, remove_leftovers
 from ..engine.minimize import fire_minimize
 from ..engine.packing import random_packing
 from .profiles import block_statistics, too_few_blocks, trend_test
