@@ -136,6 +136,7 @@ def test_status_prints_counts_failures_and_time_left(swept, capsys):
     assert out[2] == (f"  time left: about {catalog.format_seconds(seconds)} ({left:.3g} particle-steps "
                       f"at {done['particle_steps'].sum() / done['wall_time'].sum():.3g} per second per "
                       "run, 1 worker)")
+    assert out[3] == "  1 sweep file in this directory; the latest ran with 1 worker"
     assert pykolm_main(["status", str(directory / "nowhere")]) == 2
     assert "is not a sweep directory" in capsys.readouterr().err
 
@@ -171,3 +172,81 @@ def test_sweep_command_refuses_bad_files_before_running_and_dry_runs(tmp_path, c
     assert not (tmp_path / "study").exists()
     assert pykolm_main(["sweep", str(good), "--scheduler", "tcp://127.0.0.1:1", "--workers", "2"]) == 2
     assert "--workers is the local cluster's" in capsys.readouterr().err
+
+
+def prepared(directory, text, workers):
+    """A sweep file `text` prepared in `directory` (as `pykolm sweep` does before running)."""
+    path = directory.parent / f"{directory.name}-{workers}.toml"
+    path.write_text(text)
+    sweep = load_sweep_file(path)
+    runner.prepare(sweep, directory, dict(workers=workers, threads_per_worker=1))
+    return sweep
+
+
+STUDY = textwrap.dedent("""
+    [base]
+    kind = "kolmogorov"
+    N = 64
+    phi = 0.8
+    mode = 1
+    window = [0.5, 1.0]
+    n_blocks = 4
+    sample_every = 5
+    [grid]
+    amplitude = [0.05, 0.025]
+    """)
+
+
+def test_status_names_each_damaged_run_folder_and_counts_it(tmp_path, capsys):
+    directory = tmp_path / "sweep"
+    sweep = prepared(directory, STUDY, 1)
+    broken, fine = sweep.points
+    (directory / catalog.RUNS / broken.key / catalog.POINT).write_text('{"kind": "kolmogorov", ')
+    (directory / catalog.RUNS / "stray").mkdir()
+    assert pykolm_main(["status", str(directory)]) == 1
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == f"sweep {directory}: 3 runs: 0 done, 0 failed, 0 running, 1 pending, 2 damaged"
+    assert out[1].startswith(f"  damaged {broken.key}: its point.json is not JSON (")
+    assert out[2] == "  damaged stray: it has no point.json"
+    assert out[3] == "  time left: unknown (no finished run to take a rate from; 2 damaged runs not counted)"
+    (directory / catalog.RUNS / fine.key / catalog.POINT).write_text('{"kind": "sphere", "config": {}}')
+    assert pykolm_main(["status", str(directory)]) == 1
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == f"sweep {directory}: 3 runs: 0 done, 0 failed, 0 running, 0 pending, 3 damaged"
+    assert f"  damaged {fine.key}: its point.json has kind 'sphere', not one of kolmogorov, shear" in out
+    assert "  time left: unknown (3 damaged runs)" in out
+    assert list(catalog.load_sweep(directory)["key"]) == []
+
+
+def test_status_of_a_directory_without_runs_says_so(tmp_path, capsys):
+    (tmp_path / catalog.RUNS).mkdir()
+    assert pykolm_main(["status", str(tmp_path)]) == 0
+    assert capsys.readouterr().out == f"sweep {tmp_path}: no runs (0 sweep files)\n"
+
+
+def test_every_sweep_file_run_into_a_directory_is_kept(tmp_path, capsys):
+    """Two sweeps sharing a directory: each file and how it ran stay under
+    sweeps/ by the sha256 of its text; sweep.toml and sweep.json are the
+    latest's, whose workers the time left is shared by."""
+    import hashlib
+    directory = tmp_path / "sweep"
+    other = STUDY.replace("[0.05, 0.025]", "[0.05, 0.0125]")
+    first, second = prepared(directory, STUDY, 3), prepared(directory, other, 2)
+    digest = {text: hashlib.sha256(text.encode()).hexdigest()[:16] for text in (STUDY, other)}
+    kept = directory / catalog.SWEEPS
+    assert sorted(p.name for p in kept.iterdir()) == sorted(f"{d}.{e}" for d in digest.values()
+                                                            for e in ("toml", "json"))
+    for text, sweep, workers in ((STUDY, first, 3), (other, second, 2)):
+        assert (kept / f"{digest[text]}.toml").read_text() == text
+        record = json.loads((kept / f"{digest[text]}.json").read_text())
+        assert record["workers"] == workers and record["points"] == [p.key for p in sweep.points]
+        assert record["sweep_hash"] == digest[text]
+    assert (directory / catalog.SWEEP_FILE).read_text() == other
+    assert json.loads((directory / catalog.SWEEP_INFO).read_text())["workers"] == 2
+    assert pykolm_main(["status", str(directory)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == f"sweep {directory}: 3 runs: 0 done, 0 failed, 0 running, 3 pending"
+    assert out[-1] == "  2 sweep files in this directory; the latest ran with 2 workers"
+    prepared(directory, STUDY, 1)   # the first again: no new file, it is the latest
+    assert len(list(kept.glob("*.toml"))) == 2
+    assert (directory / catalog.SWEEP_FILE).read_text() == STUDY

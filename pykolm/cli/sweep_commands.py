@@ -8,10 +8,13 @@
 (pykolm.study.runner) into DIR/runs/KEY/ and writes DIR/catalog.csv; run again, it
 skips finished runs and resumes interrupted ones. ``--dry-run`` prints the
 points, the particle-steps of each and the estimated time, and runs nothing.
-``status`` prints the counts by status, the failures and the time left.
+``status`` prints the counts by status, the failures, the damaged run folders
+(whose point.json cannot be read), the time left and the sweep files run
+into DIR.
 
 The conventions are pykolm.cli's: one-line errors, exit status 0 (every run
-done), 1 (some run failed: ``pykolm status DIR`` lists them), 2 (bad input,
+done; for ``status``: no damaged run folder), 1 (some run failed: ``pykolm
+status DIR`` lists them; for ``status``: a run folder is damaged), 2 (bad input,
 before anything runs), 130 (interrupted, SIGTERM included: the same command
 continues).
 """
@@ -45,8 +48,10 @@ def add_commands(subparsers):
 
     p = subparsers.add_parser(
         "status", help="counts by status, failures and time left of a sweep directory",
-        description="Read DIR/runs/*/ and print how many runs are done, failed, running and "
-                    "pending, each failure's error, and the time left at the finished runs' rate.")
+        description="Read DIR/runs/*/ and print how many runs are done, failed, running, "
+                    "pending and damaged (a run folder whose point.json cannot be read), each "
+                    "failure's error, each damaged folder, the time left at the finished runs' "
+                    "rate and how many sweep files DIR holds; exit status 1 if a folder is damaged.")
     p.add_argument("directory", metavar="DIR", help="a sweep directory (pykolm sweep -o DIR)")
     p.set_defaults(handler=status_command)
 
@@ -92,8 +97,8 @@ def run_sweep_command(args):
     print(f"sweep {directory}: {len(sweep.points)} points: "
           + ", ".join(f"{counts[s]} {s}" for s in catalog.STATUSES if counts[s] or s == "done")
           + f" ({outcome.ran} run now); catalogue {', '.join(map(str, outcome.catalog))}")
-    for key, error in outcome.failures:
-        print(f"  failed {key}: {error}")
+    for key, message in outcome.failures:
+        print(f"  failed {key}: {message}")
     return 1 if outcome.failures else 0
 
 
@@ -140,4 +145,4 @@ def status_command(args):
     if not (directory / catalog.RUNS).is_dir():
         raise CLIError(f"{str(directory)!r} is not a sweep directory (it has no {catalog.RUNS}/)")
     print(catalog.summarize(directory))
-    return 0
+    return 1 if catalog.damaged_runs(directory) else 0

@@ -2,9 +2,11 @@
 summary numbers as one pandas DataFrame (load_sweep), the catalogue files and
 the status summary of ``pykolm status``.
 
-A sweep directory DIR holds sweep.toml (the sweep file last run into it),
-sweep.json (how that sweep ran: workers, threads, start time) and
-runs/KEY/ for every point: point.json (kind, key, resolved config, axes),
+A sweep directory DIR holds sweeps/HASH.toml and sweeps/HASH.json for every
+sweep file run into it (HASH: of the file's text; the .json: how it ran:
+workers, threads, start time, its points), sweep.toml and sweep.json (the
+same, of the latest), and runs/KEY/ for every point: point.json (kind,
+key, resolved config, axes),
 the run's own files (config.toml, checkpoint.npz, result.h5, ...), run.log
 (one line per start, resume, end or failure), error.json (the last failure,
 while the run is not done) and lock (while a process runs it). Everything
@@ -27,6 +29,7 @@ ERROR = "error.json"
 CHECKPOINT = "checkpoint.npz"
 SWEEP_FILE = "sweep.toml"
 SWEEP_INFO = "sweep.json"
+SWEEPS = "sweeps"
 CATALOG_CSV = "catalog.csv"
 CATALOG_PARQUET = "catalog.parquet"
 STATUSES = ("done", "failed", "running", "pending")
@@ -198,17 +201,47 @@ def _plain(value):
     return value
 
 
+def read_point(run_dir):
+    """(point.json of a run directory as a dict, None), or (None, why it is
+    damaged: missing, not JSON, not a table, an unknown kind, no config)."""
+    try:
+        text = (Path(run_dir) / POINT).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        return None, f"it has no {POINT}"
+    except (OSError, UnicodeDecodeError) as exc:
+        return None, f"its {POINT} cannot be read ({' '.join(str(exc).split())})"
+    try:
+        point = json.loads(text)
+    except ValueError as exc:
+        return None, f"its {POINT} is not JSON ({exc})"
+    if not isinstance(point, dict):
+        return None, f"its {POINT} is not a JSON table"
+    if point.get("kind") not in KINDS:
+        return None, (f"its {POINT} has kind {point.get('kind')!r}, not one of "
+                      f"{', '.join(sorted(KINDS))}")
+    if not isinstance(point.get("config"), dict):
+        return None, f"its {POINT} has no config table"
+    return point, None
+
+
+def damaged_runs(directory):
+    """(folder name, why) of each run folder of a sweep directory whose
+    point.json cannot be read (read_point): such runs are not in the catalogue."""
+    found = ((run_dir.name, read_point(run_dir)[1]) for run_dir in run_directories(directory))
+    return [(name, why) for name, why in found if why is not None]
+
+
 def run_row(run_dir):
-    """The catalogue row of one run directory, or None if it holds no point.json."""
+    """The catalogue row of one run directory, or None if its point.json
+    cannot be read (damaged_runs names those)."""
     run_dir = Path(run_dir)
-    point = read_json(run_dir / POINT)
-    if point is None or point.get("kind") not in KINDS:
+    point, _ = read_point(run_dir)
+    if point is None:
         return None
     kind = KINDS[point["kind"]]
     row = {"key": point.get("key", run_dir.name), "kind": kind.name,
            "status": run_status(run_dir, kind), "part": point.get("part")}
-    config = point.get("config", {})
-    row.update(config)
+    row.update(point["config"])
     row["particle_steps"] = point.get("particle_steps")
     row["steps_done"] = checkpoint_step(run_dir) if row["status"] != "done" else point.get("steps")
     error = read_json(run_dir / ERROR)
@@ -281,35 +314,62 @@ def write_catalog(directory, frame=None):
     return written
 
 
+def sweep_files(directory):
+    """The sweep files run into a sweep directory, sweeps/HASH.toml in name
+    order (a directory of an older pykolm: its sweep.toml, if any)."""
+    directory = Path(directory)
+    kept = sorted((directory / SWEEPS).glob("*.toml"))
+    return kept or [p for p in (directory / SWEEP_FILE,) if p.is_file()]
+
+
 def summarize(directory):
-    """What ``pykolm status`` prints: counts by status, each failure with its
-    one-line error, and the time left at the rate the finished runs had."""
+    """What ``pykolm status`` prints: counts by status (damaged: a run folder
+    whose point.json cannot be read), each failure with its one-line error,
+    each damaged folder with why, the time left at the rate the finished
+    runs had with the latest sweep's workers, and the sweep files run into
+    the directory."""
     frame = load_sweep(directory)
+    damaged = damaged_runs(directory)
+    files = sweep_files(directory)
+    noun = f"{len(files)} sweep file{'s' if len(files) != 1 else ''}"
+    if frame.empty and not damaged:
+        return f"sweep {directory}: no runs ({noun})"
     counts = {s: int((frame["status"] == s).sum()) for s in STATUSES}
-    lines = [f"sweep {directory}: {len(frame)} run{'s' if len(frame) != 1 else ''}: "
-             + ", ".join(f"{counts[s]} {s}" for s in STATUSES)]
+    total = len(frame) + len(damaged)
+    lines = [f"sweep {directory}: {total} run{'s' if total != 1 else ''}: "
+             + ", ".join([f"{counts[s]} {s}" for s in STATUSES]
+                         + ([f"{len(damaged)} damaged"] if damaged else []))]
     for row in frame[frame["status"] == "failed"].itertuples():
         lines.append(f"  failed {row.key}: {row.error}")
-    lines.append(f"  time left: {time_left(frame, directory)}")
+    for name, why in damaged:
+        lines.append(f"  damaged {name}: {why}")
+    lines.append(f"  time left: {time_left(frame, directory, len(damaged))}")
+    latest = read_json(Path(directory) / SWEEP_INFO) or {}
+    lines.append(f"  {noun} in this directory" + (f"; the latest ran with {latest['workers']} worker"
+                                                  f"{'s' if latest['workers'] != 1 else ''}"
+                                                  if isinstance(latest.get("workers"), int) else ""))
     return "\n".join(lines)
 
 
-def time_left(frame, directory):
+def time_left(frame, directory, damaged=0):
     """The particle-steps left over the rate of the finished runs (particle-
-    steps per second of wall time), shared by the workers sweep.json records."""
+    steps per second of wall time), shared by the workers of the latest
+    sweep (its sweep.json); `damaged` runs, of unknown size, are not counted."""
     left = frame[frame["status"] != "done"]
+    uncounted = f"; {damaged} damaged run{'s' if damaged != 1 else ''} not counted" if damaged else ""
     if left.empty:
-        return "none (every run is done)"
+        return f"unknown ({damaged} damaged run{'s' if damaged != 1 else ''})" if damaged \
+            else "none (every run is done)"
     done = frame[frame["status"] == "done"]
     if done.empty or "wall_time" not in done or not (done["wall_time"] > 0).any():
-        return "unknown (no finished run to take a rate from)"
+        return f"unknown (no finished run to take a rate from{uncounted})"
     rate = done["particle_steps"].sum() / done["wall_time"].sum()
     remaining = (left["particle_steps"] - left["steps_done"].fillna(0) * left["N"]).clip(lower=0).sum()
     info = read_json(Path(directory) / SWEEP_INFO) or {}
     workers = info.get("workers") or 1
     seconds = remaining / rate / workers
     return (f"about {format_seconds(seconds)} ({remaining:.3g} particle-steps at "
-            f"{rate:.3g} per second per run, {workers} worker{'s' if workers != 1 else ''})")
+            f"{rate:.3g} per second per run, {workers} worker{'s' if workers != 1 else ''}{uncounted})")
 
 
 def format_seconds(seconds):

@@ -12,6 +12,7 @@ sweeps, or a rescheduled task and a stalled one) from writing one run.
 """
 import contextlib
 import dataclasses
+import hashlib
 import json
 import logging
 import os
@@ -24,7 +25,7 @@ import uuid
 from pathlib import Path
 
 from . import catalog
-from .catalog import CHECKPOINT, ERROR, LOCK, LOG, POINT, RUNS, SWEEP_FILE, SWEEP_INFO
+from .catalog import CHECKPOINT, ERROR, LOCK, LOG, POINT, RUNS, SWEEP_FILE, SWEEP_INFO, SWEEPS
 from .._core import available_cores
 from ..runs.atomic import atomic_path
 from .sweep import KINDS
@@ -260,8 +261,11 @@ class SweepOutcome:
 
 
 def prepare(sweep, directory, info):
-    """DIR/sweep.toml, DIR/sweep.json and each point's runs/KEY/point.json
-    (kept where a run directory has one: its first sweep's config)."""
+    """Each point's runs/KEY/point.json (kept where a run directory has one:
+    its first sweep's config); the sweep file as DIR/sweeps/HASH.toml and
+    how it runs (`info`, its points, the start time) as DIR/sweeps/HASH.json,
+    HASH of its text (sweep_text), kept for every sweep run into DIR; and
+    the same as DIR/sweep.toml and DIR/sweep.json, the latest sweep's."""
     directory = Path(directory)
     for point in sweep.points:
         path = directory / RUNS / point.key / POINT
@@ -271,12 +275,26 @@ def prepare(sweep, directory, info):
                                                axes=point.axes, part=point.part, steps=point.steps,
                                                particle_steps=point.particle_steps), indent=1),
                                encoding="utf-8")
-    with atomic_path(directory / SWEEP_FILE) as tmp:
-        tmp.write_text(sweep.text, encoding="utf-8")
-    with atomic_path(directory / SWEEP_INFO) as tmp:
-        tmp.write_text(json.dumps(dict(info, sweep_file=str(Path(sweep.path).resolve()) if sweep.path else "",
-                                       started=time.time(), points=[p.key for p in sweep.points]),
-                                  indent=1), encoding="utf-8")
+    text = sweep_text(sweep)
+    digest = hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+    record = json.dumps(dict(info, sweep_file=str(Path(sweep.path).resolve()) if sweep.path else "",
+                             sweep_hash=digest, started=time.time(), points=[p.key for p in sweep.points]),
+                        indent=1)
+    for toml, record_path in ((directory / SWEEPS / f"{digest}.toml", directory / SWEEPS / f"{digest}.json"),
+                              (directory / SWEEP_FILE, directory / SWEEP_INFO)):
+        with atomic_path(toml) as tmp:
+            tmp.write_text(text, encoding="utf-8")
+        with atomic_path(record_path) as tmp:
+            tmp.write_text(record, encoding="utf-8")
+
+
+def sweep_text(sweep):
+    """The sweep file's text; for a Sweep made in Python (no text), a TOML
+    record of its points' keys."""
+    if sweep.text:
+        return sweep.text
+    keys = ", ".join(json.dumps(p.key) for p in sweep.points)
+    return f"# a sweep made in Python, not from a file: the keys of its points\nkeys = [{keys}]\n"
 
 
 @contextlib.contextmanager
