@@ -637,3 +637,18 @@ def test_a_run_that_cannot_write_exits_by_the_cause(tmp_path, capsys, monkeypatc
     assert cli.main(["run", str(config), "-o", str(tmp_path / "r"), "--no-progress"]) == status
     (line,) = capsys.readouterr().err.strip().splitlines()
     assert line.startswith(f"pykolm: error: cannot write '{tmp_path / 'r'}") and errno.errorcode[code] in line
+
+
+def test_an_interrupted_sweep_says_how_to_continue(tmp_path, capsys, monkeypatch):
+    from pykolm.study import runner
+
+    def interrupt(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(runner, "run_sweep", interrupt)
+    sweep = tmp_path / "s.toml"
+    sweep.write_text('[base]\nkind = "kolmogorov"\nN = 64\nphi = 0.5\nwindow = [0.5, 1.0]\n'
+                     "amplitude = 0.05\nmode = 1\n[grid]\nseed = [0, 1]\n", encoding="utf-8")
+    assert cli.main(["sweep", str(sweep), "-o", str(tmp_path / "d"), "--no-progress"]) == 130
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith("pykolm: error: interrupted: the runs' checkpoints are kept")

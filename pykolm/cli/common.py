@@ -120,6 +120,20 @@ def announce_run(cfg, resume):
     print(f"{PROG}: {line}", flush=True)
 
 
+def run_command(args, command, cls, config_name, run):
+    """The body of a run command (``run``, ``shear``): its config and output
+    (config_and_output), the announcement, then ``run(cfg, output=...,
+    resume=..., force=..., progress=...)``. Returns (result, out); result is
+    None when the run was interrupted (the resume hint said; exit INTERRUPTED)."""
+    cfg, out = config_and_output(args, cls, config_name)
+    announce_run(cfg, args.resume)
+    try:
+        return run(cfg, output=out, resume=args.resume, force=args.force, progress=args.progress), out
+    except KeyboardInterrupt:
+        interrupted(command, out)
+        return None, out
+
+
 def write_failure_status(exc):
     """The exit status of a file that could not be written (a WriteError of
     pykolm.runs.atomic): 2 when the place the user named refuses it (a
@@ -137,6 +151,10 @@ def is_run_config(path, table, config_name):
     return path.name == config_name and "output" not in table and (path.parent / CHECKPOINT).is_file()
 
 
+#: the exit status of an interrupted command (Ctrl-C, SIGTERM)
+INTERRUPTED = 130
+
+
 def interrupted(command, out):
     """Say on stderr how an interrupted run in `out` continues (`pykolm
     COMMAND --resume -o OUT`), or that it cannot; returns the exit status 130."""
@@ -149,7 +167,7 @@ def interrupted(command, out):
     else:
         error("interrupted before the first checkpoint (during the packing's FIRE "
               "relaxation): nothing to resume; start again with --force")
-    return 130
+    return INTERRUPTED
 
 
 def error(message):

@@ -38,8 +38,8 @@ import threading
 from pathlib import Path
 
 from ..runs.atomic import WriteError
-from .common import (PROG, CLIError, add_run_arguments, announce_run, config_and_output, error, fmt,
-                     integer, interrupted, keys_help, write_failure_status)
+from .common import (INTERRUPTED, PROG, CLIError, add_run_arguments, error, fmt, keys_help,
+                     run_command, write_failure_status)
 
 
 def _version():
@@ -183,13 +183,9 @@ def _cmd_run(args):
     from ..runs.config import KolmogorovConfig
     from ..runs.kolmogorov import CONFIG, FIGURES, run_kolmogorov
 
-    cfg, out = config_and_output(args, KolmogorovConfig, CONFIG)
-    announce_run(cfg, args.resume)
-    try:
-        result = run_kolmogorov(cfg, output=out, resume=args.resume, force=args.force,
-                                progress=args.progress)
-    except KeyboardInterrupt:
-        return interrupted("run", out)
+    result, out = run_command(args, "run", KolmogorovConfig, CONFIG, run_kolmogorov)
+    if result is None:
+        return INTERRUPTED
     write_figures(result, out)
     print(format_summary(result, str(out / "result.h5")))
     print(f"  figures      {', '.join(str(out / name) for name in FIGURES)}")

@@ -10,7 +10,7 @@ run, one-line errors, exit status 0 / 1 (a run that failed) / 2 (bad input)
 """
 import argparse
 
-from .common import add_run_arguments, announce_run, config_and_output, fmt, interrupted, keys_help
+from .common import INTERRUPTED, add_run_arguments, fmt, keys_help, run_command
 
 
 def add_command(subparsers):
@@ -37,13 +37,9 @@ def run(args):
     from ..runs.shear import CONFIG, RESULT, run_shear_job
     from ..runs.shear_config import ShearConfig
 
-    cfg, out = config_and_output(args, ShearConfig, CONFIG)
-    announce_run(cfg, args.resume)
-    try:
-        result = run_shear_job(cfg, output=out, resume=args.resume, force=args.force,
-                               progress=args.progress)
-    except KeyboardInterrupt:
-        return interrupted("shear", out)
+    result, out = run_command(args, "shear", ShearConfig, CONFIG, run_shear_job)
+    if result is None:
+        return INTERRUPTED
     print(format_shear_summary(result, str(out / RESULT)))
     return 0
 
