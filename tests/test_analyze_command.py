@@ -26,8 +26,8 @@ def stress_fit(etabar, a, b, c):
                      chi2=10.0, dof=10, p_value=0.4, rejected=False, n_points=16)
 
 
-def law_file(path, rejected=False):
-    fits = {"sigma_xy": stress_fit(2.0, 0.3, 2.0, 10.0), "sigma_yy": stress_fit(1.0, 0.3, 2.0, 10.0)}
+def law_file(path, rejected=False, etabar=2.0):
+    fits = {"sigma_xy": stress_fit(etabar, 0.3, 2.0, 10.0), "sigma_yy": stress_fit(1.0, 0.3, 2.0, 10.0)}
     if rejected:
         fits["sigma_xy"] = StressFit(**{**fits["sigma_xy"].__dict__, "p_value": 1e-6, "rejected": True})
     law = CalibratedLaw(phi_J=0.842, phi_J_interval=(0.84, 0.845), phi_J_interval_2sigma=(0.838, 0.848),
@@ -143,3 +143,45 @@ def test_bad_input_is_one_line_and_status_2(study, tmp_path, capsys):
     assert analyze([directory, "--law", rejected, "-o", tmp_path / "r", "--accept-rejected-law",
                     "--no-figures"]) == 0
     assert "law rejected" in (tmp_path / "r" / analyze_command.LOG).read_text()
+
+
+def test_a_run_that_cannot_be_analysed_changes_no_result(study, tmp_path, monkeypatch, capsys):
+    """The study's runs and a damaged result after them (in key order): status 2,
+    and the runs before it keep their result files byte for byte."""
+    directory, _ = study
+    law = law_file(tmp_path / "other.json", etabar=3.0)   # a law that would change their files
+    runs = analyze_command.done_kolmogorov_runs(directory)
+    damaged = tmp_path / "damaged" / "result.h5"
+    damaged.parent.mkdir()
+    damaged.write_bytes(b"a damaged result")
+    monkeypatch.setattr(analyze_command, "done_kolmogorov_runs",
+                        lambda study: runs + [("zz-damaged", damaged)])
+    before = [path.read_bytes() for _, path in runs]
+    assert analyze([directory, "--law", law, "-o", tmp_path / "out", "--no-figures"]) == 2
+    assert "run zz-damaged:" in capsys.readouterr().err
+    assert [path.read_bytes() for _, path in runs] == before
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_local_profiles_record_their_law_and_a_new_law_is_logged(study, tmp_path):
+    import hashlib
+
+    directory, law = study
+    other = law_file(tmp_path / "other.json", etabar=3.0)
+    runs = analyze_command.done_kolmogorov_runs(directory)
+    for path, out in ((law, tmp_path / "a"), (other, tmp_path / "b"), (law, tmp_path / "c")):
+        assert analyze([directory, "--law", path, "-o", out, "--no-figures"]) == 0
+        sha = hashlib.sha256(path.read_bytes()).hexdigest()
+        for _, result in runs:
+            with h5py.File(result, "r") as f:
+                for name in sa.LOCAL_PROFILES:
+                    attrs = f[f"profiles/{name}"].attrs
+                    assert (attrs["law_sha256"], attrs["law_phi_J"], attrs["law_file"]) == (
+                        sha, 0.842, str(path))
+        with h5py.File(out / "analysis.h5", "r") as f:
+            assert f.attrs["law_sha256"] == sha
+    log = (tmp_path / "b" / analyze_command.LOG).read_text()
+    old = hashlib.sha256(law.read_bytes()).hexdigest()
+    for key, _ in runs:
+        assert f"run {key}: local profiles replaced: they were of law {law} (sha256 {old}" in log
+    assert "replaced" in (tmp_path / "c" / analyze_command.LOG).read_text()

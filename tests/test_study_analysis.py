@@ -241,3 +241,39 @@ def test_lengths_are_the_means_of_the_runs_off_their_bounds(flags):
     assert (row["xi_2nd"], row["xi_2nd_err"], row["xi_4th"]) == (2.0, 0.1, 2.0)
     assert (row["zeta_4th"], row["zeta_4th_err"]) == pytest.approx((1.0, 0.2))
     assert np.isnan(row["eq6_xi"])
+
+
+def test_a_run_that_cannot_be_analysed_leaves_every_result_as_it_was(tmp_path):
+    runs = synthetic_study(tmp_path, modes=(1, 2, 3))
+    runs[-1][1].write_bytes(b"a damaged result")   # the last in key order
+    before = {key: path.read_bytes() for key, path in runs}
+    with pytest.raises(ValueError, match="not an HDF5 file"):
+        sa.analyze_runs(runs, LAW)
+    assert {key: path.read_bytes() for key, path in runs} == before
+
+
+def law_of_file(path, etabar):
+    """LAW with another shear prefactor and the origin load_law gives a law of a file."""
+    return types.SimpleNamespace(
+        sigma_xy=LocalLaw(etabar=etabar, a=0.3, b=2.0, c=10.0, phi_J=PHI_J), sigma_yy=LAW.sigma_yy,
+        phi_J=PHI_J, origin={"path": str(path), "sha256": f"{etabar:064.0f}"})
+
+
+def test_the_local_profiles_name_their_law_and_another_law_replaces_them(tmp_path):
+    runs = synthetic_study(tmp_path, modes=(1,))
+    path = runs[0][1]
+    first, second = law_of_file("one.json", 2.0), law_of_file("two.json", 3.0)
+    (a,) = sa.analyze_runs(runs, first, write=False)
+    assert sa.write_local_profiles(a, first) is None          # none there before
+    assert sa.write_local_profiles(a, first) is None          # the same law again
+    with h5py.File(path, "r") as f:
+        for name in sa.LOCAL_PROFILES:
+            attrs = f[f"profiles/{name}"].attrs
+            assert (attrs["law_sha256"], attrs["law_phi_J"], attrs["law_file"]) == (
+                first.origin["sha256"], PHI_J, "one.json")
+    (b,) = sa.analyze_runs(runs, second, write=False)
+    assert sa.write_local_profiles(b, second) == dict(law_sha256=first.origin["sha256"],
+                                                      law_phi_J=PHI_J, law_file="one.json")
+    result = load_result(path)
+    np.testing.assert_allclose(result.profiles["sigma_local"], 1.5 * a.sigma_local, rtol=1e-12)
+    assert sa.law_attributes(LAW) == dict(law_sha256="", law_phi_J=PHI_J, law_file="")

@@ -33,6 +33,7 @@ The points come from a sweep's catalogue (pykolm.study.catalog.load_sweep):
 lists the others with their reason. :func:`write_law` / :func:`load_law`
 write and read law.json (format FORMAT, version FORMAT_VERSION; docs/calibration.md).
 """
+import hashlib
 import json
 import math
 import warnings
@@ -273,8 +274,10 @@ class CalibratedLaw:
     (fem.LocalLaw with the box), fits (stress name -> StressFit), joint
     (chi2, dof, p_value of both stresses together), profile ({"phi_J": [...],
     "chi2": [...]}, the scan), box ({"phi": [lo, hi], "rate": [lo, hi]}),
-    points ({"used": [...], "left_out": [...]}), source (sweep, versions).
-    ``stress(phi, gdot)`` is sigma_xy's."""
+    points ({"used": [...], "left_out": [...]}), source (sweep, versions),
+    origin ({"path": ..., "sha256": ...} of the file load_law read it from,
+    {} otherwise; not written into law.json). ``stress(phi, gdot)`` is
+    sigma_xy's."""
 
     phi_J: float
     phi_J_interval: tuple
@@ -288,6 +291,7 @@ class CalibratedLaw:
     box: dict
     points: dict = field(default_factory=lambda: {"used": [], "left_out": []})
     source: dict = field(default_factory=dict)
+    origin: dict = field(default_factory=dict, compare=False)
 
     @property
     def sigma_xy(self):
@@ -551,11 +555,13 @@ def load_law(path):
     """The CalibratedLaw of a law.json written by write_law (``pykolm calibrate``).
     A missing file raises FileNotFoundError, a damaged or foreign one
     ValueError, each naming the file; a law whose fit was rejected loads
-    with a RuntimeWarning."""
+    with a RuntimeWarning. The law's origin is the path and the SHA-256 of
+    the bytes read."""
     path = Path(path)
     refusal = f"{str(path)!r} is not a readable pykolm law file"
     try:
-        text = path.read_text(encoding="utf-8")
+        data = path.read_bytes()
+        text = data.decode("utf-8")
     except FileNotFoundError:
         raise FileNotFoundError(f"{str(path)!r}: no such law file") from None
     except (OSError, UnicodeDecodeError) as exc:
@@ -579,7 +585,8 @@ def load_law(path):
                             phi_J_error=d["phi_J_error"], phi_J_fixed=bool(d["phi_J_fixed"]),
                             phi_J_range=tuple(float(v) for v in d["phi_J_range"]), fits=fits,
                             joint=dict(d["joint"]), profile=dict(d["profile"]), box=dict(d["box"]),
-                            points=dict(d["points"]), source=dict(d["source"]))
+                            points=dict(d["points"]), source=dict(d["source"]),
+                            origin={"path": str(path), "sha256": hashlib.sha256(data).hexdigest()})
         if len(law.phi_J_interval) != 2 or not law.phi_J_interval[0] <= law.phi_J <= law.phi_J_interval[1]:
             raise ValueError(f"phi_J={law.phi_J!r} outside its interval {list(law.phi_J_interval)!r}")
         law.sigma_xy, law.sigma_yy   # the parameters make valid laws

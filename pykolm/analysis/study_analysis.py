@@ -4,7 +4,10 @@
 For each run (:func:`analyze_run`): the local stresses sigma_L(y) (shear) and
 sigma_yy,L(y) (normal) of its measured phi(y) and gdot(y) with jackknife
 errors, written into its result.h5 as profiles/sigma_local(_err) and
-profiles/sigma_yy_local(_err) (so ``pykolm fit`` reads them); alpha(q_n) and
+profiles/sigma_yy_local(_err) (so ``pykolm fit`` reads them), each with the
+attributes law_sha256, law_phi_J and law_file naming the law that made it
+(:func:`write_local_profiles`; a run is shared by the studies that hold it,
+and the last analysis's law is the one recorded); alpha(q_n) and
 alpha_yy(2 q_n) (pykolm.analysis.propagator); the local, second- and
 fourth-order non-local models fitted to its sigma_xy(y) (pykolm.fem.compare_models).
 
@@ -31,7 +34,7 @@ import numpy as np
 from .propagator import fit_propagator, local_stress_blocks, propagator_from_blocks
 from ..runs.atomic import atomic_path
 from ..runs.profiles import fourier_coefficients
-from ..runs.results import add_profiles, load_result
+from ..runs.results import add_profiles, load_result, profile_attributes
 
 # the profiles written into each result.h5: name -> (units, description)
 LOCAL_PROFILES = {
@@ -42,6 +45,11 @@ LOCAL_PROFILES = {
                             "phi(y) and shear_rate(y) (the calibrated law of the analysis)"),
     "sigma_yy_local_err": ("k", "jackknife standard error over the blocks of: sigma_yy_local"),
 }
+# the attributes of each local profile that name the law that made it (the
+# profiles of a run's result are shared by every study that holds the run)
+LAW_ATTRIBUTES = {"law_sha256": "SHA-256 of the law file (empty for a law of no file)",
+                  "law_phi_J": "the law's phi_J",
+                  "law_file": "path of the law file as the analysis was given it"}
 # the groups of runs that share a propagator curve
 GROUP = ("phi", "amplitude", "N")
 EQ6_MODELS = {"with_abs_q": True, "without_abs_q": False}
@@ -83,8 +91,8 @@ class RunAnalysis:
 
 def analyze_run(key, path, law, *, write=True, n_elements=None):
     """:class:`RunAnalysis` of the Kolmogorov result at `path` with the
-    calibrated law `law`; write=True adds the local stresses to the result
-    file (add_profiles: the same law gives the same file again)."""
+    calibrated law `law`; write=True then adds its local stresses to the
+    result file (:func:`write_local_profiles`)."""
     path = Path(path)
     result = load_result(path)
     if result.blocks is None:
@@ -93,10 +101,6 @@ def analyze_run(key, path, law, *, write=True, n_elements=None):
     blocks, L, mode = result.blocks, float(result.metadata["L"]), result.config.mode
     sigma_l, sigma_l_err = local_stress_blocks(blocks, law.sigma_xy, "xy")
     sigma_yy_l, sigma_yy_l_err = local_stress_blocks(blocks, law.sigma_yy, "yy")
-    if write:
-        arrays = dict(sigma_local=sigma_l, sigma_local_err=sigma_l_err,
-                      sigma_yy_local=sigma_yy_l, sigma_yy_local_err=sigma_yy_l_err)
-        add_profiles(path, {k: (v, *LOCAL_PROFILES[k]) for k, v in arrays.items()})
     alpha_xy = propagator_from_blocks(blocks, L, mode, law.sigma_xy, "xy")
     n_bins = len(result.profiles["y"])
     alpha_yy = (propagator_from_blocks(blocks, L, mode, law.sigma_yy, "yy")
@@ -110,21 +114,56 @@ def analyze_run(key, path, law, *, write=True, n_elements=None):
                               n_elements=n_elements)
     except (ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
         why = " ".join(str(exc).split())
-    return RunAnalysis(key=str(key), path=path, result=result, sigma_local=sigma_l,
-                       sigma_local_err=sigma_l_err, sigma_yy_local=sigma_yy_l,
-                       sigma_yy_local_err=sigma_yy_l_err, alpha_xy=alpha_xy, alpha_yy=alpha_yy,
-                       nonlocal_fits=fits, nonlocal_error=why)
+    analysis = RunAnalysis(key=str(key), path=path, result=result, sigma_local=sigma_l,
+                           sigma_local_err=sigma_l_err, sigma_yy_local=sigma_yy_l,
+                           sigma_yy_local_err=sigma_yy_l_err, alpha_xy=alpha_xy,
+                           alpha_yy=alpha_yy, nonlocal_fits=fits, nonlocal_error=why)
+    if write:
+        write_local_profiles(analysis, law)
+    return analysis
+
+
+def law_attributes(law):
+    """The LAW_ATTRIBUTES of `law`: its file's SHA-256 and path (its origin,
+    as load_law records it; empty without one) and its phi_J."""
+    origin = getattr(law, "origin", None) or {}
+    return {"law_sha256": str(origin.get("sha256", "")), "law_phi_J": float(law.phi_J),
+            "law_file": str(origin.get("path", ""))}
+
+
+def write_local_profiles(analysis, law):
+    """Write the local stresses of `analysis` (a RunAnalysis made with `law`)
+    into its result file as LOCAL_PROFILES, each with the law's
+    LAW_ATTRIBUTES; the same law gives the same file again. Returns the
+    LAW_ATTRIBUTES of the local profiles the file held before where a law of
+    another SHA-256 (or an unrecorded one) made them, else None."""
+    before = profile_attributes(analysis.path, "sigma_local")
+    attributes = law_attributes(law)
+    arrays = dict(sigma_local=analysis.sigma_local, sigma_local_err=analysis.sigma_local_err,
+                  sigma_yy_local=analysis.sigma_yy_local,
+                  sigma_yy_local_err=analysis.sigma_yy_local_err)
+    add_profiles(analysis.path, {k: (v, *LOCAL_PROFILES[k]) for k, v in arrays.items()},
+                 attributes={k: attributes for k in arrays})
+    if before and before.get("law_sha256") != attributes["law_sha256"]:
+        return {k: before.get(k, "") for k in LAW_ATTRIBUTES}
+    return None
 
 
 def analyze_runs(runs, law, *, write=True, n_elements=None, progress=None):
     """:class:`RunAnalysis` of each (key, result path) of `runs`, in key
-    order; progress(i, n, key) is called before each run where given."""
+    order; progress(i, n, key) is called before each run where given. With
+    write=True the local stresses are written (:func:`write_local_profiles`)
+    once every run is analysed, so a run that cannot be analysed leaves
+    every file as it was."""
     runs = sorted((str(k), Path(p)) for k, p in runs)
     out = []
     for i, (key, path) in enumerate(runs):
         if progress is not None:
             progress(i, len(runs), key)
-        out.append(analyze_run(key, path, law, write=write, n_elements=n_elements))
+        out.append(analyze_run(key, path, law, write=False, n_elements=n_elements))
+    if write:
+        for analysis in out:
+            write_local_profiles(analysis, law)
     return out
 
 

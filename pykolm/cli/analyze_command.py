@@ -3,16 +3,18 @@
 
 Reads the study's catalogue (pykolm.study.catalog.load_sweep), takes its
 done Kolmogorov runs and analyses them with the calibrated law
-(pykolm.analysis.study_analysis): writes profiles/sigma_local(_err) and
-profiles/sigma_yy_local(_err) into each run's result.h5, DIR/analysis.h5 and
+(pykolm.analysis.study_analysis): once every run is analysed, writes
+profiles/sigma_local(_err) and profiles/sigma_yy_local(_err) into each run's
+result.h5 (with the law's sha256, phi_J and file as attributes; analyze.log
+says where they replace those of another law), DIR/analysis.h5 and
 one CSV per table, the paper's figures into DIR/figures (pykolm.analysis.
 paper_figures) and DIR/analyze.log (per-run wall times, warnings and notes:
 the only file that changes between two runs of the same analysis). DIR
 defaults to STUDY_DIR/analysis. Every file is written atomically.
 
-Exit status: 0 done; 2 bad input (not a study, no done Kolmogorov run, a law
-file that cannot be read, a law the data reject without
---accept-rejected-law); 1 a full disk or quota; 130 interrupted (files
+Exit status: 0 done; 2 bad input (not a study, no done Kolmogorov run, a run
+that cannot be analysed, a law file that cannot be read, a law the data
+reject without --accept-rejected-law: no file written); 1 a full disk or quota; 130 interrupted (files
 already written are whole; run it again).
 """
 import sys
@@ -99,7 +101,8 @@ def _analyze(args):
             law = load_law(args.law)
     except (FileNotFoundError, ValueError) as exc:
         return _fail(exc)
-    log = [f"law {args.law}: phi_J = {law.phi_J:.6g} {list(law.phi_J_interval)}"]
+    log = [f"law {args.law} (sha256 {law.origin['sha256']}): phi_J = {law.phi_J:.6g} "
+           f"{list(law.phi_J_interval)}"]
     log += [f"law warning: {w.message}" for w in caught]
     if law.rejected:
         if not args.accept_rejected_law:
@@ -114,7 +117,7 @@ def _analyze(args):
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             try:
-                analyses.append(study_analysis.analyze_run(key, path, law))
+                analyses.append(study_analysis.analyze_run(key, path, law, write=False))
             except (OSError, ValueError) as exc:
                 if isinstance(exc, DiskFullError):
                     raise
@@ -125,8 +128,16 @@ def _analyze(args):
         if analyses[-1].nonlocal_error:
             log.append(f"run {key}: no non-local fits: {analyses[-1].nonlocal_error}")
 
+    for a in analyses:   # every run analysed: only now is any result file changed
+        replaced = study_analysis.write_local_profiles(a, law)
+        if replaced is not None:
+            log.append(f"run {a.key}: local profiles replaced: they were of law "
+                       f"{replaced['law_file'] or '(unrecorded)'} (sha256 "
+                       f"{replaced['law_sha256'] or 'unrecorded'}, phi_J = {replaced['law_phi_J']})")
+
     frames = study_analysis.tables(analyses)
-    attributes = dict(law_file=str(args.law), law_phi_J=float(law.phi_J),
+    attributes = dict(law_file=str(args.law), law_sha256=law.origin["sha256"],
+                      law_phi_J=float(law.phi_J),
                       law_phi_J_interval=[float(v) for v in law.phi_J_interval],
                       study=str(study), n_runs=len(analyses), pykolm_version=__version__,
                       pykolm_source=source_revision() or "",

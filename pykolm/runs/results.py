@@ -3,8 +3,9 @@ time series and final snapshot of a Kolmogorov run (HDF5, h5py), with the
 units and meaning of every dataset as its attributes.
 
 write_result writes a KolmogorovResult atomically; add_profiles adds
-profiles (such as the local stress of the analysis) to an existing result,
-atomically too; load_result reads one back after checking that the datasets a result needs are there, of the
+profiles (such as the local stress of the analysis, with attributes naming
+the law that made it) to an existing result, atomically too, and
+profile_attributes reads a profile's attributes back; load_result reads one back after checking that the datasets a result needs are there, of the
 shapes they must have, and finite (one ValueError line naming the file and
 the dataset otherwise). The parts every pykolm result file shares (the
 run's attributes, described datasets, the final state, ResultReader's
@@ -181,24 +182,31 @@ def write_result(path, result):
                         contact_i=ci, contact_j=cj, contact_overlap=ov)
 
 
-def add_profiles(path, profiles):
+def add_profiles(path, profiles, attributes=None):
     """Add the profiles `profiles` (name -> (values, units, description), one
     value per bin) to the result file at `path`, replacing those of the same
-    names and keeping everything else; the file is rebuilt under a temporary
-    name and renamed into place, so an interrupted call leaves the old file,
-    and the same profiles added again give the same file. A name of the
-    profiles every result holds (PROFILES, with or without _err) is
-    refused, as is a profile of another length than profiles/y."""
+    names and keeping everything else; `attributes` (name -> {attribute:
+    value}, names of `profiles`) gives those datasets more attributes (such
+    as what made them). The file is rebuilt under a temporary name and
+    renamed into place, so an interrupted call leaves the old file, and the
+    same profiles added again give the same file. A name of the profiles
+    every result holds (PROFILES, with or without _err) is refused, as is a
+    profile of another length than profiles/y."""
     import h5py
 
     path = Path(path)
     refusal = f"cannot add profiles to {str(path)!r}"
+    attributes = {} if attributes is None else dict(attributes)
     for name in profiles:
         if not isinstance(name, str) or not name or "/" in name:
             raise ValueError(f"{refusal}: profile name {name!r} is invalid: expected a dataset name")
         if name.removesuffix("_err") in PROFILES:
             raise ValueError(f"{refusal}: {name!r} is a measured profile of every result: expected "
                              "the name of a profile to add")
+    for name in attributes:
+        if name not in profiles:
+            raise ValueError(f"{refusal}: attributes of {name!r}, which is not a profile added: "
+                             f"expected one of {sorted(profiles)}")
     with open_result(path, refusal) as src:
         check = ResultReader(refusal)
         n_bins = len(check.dataset(src, "profiles/y", (None,)))
@@ -222,6 +230,18 @@ def add_profiles(path, profiles):
             for name, (v, units, meaning) in arrays.items():
                 g[name] = v
                 describe(g[name], units, meaning)
+                g[name].attrs.update(attributes.get(name, {}))
+
+
+def profile_attributes(path, name):
+    """The attributes of dataset profiles/NAME of the result file at `path`
+    as plain Python values ({} where the file has no such profile)."""
+    refusal = f"cannot read {str(Path(path))!r} as a pykolm result"
+    with open_result(path, refusal) as f:
+        if f"profiles/{name}" not in f:
+            return {}
+        return {k: (v.tolist() if isinstance(v, np.ndarray) else v.item() if isinstance(v, np.generic)
+                    else v) for k, v in f[f"profiles/{name}"].attrs.items()}
 
 
 def load_result(path):
