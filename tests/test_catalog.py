@@ -106,6 +106,20 @@ def test_the_catalogue_files_hold_the_frame(swept):
         assert pd.read_parquet(written[1])["key"].tolist() == frame["key"].tolist()
 
 
+STUDY = textwrap.dedent("""
+    [base]
+    kind = "kolmogorov"
+    N = 64
+    phi = 0.8
+    mode = 1
+    window = [0.5, 1.0]
+    n_blocks = 4
+    sample_every = 5
+    [grid]
+    amplitude = [0.05, 0.025]
+    """)
+
+
 def pykolm_main(argv):
     """pykolm.cli.main with the sweep and status commands (added as cli/main.py adds them)."""
     cli = importlib.import_module("pykolm.cli.main")  # the module: pykolm.cli.main is its main()
@@ -149,18 +163,7 @@ def test_sweep_command_refuses_bad_files_before_running_and_dry_runs(tmp_path, c
     assert err.count("\n") == 1 and "mode is an empty axis" in err
     assert not (tmp_path / "bad").exists()
     good = tmp_path / "study.toml"
-    good.write_text(textwrap.dedent("""
-        [base]
-        kind = "kolmogorov"
-        N = 64
-        phi = 0.8
-        mode = 1
-        window = [0.5, 1.0]
-        n_blocks = 4
-        sample_every = 5
-        [grid]
-        amplitude = [0.05, 0.025]
-        """))
+    good.write_text(STUDY)
     assert pykolm_main(["sweep", str(good), "--dry-run", "--workers", "2"]) == 0
     out = capsys.readouterr().out.splitlines()
     keys = [p.key for p in load_sweep_file(good).points]
@@ -181,20 +184,6 @@ def prepared(directory, text, workers):
     sweep = load_sweep_file(path)
     runner.prepare(sweep, directory, dict(workers=workers, threads_per_worker=1))
     return sweep
-
-
-STUDY = textwrap.dedent("""
-    [base]
-    kind = "kolmogorov"
-    N = 64
-    phi = 0.8
-    mode = 1
-    window = [0.5, 1.0]
-    n_blocks = 4
-    sample_every = 5
-    [grid]
-    amplitude = [0.05, 0.025]
-    """)
 
 
 def test_status_names_each_damaged_run_folder_and_counts_it(tmp_path, capsys):

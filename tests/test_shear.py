@@ -34,14 +34,14 @@ def tiny(tmp_path_factory):
 
 def interrupt_after(monkeypatch, saves, interrupt):
     """Make the run stop with interrupt() after its `saves`-th checkpoint."""
-    original, count = shear._Run.save, [0]
+    original, count = shear._Run.checkpoint, [0]
 
-    def save(self):
+    def checkpoint(self):
         original(self)
         count[0] += 1
         if count[0] == saves:
             interrupt()
-    monkeypatch.setattr(shear._Run, "save", save)
+    monkeypatch.setattr(shear._Run, "checkpoint", checkpoint)
 
 
 def raise_interrupt():

@@ -169,20 +169,27 @@ def write_lock(path, pid, start):
     path.write_text(json.dumps(dict(host=socket.gethostname(), pid=pid, start=start, token="x")))
 
 
+def take_in_a_thread(lock, poll):
+    """(the thread, an Event set once it holds the lock) of a thread that takes
+    the RunLock `lock` and releases it at once."""
+    acquired = threading.Event()
+
+    def take():
+        with runner.RunLock(lock, poll=poll):
+            acquired.set()
+
+    taker = threading.Thread(target=take)
+    taker.start()
+    return taker, acquired
+
+
 def test_a_live_lock_is_waited_for_and_a_dead_one_broken(tmp_path):
     lock = tmp_path / "run" / catalog.LOCK
     proc = sleeper()
     try:
         write_lock(lock, proc.pid, catalog.process_start(proc.pid))
         assert catalog.holder_alive(catalog.read_lock(lock))
-        acquired = threading.Event()
-
-        def take():
-            with runner.RunLock(lock, poll=0.05):
-                acquired.set()
-
-        taker = threading.Thread(target=take)
-        taker.start()
+        taker, acquired = take_in_a_thread(lock, poll=0.05)
         assert not acquired.wait(0.5)   # held by a live process
         proc.kill()
         proc.wait()
@@ -241,15 +248,8 @@ def test_a_live_holder_is_waited_for_with_a_log_line_every_few_minutes(tmp_path,
         assert holder.stdout.readline() == "held\n"
         record = json.loads(lock.read_text())
         monkeypatch.setattr(runner, "WAIT_LOG_S", 0.4)
-        acquired = threading.Event()
-
-        def take():
-            with runner.RunLock(lock, poll=0.02):
-                acquired.set()
-
         with caplog.at_level("WARNING", logger="pykolm.study.runner"):
-            taker = threading.Thread(target=take)
-            taker.start()
+            taker, acquired = take_in_a_thread(lock, poll=0.02)
             assert not acquired.wait(1.0)
             holder.kill()
             holder.wait()
@@ -313,14 +313,7 @@ def test_a_breaker_whose_holder_died_is_broken_and_a_live_one_waited_for(tmp_pat
     proc = sleeper()
     try:
         write_lock(breaker, proc.pid, catalog.process_start(proc.pid))
-        acquired = threading.Event()
-
-        def take():
-            with runner.RunLock(lock, poll=0.02):
-                acquired.set()
-
-        taker = threading.Thread(target=take)
-        taker.start()
+        taker, acquired = take_in_a_thread(lock, poll=0.02)
         assert not acquired.wait(0.5)    # a live process is breaking it
         proc.kill()
         proc.wait()

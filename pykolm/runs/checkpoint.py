@@ -2,7 +2,8 @@
 Simulation's state, entries "sim_*", and the run's accumulated sums), in one
 versioned format, sealed by checksums. The entries listed here are a
 Kolmogorov run's (KOLMOGOROV_KEYS); a simple-shear run's are its own
-(pykolm.runs.shear.CHECKPOINT_KEYS) in the same format.
+(pykolm.runs.shear.CHECKPOINT_KEYS) in the same format. Both runs close
+each chunk of steps with close_chunk, which checkpoints on their cadence.
 
 Entries of format 2 (FORMAT_VERSION):
   format_version   int, this format's number (separate from the package version)
@@ -30,6 +31,7 @@ checkpoint can recompute them, or rewrite it as format 1.
 """
 import hashlib
 import json
+import time
 import zipfile
 
 import numpy as np
@@ -130,6 +132,19 @@ def upgrade(data, version=None):
         version = 2
     data["format_version"] = np.asarray(version, dtype=np.int64)
     return data
+
+
+def close_chunk(run, started, steps, end, bar, postfix):
+    """End a chunk of `steps` steps of `run` (a run loop: its sim, cfg, wall
+    and checkpoint()) begun at time.perf_counter() `started`: its seconds
+    added to run.wall, a checkpoint where the step is a multiple of
+    cfg.checkpoint_interval or the run's `end`, and the progress bar `bar`
+    advanced, showing `postfix`."""
+    run.wall += time.perf_counter() - started
+    if run.sim.step % run.cfg.checkpoint_interval == 0 or run.sim.step == end:
+        run.checkpoint()
+    bar.set_postfix_str(postfix, refresh=False)
+    bar.update(steps)
 
 
 def simulation_part(data):

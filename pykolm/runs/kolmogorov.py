@@ -17,7 +17,8 @@ from .._version import __version__, source_revision
 from .config import KolmogorovConfig
 from ..engine.flows import KolmogorovFlow
 from .atomic import OutputExistsError, atomic_path, remove_leftovers
-from .checkpoint import NAME as CHECKPOINT, read_checkpoint, run_config, simulation_part, write_checkpoint
+from .checkpoint import (NAME as CHECKPOINT, close_chunk, read_checkpoint, run_config, simulation_part,
+                         write_checkpoint)
 from ..engine.minimize import fire_minimize
 from ..engine.packing import random_packing
 from .results import KolmogorovResult, write_result
@@ -167,7 +168,7 @@ class _Run:
                 t0 = time.perf_counter()
                 steps = target - self.sim.step
                 sampler.reset()
-                self.sim._advance(steps, sampler, every)   # values checked by the config
+                self.sim.run(steps, sampler=sampler, every=every)
                 bins, n_samples, rows, _ = sampler.read()
                 self.series = np.concatenate([self.series, rows])
                 if self.sim.step > self.start:
@@ -178,11 +179,7 @@ class _Run:
                     self.block_samples = np.append(self.block_samples, self.current_samples)
                     self.current = np.zeros_like(self.current)
                     self.current_samples = 0
-                self.wall += time.perf_counter() - t0
-                if self.sim.step % self.cfg.checkpoint_interval == 0 or self.sim.step == self.end:
-                    self.checkpoint()
-                bar.set_postfix_str(f"A t/d0 = {self.sim.strain:.3g}", refresh=False)
-                bar.update(steps)
+                close_chunk(self, t0, steps, self.end, bar, f"A t/d0 = {self.sim.strain:.3g}")
         finally:
             bar.close()
         return self.finish()

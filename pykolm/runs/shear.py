@@ -319,7 +319,7 @@ class _Run:
         if not self.sources or self.sources[-1] != source:
             self.sources.append(source)
 
-    def save(self):
+    def checkpoint(self):
         if self.path is None:
             return
         data = {"sim_" + k: np.asarray(v) for k, v in self.sim.checkpoint().items()}
@@ -336,7 +336,7 @@ class _Run:
         if self.sim.step == 0:
             if 0 in sampled and not self.rows:
                 self.rows.append(measure(self.sim))
-            self.save()   # the relaxed packing: a resumed run skips FIRE
+            self.checkpoint()   # the relaxed packing: a resumed run skips FIRE
         bar = tqdm(total=end, initial=self.sim.step, disable=not progress, unit="step",
                    unit_scale=True, dynamic_ncols=True, desc="simple shear")
         try:
@@ -346,11 +346,7 @@ class _Run:
                 self.sim.run(steps)
                 if target in sampled:
                     self.rows.append(measure(self.sim))
-                self.wall += time.perf_counter() - t0
-                if target % every == 0 or target == end:
-                    self.save()
-                bar.set_postfix_str(f"strain {self.sim.strain:.3g}", refresh=False)
-                bar.update(steps)
+                checkpoint.close_chunk(self, t0, steps, end, bar, f"strain {self.sim.strain:.3g}")
         finally:
             bar.close()
         return self.finish()
