@@ -18,7 +18,10 @@ reduced chi^2 when no ``sigma_err`` is given. zeta enters only as zeta^4, so
 its error is unreliable (infinite at zeta = 0) when zeta is small.
 
 AIC: with ``sigma_err``, AIC = chi^2 + 2 k (Gaussian errors of known size);
-without, AIC = N ln(RSS / N) + 2 k; k = 0, 1, 2 for local, 2nd, 4th order.
+without, AIC = N ln(RSS / N) + 2 k (chi2 is then the RSS); k = 0, 1, 2 for
+local, 2nd, 4th order. The two are on different scales: compare AICs of one
+definition only (``NonlocalFit.aic_definition`` names a fit's, AIC_DEFINITIONS
+both).
 """
 
 from dataclasses import asdict, dataclass, field
@@ -31,6 +34,8 @@ from . import _checks
 from .nonlocal_stress import nonlocal_operator, periodic_spline
 
 ORDER_NAMES = {0: "local", 2: "2nd", 4: "4th"}
+#: the AIC of a fit weighted by sigma_err (True) and of an unweighted one (False)
+AIC_DEFINITIONS = {True: "chi2 + 2 k", False: "n ln(chi2 / n) + 2 k"}
 _N_PARAMS = {0: 0, 2: 1, 4: 2}
 
 
@@ -47,7 +52,8 @@ class NonlocalFit:
     its linearisation in zeta, dzeta = dzeta^4 / (4 zeta^3), which
     overstates the precision unless zeta_range is nearly symmetric (it is
     infinite at zeta = 0, where zeta_range is still meaningful). ``chi2`` is the sum of squared (weighted) residuals,
-    ``dof`` = N - k, ``aic`` as described in the module docstring.
+    ``dof`` = N - k, ``aic`` as described in the module docstring and
+    named by ``aic_definition`` (of ``weighted``).
     ``sigma_fit`` is the model profile at ``y``, ``residuals`` = sigma -
     sigma_fit (unweighted). ``at_bound`` is True when the optimum sits on a
     bound (zeta = 0, zeta = xi or xi at its limits), where the errors are
@@ -89,6 +95,11 @@ class NonlocalFit:
         return ORDER_NAMES[self.order]
 
     @property
+    def aic_definition(self):
+        """The AIC's formula: AIC_DEFINITIONS[weighted]."""
+        return AIC_DEFINITIONS[self.weighted]
+
+    @property
     def reduced_chi2(self):
         """chi2 / dof (nan if dof = 0)."""
         return self.chi2 / self.dof if self.dof > 0 else float("nan")
@@ -97,6 +108,7 @@ class NonlocalFit:
         """Scalars as a JSON-ready dict (no profiles)."""
         d = {k: v for k, v in asdict(self).items() if not isinstance(v, np.ndarray)}
         d["name"], d["reduced_chi2"], d["zeta_range"] = self.name, self.reduced_chi2, self.zeta_range
+        d["aic_definition"] = self.aic_definition
         return d
 
 
@@ -326,9 +338,9 @@ def _result(prof, weights, xi, zeta, xi_err, zeta_err, at_bound, *, order, weigh
     k = _N_PARAMS[order]
     chi2 = float(np.sum((weights * (prof - sigma)) ** 2))
     n = sigma.size
-    if weighted:
+    if weighted:   # AIC_DEFINITIONS[True]
         aic = chi2 + 2 * k
-    else:
+    else:          # AIC_DEFINITIONS[False]
         aic = n * np.log(max(chi2, np.finfo(float).tiny) / n) + 2 * k
     return NonlocalFit(order=order, xi=xi, zeta=zeta, xi_err=xi_err, zeta_err=zeta_err, chi2=chi2,
                        dof=n - k, aic=float(aic), n_params=k, weighted=weighted, at_bound=at_bound,

@@ -93,6 +93,10 @@ def test_unweighted_aic_definition():
     assert fit.chi2 == pytest.approx(rss)
     assert fit.aic == pytest.approx(Y.size * np.log(rss / Y.size) + 2)
     assert fit.dof == Y.size - 1
+    assert fit.aic_definition == "n ln(chi2 / n) + 2 k" == fit.summary()["aic_definition"]
+    weighted = fit_nonlocal(Y, noisy, local, L, order=2, sigma_err=np.full(Y.size, NOISE))
+    assert weighted.aic == pytest.approx(weighted.chi2 + 2)
+    assert weighted.aic_definition == "chi2 + 2 k" == weighted.summary()["aic_definition"]
 
 
 def test_rounded_grids_of_the_right_period_accepted():

@@ -277,3 +277,20 @@ def test_the_local_profiles_name_their_law_and_another_law_replaces_them(tmp_pat
     result = load_result(path)
     np.testing.assert_allclose(result.profiles["sigma_local"], 1.5 * a.sigma_local, rtol=1e-12)
     assert sa.law_attributes(LAW) == dict(law_sha256="", law_phi_J=PHI_J, law_file="")
+
+
+def test_each_run_names_the_definition_of_its_aics(tmp_path):
+    """A run with an error > 0 in every bin has weighted fits, AIC = chi2 + 2 k;
+    one with a zero error has unweighted fits, AIC = n ln(chi2 / n) + 2 k; the
+    column says which, per run."""
+    runs = synthetic_study(tmp_path, modes=(1, 2))
+    with h5py.File(runs[1][1], "r+") as f:
+        f["profiles/sigma_xy_err"][0] = 0.0
+    frame = sa.nonlocal_table(sa.analyze_runs(runs, LAW, write=False))
+    assert list(frame["aic_definition"]) == ["chi2 + 2 k", "n ln(chi2 / n) + 2 k"]
+    n = N_BINS
+    for row, formula in zip(frame.itertuples(), (lambda chi2, k: chi2 + 2 * k,
+                                                 lambda chi2, k: n * np.log(chi2 / n) + 2 * k)):
+        for order, k in (("local", 0), ("2nd", 1), ("4th", 2)):
+            assert getattr(row, f"aic_{order}") == pytest.approx(formula(getattr(row, f"chi2_{order}"), k))
+    assert "aic_definition" in sa.COLUMNS["nonlocal_fits"]["aic_local"][1]

@@ -261,7 +261,9 @@ def eq6_table(alpha):
 def nonlocal_table(analyses):
     """One row per run: the local, second- and fourth-order models fitted to
     its sigma_xy(y) (xi, zeta with errors, zeta's 1 s.e. range, chi2, dof,
-    AIC, at_bound, the best model); `error` says why a run has none."""
+    AIC, at_bound, the best model) and aic_definition, the formula of its
+    AICs (fem.fitting.AIC_DEFINITIONS: weighted by sigma_xy_err or not); `error`
+    says why a run has none."""
     import pandas as pd
 
     rows = []
@@ -272,6 +274,7 @@ def nonlocal_table(analyses):
         if a.nonlocal_fits is not None:
             fits = a.nonlocal_fits.fits
             row["best"] = a.nonlocal_fits.best
+            row["aic_definition"] = next(iter(fits.values())).aic_definition   # one weighting for all
             for name in NONLOCAL_ORDERS:
                 f = fits.get(name)
                 if f is None:
@@ -286,7 +289,8 @@ def nonlocal_table(analyses):
                                 f"zeta_high_{name}": high})
         rows.append(row)
     frame = pd.DataFrame(rows, columns=list(COLUMNS["nonlocal_fits"]))
-    frame["best"] = frame["best"].fillna("")
+    for text in ("best", "aic_definition"):
+        frame[text] = frame[text].fillna("")
     return frame
 
 
@@ -383,11 +387,17 @@ COLUMNS = {
             "status": ("", "fitted (with why xi is NaN where xi_squared < 0), or why not")},
     "nonlocal_fits": {**_RUN_ID, **_GROUP_ID, "mode": ("1", "flow mode n"),
                  "best": ("", "the model of the lowest AIC (local, 2nd, 4th)"),
+                 "aic_definition": ("", "the run's AIC: 'chi2 + 2 k' (chi2 weighted by "
+                                        "sigma_xy_err) or 'n ln(chi2 / n) + 2 k' (some "
+                                        "sigma_xy_err <= 0: chi2 unweighted, n the bins); "
+                                        "compare AICs of one definition only"),
                  **{f"{c}_{o}": u for o in NONLOCAL_ORDERS for c, u in (
-                     ("chi2", ("1", f"chi2 of the {o} model fitted to sigma_xy(y), weighted by "
-                                    "sigma_xy_err")),
+                     ("chi2", ("1", f"chi2 of the {o} model fitted to sigma_xy(y): weighted by "
+                                    "sigma_xy_err, or the plain residual sum of squares (k^2) "
+                                    "where aic_definition is n ln(chi2 / n) + 2 k")),
                      ("dof", ("1", f"bins minus parameters of the {o} model")),
-                     ("aic", ("1", f"AIC = chi2 + 2 k of the {o} model")))},
+                     ("aic", ("1", f"AIC of the {o} model, as aic_definition says (k = its "
+                                   "parameters)")))},
                  **{f"{c}_{o}": u for o in ("2nd", "4th") for c, u in (
                      ("xi", ("d0", f"xi of the {o}-order model")),
                      ("xi_err", ("d0", f"standard error of xi ({o} order)")),
