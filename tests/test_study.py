@@ -256,7 +256,8 @@ def test_a_live_holder_is_waited_for_with_a_log_line_every_few_minutes(tmp_path,
             assert acquired.wait(10)
             taker.join()
         since = time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(record["time"]))
-        expected = f"waiting for the lock of {lock.parent} held by {socket.gethostname()}/{holder.pid} since {since}"
+        expected = (f"waiting for the lock of {lock.parent} held by {socket.gethostname()}/{holder.pid} "
+                    f"since {since}")
         waits = [r.getMessage() for r in caplog.records]
         assert 2 <= len(waits) <= 4 and set(waits) == {expected}
         assert not lock.exists() and not lock.with_name(lock.name + runner.BREAKER).exists()

@@ -77,25 +77,29 @@ class RunLock:
 
     def __enter__(self):
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        record = json.dumps(dict(host=socket.gethostname(), pid=os.getpid(),
-                                 start=catalog.process_start(os.getpid()), token=self.token,
-                                 time=time.time()))
         logged = None   # (holder's text, when it was logged)
-        while _create(self.path, record) is None:
+        while _create(self.path, self._record()) is None:
             holder = catalog.read_lock(self.path)
             if holder is None:
                 continue   # released in between: try again
             if catalog.holder_alive(holder):
-                if logged is None or logged[0] != holder["text"] or time.monotonic() - logged[1] >= WAIT_LOG_S:
+                if (logged is None or logged[0] != holder["text"]
+                        or time.monotonic() - logged[1] >= WAIT_LOG_S):
                     log.warning("waiting for the lock of %s held by %s", self.path.parent,
                                 describe_holder(holder))
                     logged = (holder["text"], time.monotonic())
                 time.sleep(self.poll)
-            elif not _break_stale(self.path, record):
+            elif not _break_stale(self.path, self._record()):
                 time.sleep(min(self.poll, 0.01))   # another process is breaking it
         self._beat = threading.Thread(target=self._heartbeat, daemon=True)
         self._beat.start()
         return self
+
+    def _record(self):
+        """What the lock file records: this process, the token, the time now."""
+        return json.dumps(dict(host=socket.gethostname(), pid=os.getpid(),
+                               start=catalog.process_start(os.getpid()), token=self.token,
+                               time=time.time()))
 
     def _heartbeat(self):
         while not self._stop.wait(catalog.HEARTBEAT_S):
