@@ -13,7 +13,8 @@ from .engine.packing import box_length, diameters, random_packing
 from .engine.simulate import Simulation
 from .engine.state import State
 from .runs.results import KolmogorovResult, load_result
-from .runs.kolmogorov import OutputExistsError, run_kolmogorov
+from .runs.atomic import OutputExistsError
+from .runs.kolmogorov import run_kolmogorov
 from .analysis.propagator import fit_propagator, local_stress, measure_propagator
 from .analysis.rheology import fit_local_law, run_shear
 from .analysis.law import CalibratedLaw, load_law

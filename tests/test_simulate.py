@@ -553,3 +553,19 @@ def test_forcing_sine_matches_numpy(mode):
     assert sim.contacts().n_contacts == 0
     q = 2 * np.pi * mode / L
     np.testing.assert_allclose(sim.velocities[:, 0], np.sin(q * pos[:, 1]), rtol=0, atol=3.4e-16)
+
+
+def test_contact_pairs_are_the_touching_pairs_by_user_index():
+    """Simulation.contact_pairs against brute force over all pairs of the
+    current configuration (minimum image), in the user's disk order."""
+    state = pykolm.random_packing(200, 0.85, seed=3)
+    sim = pykolm.Simulation(state, pykolm.KolmogorovFlow(1e-3, 1), dt=0.05)
+    sim.run(50)
+    i, j, overlap = sim.contact_pairs()
+    pos, R, L = sim.state.positions, sim.state.radii, sim.state.L
+    d = pos[:, None, :] - pos[None, :, :]
+    d -= L * np.round(d / L)
+    gap = R[:, None] + R[None, :] - np.hypot(d[..., 0], d[..., 1])
+    a, b = np.nonzero(np.triu(gap > 0, 1))
+    assert (i < j).all() and set(zip(i.tolist(), j.tolist())) == set(zip(a.tolist(), b.tolist()))
+    np.testing.assert_allclose(overlap, gap[i, j], rtol=0, atol=1e-12)

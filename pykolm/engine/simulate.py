@@ -126,6 +126,14 @@ class Simulation:
         counted in n_rebuilds)."""
         return contacts_from_engine(self._engine)
 
+    def contact_pairs(self):
+        """The contacts of the current configuration as (i, j, overlap): the
+        disks' indices in the user's order (i < j) and
+        Ri + Rj - r_ij > 0 (d0), one row per touching pair."""
+        e = self._engine
+        ci, cj, overlap = e.contacts()
+        return e.tag[ci], e.tag[cj], overlap
+
     def run(self, steps, *, sampler=None, every=10):
         """Advance `steps` steps inside C; `sampler` (optional) accumulates every
         `every` steps (on steps whose global index is a multiple of `every`)."""

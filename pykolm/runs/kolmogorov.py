@@ -213,14 +213,12 @@ class _Run:
                         window_steps=[self.start, self.end], n_rebuilds=self.sim.n_rebuilds,
                         resumed=self.resumed, **self.fire_info)
         state = self.sim.state
-        e = self.sim._engine
-        ci, cj, ov = e.contacts()
         result = KolmogorovResult(
             config=cfg, profiles=mean, errors=err, fourier=fourier, fourier_err=fourier_err,
             series=series, steady=profiles.steady_state_check(blocks, L, cfg.mode),
             momentum_residual=res_ik, momentum_residual_mop=res_mop, metadata=metadata,
             final_state=state, final_velocities=self.sim.velocities,
-            contacts=(e.tag[ci], e.tag[cj], ov),
+            contacts=self.sim.contact_pairs(),
             blocks={k: np.array([b[k] for b in blocks]) for k in blocks[0]})
         write_result(self.out / RESULT, result)
         write_snapshot(self.out / SNAPSHOT, state, result.final_velocities, self.sim.step)
