@@ -3,6 +3,9 @@ a short window): the local stresses in each result.h5, analysis.h5 and the
 CSVs identical when run twice, the figures, ``pykolm fit`` on a result
 afterwards and with --law before, an interrupted analysis, bad input."""
 import argparse
+import hashlib
+import json
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -92,6 +95,9 @@ def test_analyze_writes_results_tables_and_figures_identically_twice(study, tmp_
                                    pykolm.local_stress(pykolm.load_result(result).profiles,
                                                        CalibratedLawOf(law).sigma_xy))
     assert fit_command.main([str(result), "--out", str(tmp_path / "fits")]) == 0
+    sha = hashlib.sha256(Path(law).read_bytes()).hexdigest()
+    report = json.loads(next((tmp_path / "fits").glob("*_fit.json")).read_text())
+    assert report["local_law"]["law_sha256"] == sha   # which law made the fitted sigma_local
 
 
 def CalibratedLawOf(path):
@@ -113,7 +119,8 @@ def test_fit_with_law_computes_sigma_local_of_a_bare_result(study, tmp_path):
                 src.copy(src["profiles"][key], g, key)
     assert fit_command.main([str(bare), "--out", str(tmp_path / "no-law")]) == 2
     assert fit_command.main([str(bare), "--law", str(law), "--out", str(tmp_path / "fits")]) == 0
-    assert (tmp_path / "fits" / "bare_fit.json").is_file()
+    report = json.loads((tmp_path / "fits" / "bare_fit.json").read_text())
+    assert report["local_law"]["law_sha256"] == hashlib.sha256(Path(law).read_bytes()).hexdigest()
 
 
 def test_an_interrupted_analysis_leaves_whole_files(study, tmp_path, monkeypatch, capsys):

@@ -167,8 +167,12 @@ def _fit_one(path, stem, orders, out, L_arg, n_elements, law=None):
                              orders=orders, sigma_err=data["sigma_xy_err"], n_elements=n_elements)
     except ValueError as exc:   # names the parameter and the value, not the file
         raise FitCommandError(f"{path}: {exc}") from None
+    law_of = data["local_law"] or {}
     print(f"{path}: L = {data['L']:.6g} d0, {data['y'].size} bins, "
-          f"{'weighted by sigma_xy_err' if data['sigma_xy_err'] is not None else 'unweighted'}")
+          f"{'weighted by sigma_xy_err' if data['sigma_xy_err'] is not None else 'unweighted'}"
+          + (f"; sigma_local of the law {law_of.get('law_file') or '(no file)'} "
+             f"(sha256 {str(law_of.get('law_sha256', ''))[:12]}, phi_J = {law_of.get('law_phi_J')})"
+             if law_of else ""))
     print(cmp.table())
     _write_json(out / f"{stem}_fit.json", _report(path, data, cmp))
     plot_fit(data["y"], data["sigma_xy"], cmp, data["L"], out / f"{stem}_fit.png",
@@ -197,9 +201,9 @@ def read_profiles(path, L=None, law=None):
     if not path.is_file():
         raise FitCommandError(f"{path}: not a regular file (expected a CSV or HDF5 file of profiles)")
     if path.suffix.lower() in (".h5", ".hdf5", ".hdf"):
-        data, L_file = _read_hdf5(path, law)
+        data, L_file, local_law = _read_hdf5(path, law)
     else:
-        data, L_file = _read_csv(path), None
+        data, L_file, local_law = _read_csv(path), None, None
     for key, column in data.items():
         if column is not None:
             try:
@@ -213,6 +217,7 @@ def read_profiles(path, L=None, law=None):
         raise FitCommandError(f"{path}: y must increase from row to row (sorted bins)")
     L = L if L is not None else L_file
     data["L"] = float(L) if L is not None else infer_length(data["y"], path)
+    data["local_law"] = local_law   # what made sigma_local, where recorded
     return data
 
 
@@ -270,9 +275,22 @@ def _read_hdf5(path, law=None):
             except (TypeError, ValueError, AttributeError):   # text, compound, a group
                 raise FitCommandError(f"{path}: dataset {name} is not numeric") from None
         L = f.attrs.get("L", f["profiles"].attrs.get("L"))
+        if data["sigma_local"] is not None:   # the law pykolm analyze recorded on it, if any
+            attrs = f["profiles/sigma_local"].attrs
+            local_law = {k: _plain(attrs[k]) for k in LAW_ATTRIBUTES if k in attrs} or None
     if data["sigma_local"] is None:
         data["sigma_local"] = _local_stress_of(path, law)
-    return data, (None if L is None else float(np.asarray(L)))
+        local_law = {"law_sha256": law.origin.get("sha256", ""), "law_file": law.origin.get("path", ""),
+                     "law_phi_J": law.phi_J}
+    return data, (None if L is None else float(np.asarray(L))), local_law
+
+
+#: what a result's profiles/sigma_local records of the law that made it (pykolm analyze)
+LAW_ATTRIBUTES = ("law_sha256", "law_file", "law_phi_J")
+
+
+def _plain(value):
+    return value.item() if isinstance(value, np.generic) else value
 
 
 def _read_csv(path):
@@ -342,6 +360,7 @@ def _report(path, data, cmp):
         "input": str(path), "L": data["L"], "n_bins": int(data["y"].size),
         "weighted": data["sigma_xy_err"] is not None, "units": {"y": "d0", "xi": "d0", "zeta": "d0"},
         "best": cmp.best, "delta_aic": cmp.delta_aic, "akaike_weights": cmp.akaike_weights,
+        "local_law": data["local_law"],   # the law of sigma_local, where recorded
         "models": {name: f.summary() for name, f in cmp.fits.items()},
         "pykolm_version": __version__,  # of the code that ran, as run results record it
         "pykolm_source": source_revision(),
