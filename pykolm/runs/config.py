@@ -119,6 +119,18 @@ class RunConfig:
         from ..engine.packing import box_length
         return box_length(self.N, self.phi, self.ratio)
 
+    def relaxed_packing(self):
+        """The run's starting configuration: a random packing of (N, phi,
+        ratio, seed) relaxed by FIRE to fire_ftol with the run's skin. Returns
+        (State, FIRE's record: fire_converged, fire_steps, fire_max_force,
+        fire_energy)."""
+        from ..engine.minimize import fire_minimize
+        from ..engine.packing import random_packing
+        fire = fire_minimize(random_packing(self.N, self.phi, ratio=self.ratio, seed=self.seed),
+                             ftol=self.fire_ftol, skin=self.skin)
+        return fire.state, dict(fire_converged=fire.converged, fire_steps=fire.steps,
+                                fire_max_force=fire.max_force, fire_energy=fire.energy)
+
     @functools.cached_property
     def largest_diameter(self):
         """dL, or dS for a single disk (the first N // 2 disks are large)."""

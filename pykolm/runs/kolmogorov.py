@@ -19,8 +19,6 @@ from ..engine.flows import KolmogorovFlow
 from .atomic import OutputExistsError, atomic_path, remove_leftovers
 from .checkpoint import (NAME as CHECKPOINT, close_chunk, read_checkpoint, run_config, simulation_part,
                          write_checkpoint)
-from ..engine.minimize import fire_minimize
-from ..engine.packing import random_packing
 from .results import KolmogorovResult, write_result
 from ..engine.simulate import Simulation
 from .snapshots import write_snapshot
@@ -103,11 +101,8 @@ class _Run:
         self.n_bins = cfg.n_bins
         if ck is None:
             t0 = time.perf_counter()
-            fire = fire_minimize(random_packing(cfg.N, cfg.phi, ratio=cfg.ratio, seed=cfg.seed),
-                                 ftol=cfg.fire_ftol, skin=cfg.skin)
-            self.fire_info = dict(fire_converged=fire.converged, fire_steps=fire.steps,
-                                  fire_max_force=fire.max_force, fire_energy=fire.energy)
-            self.sim = Simulation(fire.state, self.flow, dt=cfg.dt, skin=cfg.skin)
+            relaxed, self.fire_info = cfg.relaxed_packing()
+            self.sim = Simulation(relaxed, self.flow, dt=cfg.dt, skin=cfg.skin)
             self.block_bins = np.zeros((0, self.n_bins, len(_core.BIN_COLUMNS)))
             self.block_samples = np.zeros(0, dtype=np.int64)
             self.current = np.zeros((self.n_bins, len(_core.BIN_COLUMNS)))

@@ -20,8 +20,6 @@ from . import checkpoint
 from .._version import __version__, source_revision
 from ..engine.flows import SimpleShear
 from .atomic import OutputExistsError, atomic_path, remove_leftovers
-from ..engine.minimize import fire_minimize
-from ..engine.packing import random_packing
 from .profiles import block_statistics, too_few_blocks, trend_test
 from .results import ResultReader, describe, open_result, write_attributes, write_state
 from .shear_config import ShearConfig
@@ -302,11 +300,8 @@ class _Run:
         self.steps = sample_steps(*self.window_steps, cfg.samples)
         if ck is None:
             t0 = time.perf_counter()
-            fire = fire_minimize(random_packing(cfg.N, cfg.phi, ratio=cfg.ratio, seed=cfg.seed),
-                                 ftol=cfg.fire_ftol, skin=cfg.skin)
-            self.fire_info = dict(fire_converged=fire.converged, fire_steps=fire.steps,
-                                  fire_max_force=fire.max_force, fire_energy=fire.energy)
-            self.sim = Simulation(fire.state, self.flow, dt=cfg.dt, skin=cfg.skin)
+            relaxed, self.fire_info = cfg.relaxed_packing()
+            self.sim = Simulation(relaxed, self.flow, dt=cfg.dt, skin=cfg.skin)
             self.rows = []
             self.wall, self.resumed, self.sources = time.perf_counter() - t0, 0, []
         else:
