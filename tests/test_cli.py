@@ -289,6 +289,9 @@ def test_resume_from_a_foreign_checkpoint_is_one_line(copied_run):
     config, copy = copied_run
     np.savez(copy / "checkpoint.npz", a=np.zeros(3))
     _one_error_line(pykolm_cmd("run", config, "--output", copy, "--resume", "--no-progress"),
+                    "checkpoint.npz lacks format_version and is not a format-1 checkpoint")
+    np.savez(copy / "checkpoint.npz", version=np.array("0.1.0"), a=np.zeros(3))   # format 1's mark
+    _one_error_line(pykolm_cmd("run", config, "--output", copy, "--resume", "--no-progress"),
                     "lacks config_json")
 
 
