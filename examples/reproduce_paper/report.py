@@ -541,6 +541,17 @@ def copy_figures(inputs, directory):
     return copied
 
 
+def copy_data(inputs, directory):
+    """Copy the study's small outputs into `directory`: the catalogue (one row per
+    run, rebuilt from the run folders now), law.json and the CSV tables of pykolm
+    analyze. The run folders themselves stay out of git."""
+    directory.mkdir(parents=True, exist_ok=True)
+    inputs.catalogue.drop(columns=["directory"], errors="ignore").to_csv(directory / "catalog.csv", index=False)
+    shutil.copyfile(inputs.law_path, directory / "law.json")
+    for table in sorted(inputs.analysis.glob("*.csv")):
+        shutil.copyfile(table, directory / table.name)
+
+
 def draw_run_figures(results, directory):
     """Fig. 1a (the n = 2 run, else the lowest mode: its first seed's final state) and
     Fig. 2a-d (every mode's first seed overlaid) into `directory`; returns their paths."""
@@ -621,6 +632,11 @@ q_n = 2 pi n / L start at {q_min} / d0 and reach {q_max} / d0 (the paper's: {pap
 ```text
 {commands}
 ```
+
+The study's small outputs are beside this page in `reproduction/data/`: the catalogue
+(`catalog.csv`, one row per run with its parameters, version, source and summary numbers),
+`law.json` and the tables of `pykolm analyze` (`runs.csv`, `alpha.csv`, `eq6.csv`,
+`nonlocal_fits.csv`, `lengths.csv`).
 
 One command does the same for the laptop scale (`examples/reproduce_paper/laptop.toml`, into
 `reproduction/`), resuming where it stopped (finished runs are skipped):
@@ -807,6 +823,7 @@ def write_report(study, *, law=None, analysis=None, page=None, figures=None):
     figures = Path(figures) if figures else page.parent / "reproduction"
     clear_figures(figures)
     copied = copy_figures(inputs, figures)
+    copy_data(inputs, figures / "data")
     group = reference_group(inputs)
     results = group_results(inputs, group) if group else {}
     fig1a, fig2 = draw_run_figures(results, figures)

@@ -182,6 +182,11 @@ def _as_list(result):
     return [result]
 
 
+def _on_wavelengths(y, fold):
+    """y / lambda_n as it is, or folded onto one wavelength [0, 1)."""
+    return y % 1.0 if fold else y
+
+
 def plot_profiles(result, path, *, dpi=150, size=(9.0, 7.0)):
     """Fig. 2a-d in a 2x2 grid versus y / lambda_n (lambda_n = L / n):
 
@@ -190,7 +195,9 @@ def plot_profiles(result, path, *, dpi=150, size=(9.0, 7.0)):
     the bin edges) as a second marker, (d) phi with phi_J = 0.842 in red.
 
     result: a KolmogorovResult (profiles, errors, config, metadata) or a list of
-    them (overlaid, labelled by n, as in the paper). Returns the Figure.
+    them (overlaid, labelled by n, as in the paper: each folded onto one
+    wavelength, y / lambda_n in [0, 1), so that every n shares the axis).
+    Returns the Figure.
     """
     results = _as_list(result)
     if not results:
@@ -208,7 +215,8 @@ def plot_profiles(result, path, *, dpi=150, size=(9.0, 7.0)):
         lam = L / n
         prof = res.profiles
         errs = getattr(res, "errors", None) or {}
-        y = np.asarray(prof["y"], dtype=float) / lam
+        y = _on_wavelengths(np.asarray(prof["y"], dtype=float) / lam, fold=many)
+        order = np.argsort(y, kind="stable")
         color = f"C{k % 10}"
         label = f"$n={n}$" if many else None
         for ax, (key, ylabel, scaled) in zip(axes, panels):
@@ -222,7 +230,7 @@ def plot_profiles(result, path, *, dpi=150, size=(9.0, 7.0)):
                         label=label if key == "v_x" else None)
             ax.set_ylabel(ylabel)
         if "u" in prof:
-            axes[0].plot(y, np.asarray(prof["u"], dtype=float) / A, "--", color=color, lw=1,
+            axes[0].plot(y[order], (np.asarray(prof["u"], dtype=float) / A)[order], "--", color=color, lw=1,
                          label=None if many else r"$u/A$")
         mop = prof.get("sigma_xy_mop")
         if mop is not None and "y_edges" in prof:
@@ -231,7 +239,7 @@ def plot_profiles(result, path, *, dpi=150, size=(9.0, 7.0)):
             ye = edges if mop.size == edges.size else edges[:mop.size]
             mop_err = errs.get("sigma_xy_mop")
             mop_err = None if mop_err is None else np.asarray(mop_err, dtype=float) / A
-            axes[2].errorbar(ye / lam, mop, yerr=mop_err, fmt="x", ms=4, lw=0.8, color=color,
+            axes[2].errorbar(_on_wavelengths(ye / lam, fold=many), mop, yerr=mop_err, fmt="x", ms=4, lw=0.8, color=color,
                              alpha=0.8, label=None if many else "method of planes")
     axes[3].axhline(PHI_J, color="red", lw=1.2, label=r"$\phi_J$")
     for ax, letter in zip(axes, "abcd"):
