@@ -551,9 +551,10 @@ def test_a_resumed_run_records_the_source_of_each_part(copied_run):
         data = {k: z[k] for k in z.files}
     assert str(data["sources_json"]) == f'["{source_revision()}"]'
     for sources, recorded in (('["an-earlier-commit"]', "an-earlier-commit"), (None, "unknown")):
-        if sources is None:   # format 1, which may not record the sources
+        if sources is None:   # format 1, which may not record the sources, marked by its 'version'
             for k in ("sources_json", "format_version", "checksums"):
                 del data[k]
+            data["version"] = data.pop("pykolm_version")
             np.savez(ck, **data)
         else:
             data["sources_json"] = np.array(sources)
