@@ -3,6 +3,7 @@ a short window): the local stresses in each result.h5, analysis.h5 and the
 CSVs identical when run twice, the figures, ``pykolm fit`` on a result
 afterwards and with --law before, an interrupted analysis, bad input."""
 import argparse
+import errno
 import hashlib
 import json
 from pathlib import Path
@@ -192,3 +193,19 @@ def test_the_local_profiles_record_their_law_and_a_new_law_is_logged(study, tmp_
     for key, _ in runs:
         assert f"run {key}: local profiles replaced: they were of law {law} (sha256 {old}" in log
     assert "replaced" in (tmp_path / "c" / analyze_command.LOG).read_text()
+
+
+@pytest.mark.parametrize("code, status", [(errno.ENOSPC, 1), (errno.EIO, 1), (errno.EROFS, 2)])
+def test_a_write_that_fails_exits_by_its_cause(study, tmp_path, capsys, monkeypatch, code, status):
+    """As every command: the file system failing is 1, a place the user named
+    that cannot be written 2, in one line naming the file."""
+    import os
+    directory, law = study
+
+    def fail(fd):
+        raise OSError(code, os.strerror(code))
+
+    monkeypatch.setattr(os, "fsync", fail)
+    assert analyze([directory, "--law", law, "-o", tmp_path / "out", "--no-figures"]) == status
+    line = capsys.readouterr().err.strip().splitlines()[-1]
+    assert line.startswith("pykolm analyze: error: cannot write ") and errno.errorcode[code] in line

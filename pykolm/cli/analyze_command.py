@@ -22,8 +22,8 @@ import time
 import warnings
 from pathlib import Path
 
-from ..runs.atomic import DiskFullError, atomic_path
-from .common import PROG
+from ..runs.atomic import WriteError, atomic_path
+from .common import PROG, write_failure_status
 
 LOG = "analyze.log"
 
@@ -74,8 +74,8 @@ def run(args):
     """The handler of ``pykolm analyze``; returns the exit status."""
     try:
         return _analyze(args)
-    except DiskFullError as exc:
-        return _fail(exc, 1)
+    except WriteError as exc:   # a file that could not be written
+        return _fail(exc, write_failure_status(exc))
     except KeyboardInterrupt:
         print(f"{PROG} analyze: interrupted; the files written are whole: run it again",
               file=sys.stderr)
@@ -116,11 +116,9 @@ def _analyze(args):
         start = time.perf_counter()
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            try:
+            try:   # reads only: nothing is written before every run is analysed
                 analyses.append(study_analysis.analyze_run(key, path, law, write=False))
             except (OSError, ValueError) as exc:
-                if isinstance(exc, DiskFullError):
-                    raise
                 return _fail(f"run {key}: {exc}")
         seen = sorted({" ".join(str(w.message).split()) for w in caught})
         log.append(f"run {key}: {time.perf_counter() - start:.2f} s" +
