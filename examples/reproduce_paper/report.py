@@ -284,16 +284,22 @@ def seed_scatter(shear):
 
 # --- the claims -------------------------------------------------------------------------
 
-def alpha_by_mode(inputs, group):
-    """[(mode, q_n, alpha_xy, err)] of a group, seeds averaged."""
+def seed_means_by_mode(inputs, group, column):
+    """[(mode, rows of the mode, mean, err)] of a group's alpha-table `column`
+    (with `column`_err), seeds averaged; modes without a finite value left out."""
     a = in_group(inputs.tables["alpha"], group)
     out = []
     for mode, g in a.groupby("mode"):
-        g = g[np.isfinite(g["alpha_xy"].astype(float))]
+        g = g[np.isfinite(g[column].astype(float))]
         if len(g):
-            m, e = seed_mean(g["alpha_xy"], g["alpha_xy_err"])
-            out.append((int(mode), float(g["q_n"].iloc[0]), m, e))
+            out.append((int(mode), g, *seed_mean(g[column], g[column + "_err"])))
     return out
+
+
+def alpha_by_mode(inputs, group):
+    """[(mode, q_n, alpha_xy, err)] of a group, seeds averaged."""
+    return [(mode, float(g["q_n"].iloc[0]), m, e)
+            for mode, g, m, e in seed_means_by_mode(inputs, group, "alpha_xy")]
 
 
 def local_law_claim(inputs, group):
@@ -456,14 +462,8 @@ def lengths_claim(inputs):
 # --- beyond the paper ---------------------------------------------------------------------
 
 def normal_stress_section(inputs, group):
-    a = in_group(inputs.tables["alpha"], group)
-    rows = []
-    for mode, g in a.groupby("mode"):
-        g = g[np.isfinite(g["alpha_yy"].astype(float))]
-        if len(g):
-            m, e = seed_mean(g["alpha_yy"], g["alpha_yy_err"])
-            rows.append([int(mode), f"{float(g['q_2n'].iloc[0]):.3f}", pm(m, e),
-                         num(g["sigma_yy_local_2q_n"].astype(float).mean())])
+    rows = [[mode, f"{float(g['q_2n'].iloc[0]):.3f}", pm(m, e), num(g["sigma_yy_local_2q_n"].astype(float).mean())]
+            for mode, g, m, e in seed_means_by_mode(inputs, group, "alpha_yy")]
     if not rows:
         return "Not run yet: `pykolm analyze` measures alpha_yy(2 q_n) in every Kolmogorov run."
     return ("Measured by `pykolm analyze` in every run (its own figure is not drawn yet); "
