@@ -26,6 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from pykolm.analysis.paper_figures import seed_mean   # the seed averaging of the figures
+
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
 DEFAULT_PAGE = REPO / "docs" / "REPRODUCTION.md"
@@ -160,12 +162,6 @@ def reference_group(inputs):
 def in_group(frame, group):
     phi, A, N = group
     return frame[same(frame["phi"], phi) & same(frame["amplitude"], A) & (frame["N"] == N)]
-
-
-def seed_mean(values, errors):
-    """Mean over independent seeds and its error sqrt(sum err^2) / n."""
-    values, errors = np.asarray(values, float), np.asarray(errors, float)
-    return values.mean(), math.sqrt(np.sum(errors ** 2)) / len(values)
 
 
 def study_section(inputs):

@@ -45,6 +45,7 @@ from .._version import __version__, source_revision
 from ..fem import _checks, compare_models, profiles_mesh
 from ..analysis.figures import plot_fit
 from ..runs.atomic import WriteError, atomic_path
+from ..runs.results import profile_attributes
 from .common import write_failure_status
 
 PROG = "pykolm fit"
@@ -275,10 +276,10 @@ def _read_hdf5(path, law=None):
             except (TypeError, ValueError, AttributeError):   # text, compound, a group
                 raise FitCommandError(f"{path}: dataset {name} is not numeric") from None
         L = f.attrs.get("L", f["profiles"].attrs.get("L"))
-        if data["sigma_local"] is not None:   # the law pykolm analyze recorded on it, if any
-            attrs = f["profiles/sigma_local"].attrs
-            local_law = {k: _plain(attrs[k]) for k in LAW_ATTRIBUTES if k in attrs} or None
-    if data["sigma_local"] is None:
+    if data["sigma_local"] is not None:   # the law pykolm analyze recorded on it, if any
+        attrs = profile_attributes(path, "sigma_local")
+        local_law = {k: attrs[k] for k in LAW_ATTRIBUTES if k in attrs} or None
+    else:
         data["sigma_local"] = _local_stress_of(path, law)
         local_law = {"law_sha256": law.origin.get("sha256", ""), "law_file": law.origin.get("path", ""),
                      "law_phi_J": law.phi_J}
@@ -287,10 +288,6 @@ def _read_hdf5(path, law=None):
 
 #: what a result's profiles/sigma_local records of the law that made it (pykolm analyze)
 LAW_ATTRIBUTES = ("law_sha256", "law_file", "law_phi_J")
-
-
-def _plain(value):
-    return value.item() if isinstance(value, np.generic) else value
 
 
 def _read_csv(path):
