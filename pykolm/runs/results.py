@@ -240,8 +240,14 @@ def profile_attributes(path, name):
     with open_result(path, refusal) as f:
         if f"profiles/{name}" not in f:
             return {}
-        return {k: (v.tolist() if isinstance(v, np.ndarray) else v.item() if isinstance(v, np.generic)
-                    else v) for k, v in f[f"profiles/{name}"].attrs.items()}
+        return plain_attributes(f[f"profiles/{name}"].attrs)
+
+
+def plain_attributes(attrs, skip=()):
+    """HDF5 attributes as plain Python values (arrays as lists, numpy scalars
+    as numbers), but the names in `skip`."""
+    return {k: (v.tolist() if isinstance(v, np.ndarray) else v.item() if isinstance(v, np.generic) else v)
+            for k, v in attrs.items() if k not in skip}
 
 
 def load_result(path):
@@ -329,8 +335,7 @@ class ResultReader:
 
     def metadata(self, f, skip):
         """The file attributes but the names in `skip`, as plain Python values."""
-        return {k: (v.tolist() if isinstance(v, np.ndarray) else v.item() if isinstance(v, np.generic) else v)
-                for k, v in f.attrs.items() if k not in skip}
+        return plain_attributes(f.attrs, skip)
 
     def state(self, f, group="snapshot"):
         """The State of write_state in `group`."""
