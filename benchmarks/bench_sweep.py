@@ -67,7 +67,7 @@ def main(argv=None) -> int:
           f"{os.cpu_count()} cores; load average {os.getloadavg()[0]:.2f} at the start")
 
     rate = runner.calibrate(phi=0.82)
-    estimate = sum(rate.seconds(p) for p in sweep.points) / args.workers
+    estimate = sum(rate.seconds(p.particle_steps) for p in sweep.points) / args.workers
     print(f"dry-run estimate: {estimate:.2f} s wall ({rate.per_particle_step * 1e9:.3g} ns per "
           f"particle-step, {rate.per_run:.2g} s per run)")
 

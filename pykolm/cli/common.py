@@ -114,8 +114,7 @@ def announce_run(cfg, resume):
         from ..study.runner import calibrate
         rate = calibrate(cfg.phi)
         threads = cfg.threads or available_cores()
-        seconds = rate.per_run + rate.per_particle_step * work / threads
-        line += (f"; about {format_seconds(seconds)} on {threads} thread{'s' if threads != 1 else ''} "
+        line += (f"; about {format_seconds(rate.seconds(work, threads))} on {threads} thread{'s' if threads != 1 else ''} "
                  f"({rate.per_particle_step * 1e9:.3g} ns per particle-step on one thread, {rate.how})")
     print(f"{PROG}: {line}", flush=True)
 

@@ -123,10 +123,10 @@ def dry_run_report(sweep, directory, args):
     total_cpu = 0.0
     for p in points:
         status = catalog.run_status(directory / catalog.RUNS / p.key, KINDS[p.kind])
-        cpu = rate.seconds(p, threads) * threads
+        cpu = rate.seconds(p.particle_steps, threads) * threads
         total_cpu += cpu
         if status != "done":
-            left += rate.seconds(p, threads)
+            left += rate.seconds(p.particle_steps, threads)
         lines.append(f"  {p.key:<16}  {p.kind:<10}  {status:<7}  {p.particle_steps:>14.4g}  "
                      f"{catalog.format_seconds(cpu):>9}  {p.describe()}")
     wall = f"about {catalog.format_seconds(left / workers)}" if workers else "unknown"

@@ -426,8 +426,9 @@ class Rate:
     per_particle_step: float
     how: str
 
-    def seconds(self, point, threads=1):
-        return self.per_run + self.per_particle_step * point.particle_steps / threads
+    def seconds(self, particle_steps, threads=1):
+        """The estimated wall time of one run of `particle_steps` on `threads` threads."""
+        return self.per_run + self.per_particle_step * particle_steps / threads
 
 
 def calibrate(phi=0.82):
